@@ -1,0 +1,14 @@
+//! tsbench: time scaling versus task relaxation for auxiliary null-space objectives of redundant robots.
+//!
+//! See `ARCHITECTURE.md` for the map of the crate.
+
+pub mod algorithms;
+pub mod data;
+pub mod error;
+pub mod inspect;
+pub mod model;
+pub mod spatial;
+pub mod urdf;
+
+pub use data::Data;
+pub use model::Model;

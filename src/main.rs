@@ -1,0 +1,128 @@
+//! The `tsbench` command line.
+
+use clap::{Args, Parser, Subcommand};
+use std::process::ExitCode;
+use tsbench::urdf;
+
+#[derive(Parser)]
+#[command(
+    name = "tsbench",
+    version,
+    about = "Time scaling vs task relaxation for auxiliary null-space objectives"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print a robot's dynamics terms at one state (angles in rad).
+    Model(ModelArgs),
+}
+
+#[derive(Args)]
+struct ModelArgs {
+    /// robot name (experiments/robots/<name>.urdf) or path to a URDF file
+    #[arg(long)]
+    robot: String,
+    /// end-effector frame (URDF link name)
+    #[arg(long, default_value = "ee")]
+    ee: String,
+    /// joint angles q1,…,qn [rad]
+    #[arg(long, allow_hyphen_values = true)]
+    q: String,
+    /// joint velocities [rad/s] (default zero)
+    #[arg(long, allow_hyphen_values = true)]
+    qd: Option<String>,
+    /// direction of the reflected mass ux,uy,uz (normalised; default +x)
+    #[arg(long, allow_hyphen_values = true)]
+    direction: Option<String>,
+    /// gravitational acceleration gx,gy,gz [m/s²] (default: the robot's)
+    #[arg(long, allow_hyphen_values = true)]
+    gravity: Option<String>,
+    /// print one JSON object instead of a summary
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_vec(key: &str, text: &str, expected: Option<usize>) -> Result<Vec<f64>, String> {
+    let mut out = Vec::new();
+    for (i, tok) in text.split(',').enumerate() {
+        let t = tok.trim();
+        let x: f64 = t
+            .parse()
+            .map_err(|_| format!("--{key}: entry {} `{t}` is not a number", i + 1))?;
+        if !x.is_finite() {
+            return Err(format!("--{key}: entry {} `{t}` is not finite", i + 1));
+        }
+        out.push(x);
+    }
+    if let Some(n) = expected {
+        if out.len() != n {
+            return Err(format!(
+                "--{key}: expected {n} comma-separated values, got {}",
+                out.len()
+            ));
+        }
+    }
+    Ok(out)
+}
+
+fn run_model(a: &ModelArgs) -> Result<(), String> {
+    let mut model = urdf::load_robot(&a.robot).map_err(|e| e.to_string())?;
+    let n = model.nv;
+    let frame = model.frame_id(&a.ee).ok_or_else(|| {
+        tsbench::error::ModelError::UnknownFrame {
+            robot: model.name.clone(),
+            frame: a.ee.clone(),
+            known: model.frame_names(),
+        }
+        .to_string()
+    })?;
+    let q = parse_vec("q", &a.q, Some(n))?;
+    let qd = match &a.qd {
+        Some(s) => parse_vec("qd", s, Some(n))?,
+        None => vec![0.0; n],
+    };
+    if let Some(g) = &a.gravity {
+        let g = parse_vec("gravity", g, Some(3))?;
+        model.gravity = nalgebra::Vector3::new(g[0], g[1], g[2]);
+    }
+    let dir = match &a.direction {
+        Some(s) => {
+            let d = parse_vec("direction", s, Some(3))?;
+            let v = nalgebra::Vector3::new(d[0], d[1], d[2]);
+            if v.norm() < 1e-12 {
+                return Err("--direction: must be a non-zero vector".into());
+            }
+            v.normalize()
+        }
+        None => nalgebra::Vector3::x(),
+    };
+    let report = tsbench::inspect::inspect(&model, frame, &q, &qd, dir)
+        .map_err(|e| format!("{}: {e}", a.robot))?;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
+        );
+    } else {
+        print!("{}", tsbench::inspect::render_text(&report));
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Model(a) => run_model(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(msg) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+    }
+}
