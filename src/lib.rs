@@ -3,10 +3,12 @@
 //! See `ARCHITECTURE.md` for the map of the crate.
 
 pub mod algorithms;
+pub mod control;
 pub mod data;
 pub mod error;
 pub mod inspect;
 pub mod model;
+pub mod sim;
 pub mod spatial;
 pub mod urdf;
 

@@ -6,6 +6,7 @@
 
 pub mod cholesky;
 pub mod crba;
+pub mod energy;
 pub mod forward_dynamics;
 pub mod gravity;
 pub mod jacobian;

@@ -1,0 +1,137 @@
+//! Cartesian impedance with operational-space feed-forward (Khatib 1987; damping by the factorisation design of
+//! Albu-Schäffer et al. 2003):
+//!
+//!   τ = C(q,q̇)q̇ + g(q) + Jᵀ [Λ(ẍ_d − J̇q̇) + K e + D ė] + Nᵀ τ_ns,
+//!   e = [p_d − p; log(R_d Rᵀ)],  ė = ẋ_d − J q̇,  D = Λ^{½} D_ζ K^{½} + K^{½} D_ζ Λ^{½}.
+//!
+//! With this law the task error obeys Λ ë + D ė + K e = 0 independently of τ_ns, and D gives every
+//! Λ-eigenmode the damping ratio ζ. Without feed-forward (`feedforward = false`) the law is the plain
+//! impedance τ = g + Jᵀ(K e + D ė) + Nᵀ τ_ns.
+
+use super::terms::TaskTerms;
+use nalgebra::{DVector, Matrix3, Matrix6, SymmetricEigen, UnitQuaternion, Vector3, Vector6};
+
+/// Impedance parameters (all per experiment).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImpedanceGains {
+    /// translational stiffness [N/m]
+    pub k_pos: f64,
+    /// rotational stiffness [N·m/rad]
+    pub k_rot: f64,
+    /// damping ratio of every task-space mode [-]
+    pub zeta: f64,
+    /// operational-space feed-forward and Coriolis/centrifugal compensation
+    pub feedforward: bool,
+}
+
+impl Default for ImpedanceGains {
+    fn default() -> Self {
+        Self {
+            k_pos: 1000.0,
+            k_rot: 100.0,
+            zeta: 0.7,
+            feedforward: true,
+        }
+    }
+}
+
+/// World-frame rotation vector θ·a of R_d Rᵀ (log map), robust for small angles.
+pub fn orientation_error(r_desired: &Matrix3<f64>, r: &Matrix3<f64>) -> Vector3<f64> {
+    let q = UnitQuaternion::from_matrix(&(r_desired * r.transpose()));
+    let (w, v) = (q.w, q.vector().into_owned());
+    let (w, v) = if w < 0.0 { (-w, -v) } else { (w, v) };
+    let s = v.norm();
+    if s < 1e-12 {
+        return v * 2.0;
+    }
+    v * (2.0 * s.atan2(w) / s)
+}
+
+/// Desired task state for the impedance law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TaskReference {
+    pub position: Vector3<f64>,
+    pub rotation: Matrix3<f64>,
+    /// desired twist [m/s; rad/s]
+    pub velocity: Vector6<f64>,
+    /// desired acceleration [m/s²; rad/s²]
+    pub acceleration: Vector6<f64>,
+}
+
+impl ImpedanceGains {
+    pub fn validate(&self) -> Result<(), String> {
+        for (k, v) in [
+            ("k_pos", self.k_pos),
+            ("k_rot", self.k_rot),
+            ("zeta", self.zeta),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{k} = {v} must be a finite number ≥ 0"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Task wrench F (first m entries) and the full-6 error e, for reference `r` at the state in `terms`.
+    pub fn wrench(&self, terms: &TaskTerms, r: &TaskReference) -> (Vector6<f64>, Vector6<f64>) {
+        let rows = terms.task.rows();
+        let m = rows.len();
+        let ep = r.position - terms.pose.translation;
+        let eo = orientation_error(&r.rotation, &terms.pose.rotation);
+        let e_full = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
+        let mut e = Vector6::zeros();
+        let mut ed = Vector6::zeros();
+        let mut acc = Vector6::zeros();
+        let mut k = Vector6::zeros();
+        for (a, &row) in rows.iter().enumerate() {
+            e[a] = e_full[row];
+            ed[a] = r.velocity[row] - terms.twist[row];
+            acc[a] = r.acceleration[row] - terms.jdot_qdot[row];
+            k[a] = if row < 3 { self.k_pos } else { self.k_rot };
+        }
+        let d = self.damping(&terms.lambda, &k, m);
+        let mut f = Vector6::from_fn(|i, _| k[i] * e[i]) + d * ed;
+        if self.feedforward {
+            f += terms.lambda * acc;
+        }
+        for i in m..6 {
+            f[i] = 0.0;
+        }
+        (f, e_full)
+    }
+
+    /// D = A D_ζ K½ + K½ D_ζ A with A = Λ^{½} (symmetric square root; unused rows have K = 0).
+    pub fn damping(&self, lambda: &Matrix6<f64>, k: &Vector6<f64>, _m: usize) -> Matrix6<f64> {
+        let eig = SymmetricEigen::new(*lambda);
+        let sqrt_vals = eig.eigenvalues.map(|x| x.max(0.0).sqrt());
+        let a =
+            eig.eigenvectors * Matrix6::from_diagonal(&sqrt_vals) * eig.eigenvectors.transpose();
+        let k_half = Matrix6::from_diagonal(&k.map(|x| x.sqrt()));
+        (a * k_half + k_half * a) * self.zeta
+    }
+
+    /// Full control torque into `tau`: gravity (or C q̇ + g with feed-forward), the task wrench through Jᵀ,
+    /// and `tau_ns` projected into the dynamically consistent null space (`tau_ns` is overwritten).
+    pub fn torque(
+        &self,
+        terms: &TaskTerms,
+        r: &TaskReference,
+        tau_ns: &mut DVector<f64>,
+        tau: &mut DVector<f64>,
+    ) -> Vector6<f64> {
+        let (f, e) = self.wrench(terms, r);
+        terms.project_null_space(tau_ns);
+        let n = tau.len();
+        let m = terms.task.dim();
+        for j in 0..n {
+            let jt_f: f64 = (0..m).map(|a| terms.jac[(a, j)] * f[a]).sum();
+            let comp = if self.feedforward {
+                terms.data.nle[j]
+            } else {
+                terms.data.gravity[j]
+            };
+            tau[j] = comp + jt_f + tau_ns[j];
+        }
+        e
+    }
+}

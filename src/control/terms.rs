@@ -1,0 +1,144 @@
+//! Per-step task-space terms at the measured state, computed once and shared by controller, criteria and laws:
+//! M and its Cholesky factor, C q̇ + g, the task Jacobian J (m×n, selected rows of the frame Jacobian),
+//! M⁻¹Jᵀ, Λ = (J M⁻¹ Jᵀ)⁻¹, the frame pose, twist and J̇q̇. Allocation-free after construction.
+
+use crate::algorithms::{self, frame_jacobian, frame_jdot_qdot, frame_placement};
+use crate::data::Data;
+use crate::error::NumericError;
+use crate::model::Model;
+use crate::spatial::Se3;
+use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
+
+/// Which rows of the frame's 6-D twist [v; ω] form the primary task.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TaskSpace {
+    /// position and orientation (m = 6)
+    Pose,
+    /// position only (m = 3)
+    Position,
+    /// x and y position in the plane (m = 2)
+    PlanarXY,
+}
+
+impl TaskSpace {
+    pub fn rows(&self) -> &'static [usize] {
+        match self {
+            TaskSpace::Pose => &[0, 1, 2, 3, 4, 5],
+            TaskSpace::Position => &[0, 1, 2],
+            TaskSpace::PlanarXY => &[0, 1],
+        }
+    }
+    pub fn dim(&self) -> usize {
+        self.rows().len()
+    }
+}
+
+/// Workspace and results of [`TaskTerms::update`].
+#[derive(Clone, Debug)]
+pub struct TaskTerms {
+    pub task: TaskSpace,
+    pub frame: usize,
+    pub data: Data,
+    /// full 6×n frame Jacobian
+    pub jac_full: DMatrix<f64>,
+    /// task Jacobian, m×n
+    pub jac: DMatrix<f64>,
+    /// M⁻¹ Jᵀ, n×m
+    pub minv_jt: DMatrix<f64>,
+    /// Λ = (J M⁻¹ Jᵀ)⁻¹ in the top-left m×m block, identity elsewhere [kg, kg·m²]
+    pub lambda: Matrix6<f64>,
+    /// frame placement in the world
+    pub pose: Se3,
+    /// frame twist J_full q̇ [m/s; rad/s]
+    pub twist: Vector6<f64>,
+    /// J̇_full q̇ [m/s²; rad/s²]
+    pub jdot_qdot: Vector6<f64>,
+    col: DVector<f64>,
+}
+
+impl TaskTerms {
+    pub fn new(model: &Model, frame: usize, task: TaskSpace) -> Self {
+        let n = model.nv;
+        let m = task.dim();
+        Self {
+            task,
+            frame,
+            data: Data::new(model),
+            jac_full: DMatrix::zeros(6, n),
+            jac: DMatrix::zeros(m, n),
+            minv_jt: DMatrix::zeros(n, m),
+            lambda: Matrix6::identity(),
+            pose: Se3::identity(),
+            twist: Vector6::zeros(),
+            jdot_qdot: Vector6::zeros(),
+            col: DVector::zeros(n),
+        }
+    }
+
+    /// Compute every term at (q, q̇). Fails if M or J M⁻¹ Jᵀ is not positive definite (singular task).
+    pub fn update(
+        &mut self,
+        model: &Model,
+        q: &DVector<f64>,
+        qd: &DVector<f64>,
+    ) -> Result<(), NumericError> {
+        let d = &mut self.data;
+        algorithms::crba(model, d, q);
+        algorithms::factor_mass_matrix(d)?;
+        algorithms::nonlinear_effects(model, d, q, qd);
+        algorithms::gravity(model, d, q);
+        self.jdot_qdot = frame_jdot_qdot(model, d, self.frame, q, qd);
+        frame_jacobian(model, d, self.frame, &mut self.jac_full);
+        self.pose = frame_placement(model, d, self.frame);
+        let rows = self.task.rows();
+        for (r, &row) in rows.iter().enumerate() {
+            for j in 0..model.nv {
+                self.jac[(r, j)] = self.jac_full[(row, j)];
+            }
+        }
+        for i in 0..6 {
+            self.twist[i] = (0..model.nv).map(|j| self.jac_full[(i, j)] * qd[j]).sum();
+        }
+        for r in 0..rows.len() {
+            for j in 0..model.nv {
+                self.col[j] = self.jac[(r, j)];
+            }
+            algorithms::cholesky::cholesky_solve_in_place(&d.mass_factor, &mut self.col);
+            self.minv_jt.set_column(r, &self.col);
+        }
+        let mut lambda_inv = Matrix6::identity();
+        for a in 0..rows.len() {
+            for b in 0..rows.len() {
+                lambda_inv[(a, b)] = (0..model.nv)
+                    .map(|j| self.jac[(a, j)] * self.minv_jt[(j, b)])
+                    .sum();
+            }
+        }
+        let chol = lambda_inv.cholesky().ok_or(NumericError::Singular {
+            what: "J M^-1 J^T",
+            value: 0.0,
+        })?;
+        self.lambda = chol.inverse();
+        if self.lambda.iter().any(|x| !x.is_finite()) {
+            return Err(NumericError::NonFinite {
+                what: "operational-space inertia",
+            });
+        }
+        Ok(())
+    }
+
+    /// τ ← Nᵀ τ with the dynamically consistent projector Nᵀ = I − Jᵀ Λ J M⁻¹ (removes any task-space effect).
+    pub fn project_null_space(&self, tau: &mut DVector<f64>) {
+        let m = self.task.dim();
+        let n = tau.len();
+        // y = J M⁻¹ τ = (M⁻¹Jᵀ)ᵀ τ;  z = Λ y;  τ −= Jᵀ z
+        let mut y = Vector6::zeros();
+        for r in 0..m {
+            y[r] = (0..n).map(|j| self.minv_jt[(j, r)] * tau[j]).sum();
+        }
+        let z = self.lambda * y;
+        for j in 0..n {
+            tau[j] -= (0..m).map(|r| self.jac[(r, j)] * z[r]).sum::<f64>();
+        }
+    }
+}
