@@ -1,0 +1,179 @@
+//! `tsbench model`: JSON interface for the shipped robots and any URDF file, and clean failures.
+
+use serde_json::Value;
+use std::process::Command;
+
+fn tsbench(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_tsbench"))
+        .args(args)
+        .output()
+        .expect("run tsbench");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+fn rad(deg: &[f64]) -> String {
+    deg.iter()
+        .map(|d| d.to_radians().to_string())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+#[test]
+fn json_has_exactly_the_documented_keys_and_correct_values() {
+    let (code, out, err) = tsbench(&[
+        "model",
+        "--robot",
+        "planar4r",
+        "--q",
+        &rad(&[135., -90., -45., -45.]),
+        "--direction",
+        "0,1,0",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(|s| s.as_str()).collect();
+    keys.sort();
+    let mut expected = vec![
+        "robot",
+        "n",
+        "q",
+        "qd",
+        "gravity_acceleration",
+        "mass_matrix",
+        "gravity",
+        "nonlinear_effects",
+        "jacobian",
+        "ee_position",
+        "ee_rotation",
+        "reflected_mass",
+    ];
+    expected.sort();
+    assert_eq!(keys, expected);
+    assert_eq!(v["n"], 4);
+    assert!((v["gravity"][1].as_f64().unwrap() - 8.881288).abs() < 1e-6);
+    assert!((v["mass_matrix"][0][1].as_f64().unwrap() - 0.627221).abs() < 1e-6);
+    assert!((v["ee_position"][0].as_f64().unwrap() - 0.853553).abs() < 1e-6);
+    assert!((v["reflected_mass"].as_f64().unwrap() - 0.1853).abs() < 1e-4);
+    assert_eq!(v["jacobian"].as_array().unwrap().len(), 6);
+    assert_eq!(v["ee_rotation"].as_array().unwrap().len(), 3);
+
+    let (code, out, _) = tsbench(&[
+        "model",
+        "--robot",
+        "lwr4",
+        "--q",
+        &rad(&[0., 90., 0., 0., 0., 0., 0.]),
+        "--json",
+    ]);
+    assert_eq!(code, 0);
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert!((v["gravity"][1].as_f64().unwrap() + 46.386).abs() < 1e-3);
+    assert_eq!(v["mass_matrix"].as_array().unwrap().len(), 7);
+}
+
+#[test]
+fn any_urdf_file_and_gravity_override() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/skewed_tree.urdf"
+    );
+    let (code, out, err) = tsbench(&[
+        "model",
+        "--robot",
+        path,
+        "--q",
+        "0.1,0.2,0.3,0.4,0.5",
+        "--qd",
+        "1,0,0,0,0",
+        "--gravity",
+        "0,0,0",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["robot"], "skewed_tree");
+    assert!(v["gravity"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|g| g.as_f64().unwrap() == 0.0));
+    // text output works too
+    let (code, out, _) = tsbench(&["model", "--robot", "lwr4", "--q", "0,0.5,0,-1,0,1,0"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("reflected mass [kg]"));
+}
+
+#[test]
+fn bad_input_gives_one_line_errors_and_nonzero_exit() {
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["model", "--robot", "lwr4", "--q", "0,0,0"],
+            "--q: expected 7 comma-separated values, got 3",
+        ),
+        (
+            &["model", "--robot", "lwr4", "--q", "0,0,0,0,0,0,x"],
+            "--q: entry 7 `x` is not a number",
+        ),
+        (
+            &["model", "--robot", "lwr4", "--q", "0,0,0,0,0,0,inf"],
+            "not finite",
+        ),
+        (
+            &["model", "--robot", "nosuchbot", "--q", "0"],
+            "unknown robot `nosuchbot`; known robots: lwr4, planar4r",
+        ),
+        (
+            &[
+                "model",
+                "--robot",
+                "lwr4",
+                "--ee",
+                "tool",
+                "--q",
+                "0,0,0,0,0,0,0",
+            ],
+            "robot `lwr4` has no frame `tool`",
+        ),
+        (
+            &["model", "--robot", "/no/such.urdf", "--q", "0"],
+            "/no/such.urdf: cannot read URDF",
+        ),
+        (
+            &[
+                "model",
+                "--robot",
+                "lwr4",
+                "--q",
+                "0,0,0,0,0,0,0",
+                "--direction",
+                "0,0,0",
+            ],
+            "--direction: must be a non-zero vector",
+        ),
+        (
+            &[
+                "model",
+                "--robot",
+                "lwr4",
+                "--q",
+                "0,0,0,0,0,0,0",
+                "--qd",
+                "1,2",
+            ],
+            "--qd: expected 7",
+        ),
+    ];
+    for (args, msg) in cases {
+        let (code, out, err) = tsbench(args);
+        assert_ne!(code, 0, "{args:?}");
+        assert!(out.is_empty(), "{args:?} printed {out}");
+        assert!(err.contains(msg), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(!err.contains("panicked"));
+    }
+}
