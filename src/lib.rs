@@ -4,10 +4,13 @@
 
 pub mod algorithms;
 pub mod control;
+pub mod criteria;
 pub mod data;
 pub mod error;
 pub mod inspect;
 pub mod model;
+pub mod path;
+pub mod redundancy;
 pub mod sim;
 pub mod spatial;
 pub mod urdf;
