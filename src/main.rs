@@ -19,6 +19,75 @@ struct Cli {
 enum Command {
     /// Print a robot's dynamics terms at one state (angles in rad).
     Model(ModelArgs),
+    /// Run experiment files; writes DIR/metrics.json and DIR/traces/*.csv.
+    Run(RunArgs),
+}
+
+#[derive(Args)]
+struct RunArgs {
+    /// experiment files (TOML)
+    #[arg(required = true)]
+    experiments: Vec<std::path::PathBuf>,
+    /// output directory
+    #[arg(long, default_value = "reports")]
+    out: std::path::PathBuf,
+    /// no progress output
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn run_experiments(a: &RunArgs) -> Result<(), String> {
+    use tsbench::experiment::{ExperimentError, ExperimentFile};
+    // load and validate everything before simulating anything
+    let mut loaded = Vec::new();
+    for path in &a.experiments {
+        let exp = ExperimentFile::load(path).map_err(|e| e.to_string())?;
+        let mut model = urdf::load_robot(&exp.robot).map_err(|e| {
+            ExperimentError::Model {
+                path: path.clone(),
+                source: e,
+            }
+            .to_string()
+        })?;
+        if let Some(arm) = &exp.armature {
+            if arm.len() != model.nv || arm.iter().any(|x| !x.is_finite() || *x < 0.0) {
+                return Err(format!(
+                    "{}: `armature`: needs {} finite values ≥ 0 [kg·m²]",
+                    path.display(),
+                    model.nv
+                ));
+            }
+            model.armature = arm.clone();
+        }
+        loaded.push((path.clone(), exp, model));
+    }
+    let mut cases = Vec::new();
+    for (path, exp, model) in &loaded {
+        for method in &exp.methods {
+            let started = std::time::Instant::now();
+            let r =
+                tsbench::runner::run_case(exp, model, method, path).map_err(|e| e.to_string())?;
+            if !a.quiet {
+                eprintln!(
+                    "{:<40} {:>6.2} s simulated in {:.2} s",
+                    r.id,
+                    r.samples.last().map(|s| s.t).unwrap_or(0.0),
+                    started.elapsed().as_secs_f64()
+                );
+            }
+            cases.push(r);
+        }
+    }
+    tsbench::report::write_run(&a.out, &cases)
+        .map_err(|e| format!("{}: cannot write results: {e}", a.out.display()))?;
+    if !a.quiet {
+        eprintln!(
+            "wrote {}/metrics.json and {} traces",
+            a.out.display(),
+            cases.len()
+        );
+    }
+    Ok(())
 }
 
 #[derive(Args)]
@@ -117,6 +186,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Model(a) => run_model(a),
+        Command::Run(a) => run_experiments(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -107,6 +107,17 @@ impl NullSpace {
                 }
             }
         }
+        self.factor_zmz(terms)
+    }
+
+    /// Refactor Z M Zᵀ after `z` was changed by hand (e.g. another basis of the same null space).
+    pub fn refactor(&mut self, terms: &TaskTerms) -> Result<(), NumericError> {
+        self.factor_zmz(terms)
+    }
+
+    fn factor_zmz(&mut self, terms: &TaskTerms) -> Result<(), NumericError> {
+        let n = self.z.ncols();
+        let r = self.dim();
         let mm = &terms.data.mass_matrix;
         for a in 0..r {
             for b in 0..=a {

@@ -1,0 +1,310 @@
+//! Experiment files (TOML). Every key is listed here; unknown keys are errors naming the file and the key.
+
+use crate::control::{ImpedanceGains, TaskSpace};
+use crate::hd_search::HdSettings;
+use crate::scaling::ScalingParams;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// Method ids implemented by the runner.
+pub const METHODS: &[&str] = &["nominal", "ns", "ts_g", "ts_gh", "ts_hd"];
+
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    #[error("{path}: cannot read: {message}")]
+    Read { path: PathBuf, message: String },
+    #[error("{path}: {message}")]
+    Parse { path: PathBuf, message: String },
+    #[error("{path}: `{key}`: {message}")]
+    Invalid {
+        path: PathBuf,
+        key: String,
+        message: String,
+    },
+    #[error("{path}: {source}")]
+    Model {
+        path: PathBuf,
+        source: crate::error::ModelError,
+    },
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentFile {
+    /// experiment name (the first part of every case id)
+    pub name: String,
+    /// robot name or URDF path
+    pub robot: String,
+    /// end-effector frame (default `ee`)
+    #[serde(default = "default_ee")]
+    pub ee: String,
+    /// control period [s]
+    pub dt: f64,
+    /// physics substeps per control period
+    #[serde(default = "one")]
+    pub substeps: usize,
+    /// reflected rotor inertia per joint [kg·m²]
+    #[serde(default)]
+    pub armature: Option<Vec<f64>>,
+    /// primary task: "pose", "position" or "planar_xy"
+    pub task: String,
+    /// criterion name
+    #[serde(default = "default_criterion")]
+    pub criterion: String,
+    /// simulated time after the clock reaches the end of the path [s]
+    #[serde(default)]
+    pub settle_time: f64,
+    /// method ids to run
+    pub methods: Vec<String>,
+    pub path: PathConfig,
+    pub impedance: ImpedanceConfig,
+    pub nullspace: NullspaceConfig,
+    pub scaling: ScalingConfig,
+    #[serde(default)]
+    pub hd_search: HdConfig,
+}
+
+fn default_ee() -> String {
+    "ee".into()
+}
+fn default_criterion() -> String {
+    "reflected_mass".into()
+}
+fn one() -> usize {
+    1
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointConfig {
+    pub name: String,
+    /// [m], world frame
+    pub position: [f64; 3],
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathConfig {
+    /// named points; `sequence` refers to them
+    pub points: Vec<PointConfig>,
+    pub sequence: Vec<String>,
+    /// peak speed of every segment [m/s]
+    pub peak_speed: f64,
+    /// rest before each segment [s]
+    pub rest: f64,
+    /// constant end-effector orientation, fixed-axis roll-pitch-yaw [rad]
+    #[serde(default)]
+    pub orientation_rpy: [f64; 3],
+    /// seed of the inverse kinematics for the start configuration [deg]
+    pub initial_q_deg: Vec<f64>,
+    /// use `initial_q_deg` as is (its end-effector position defines the first point) instead of solving IK
+    #[serde(default)]
+    pub initial_q_exact: bool,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImpedanceConfig {
+    /// [N/m]
+    pub k_pos: f64,
+    /// [N·m/rad]
+    pub k_rot: f64,
+    pub zeta: f64,
+    #[serde(default = "yes")]
+    pub feedforward: bool,
+}
+fn yes() -> bool {
+    true
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NullspaceConfig {
+    /// gain on −∇Hᵀ [N·m per unit of ∇H]
+    pub k_ns: f64,
+    /// damping rate in the M metric, τ = −d_ns M q̇ [1/s]
+    pub d_ns: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LawGains {
+    pub k_h: f64,
+    pub k_hdot: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScalingConfig {
+    pub alpha_min: f64,
+    pub filter_time_constant: f64,
+    #[serde(default = "default_hess_step")]
+    pub hess_step: f64,
+    pub ts_g: LawGains,
+    pub ts_gh: LawGains,
+    pub ts_hd: LawGains,
+}
+fn default_hess_step() -> f64 {
+    1e-3
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HdConfig {
+    #[serde(default = "hd_iter")]
+    pub max_iter: usize,
+    #[serde(default = "hd_tol")]
+    pub tol: f64,
+    #[serde(default = "hd_step")]
+    pub initial_step: f64,
+}
+fn hd_iter() -> usize {
+    20
+}
+fn hd_tol() -> f64 {
+    1e-6
+}
+fn hd_step() -> f64 {
+    1e-3
+}
+impl Default for HdConfig {
+    fn default() -> Self {
+        Self {
+            max_iter: hd_iter(),
+            tol: hd_tol(),
+            initial_step: hd_step(),
+        }
+    }
+}
+
+impl ExperimentFile {
+    pub fn load(path: &Path) -> Result<Self, ExperimentError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ExperimentError::Read {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let exp: ExperimentFile = toml::from_str(&text).map_err(|e| {
+            let (line, col) = e.span().map(|s| line_col(&text, s.start)).unwrap_or((0, 0));
+            ExperimentError::Parse {
+                path: path.to_path_buf(),
+                message: format!("line {line}, column {col}: {}", e.message()),
+            }
+        })?;
+        exp.validate(path)?;
+        Ok(exp)
+    }
+
+    fn validate(&self, path: &Path) -> Result<(), ExperimentError> {
+        let bad = |key: &str, message: String| ExperimentError::Invalid {
+            path: path.to_path_buf(),
+            key: key.into(),
+            message,
+        };
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(bad(
+                "dt",
+                format!("{} must be a finite number > 0 [s]", self.dt),
+            ));
+        }
+        if self.substeps == 0 {
+            return Err(bad("substeps", "must be ≥ 1".into()));
+        }
+        self.task_space().map_err(|m| bad("task", m))?;
+        if crate::criteria::criterion_by_name(&self.criterion).is_none() {
+            return Err(bad(
+                "criterion",
+                format!(
+                    "unknown criterion `{}`; known: {}",
+                    self.criterion,
+                    crate::criteria::CRITERIA.join(", ")
+                ),
+            ));
+        }
+        for m in &self.methods {
+            if !METHODS.contains(&m.as_str()) {
+                return Err(bad(
+                    "methods",
+                    format!("unknown method `{m}`; known: {}", METHODS.join(", ")),
+                ));
+            }
+        }
+        self.scaling_params(&self.scaling.ts_g)
+            .validate()
+            .map_err(|m| bad("scaling", m))?;
+        self.impedance_gains()
+            .validate()
+            .map_err(|m| bad("impedance", m))?;
+        if !(self.path.peak_speed.is_finite() && self.path.peak_speed > 0.0) {
+            return Err(bad(
+                "path.peak_speed",
+                format!("{} must be > 0 [m/s]", self.path.peak_speed),
+            ));
+        }
+        for s in &self.path.sequence {
+            if !self.path.points.iter().any(|p| &p.name == s) {
+                return Err(bad("path.sequence", format!("unknown point `{s}`")));
+            }
+        }
+        if self.path.sequence.len() < 2 {
+            return Err(bad("path.sequence", "needs at least two points".into()));
+        }
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !finite(&self.path.initial_q_deg)
+            || self.path.points.iter().any(|p| !finite(&p.position))
+        {
+            return Err(bad("path", "non-finite number".into()));
+        }
+        Ok(())
+    }
+
+    pub fn task_space(&self) -> Result<TaskSpace, String> {
+        match self.task.as_str() {
+            "pose" => Ok(TaskSpace::Pose),
+            "position" => Ok(TaskSpace::Position),
+            "planar_xy" => Ok(TaskSpace::PlanarXY),
+            other => Err(format!(
+                "unknown task `{other}`; known: pose, position, planar_xy"
+            )),
+        }
+    }
+
+    pub fn impedance_gains(&self) -> ImpedanceGains {
+        let c = &self.impedance;
+        ImpedanceGains {
+            k_pos: c.k_pos,
+            k_rot: c.k_rot,
+            zeta: c.zeta,
+            feedforward: c.feedforward,
+        }
+    }
+
+    pub fn scaling_params(&self, g: &LawGains) -> ScalingParams {
+        ScalingParams {
+            alpha_min: self.scaling.alpha_min,
+            k_h: g.k_h,
+            k_hdot: g.k_hdot,
+            filter_time_constant: self.scaling.filter_time_constant,
+            hess_step: self.scaling.hess_step,
+        }
+    }
+
+    pub fn hd_settings(&self) -> HdSettings {
+        HdSettings {
+            max_iter: self.hd_search.max_iter,
+            tol: self.hd_search.tol,
+            initial_step: self.hd_search.initial_step,
+        }
+    }
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before
+        .rsplit('\n')
+        .next()
+        .map(|l| l.chars().count())
+        .unwrap_or(0)
+        + 1;
+    (line, col)
+}

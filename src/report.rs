@@ -1,0 +1,104 @@
+//! Writing results: `metrics.json` (sorted keys, fixed formatting) and per-case CSV traces, through a temporary
+//! directory renamed into place so that a failed run never leaves a half-written report.
+
+use crate::runner::CaseResult;
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::Path;
+
+/// `{case_id: {metric: value}}` with sorted keys and values in `{:.9e}`-free fixed formatting (shortest
+/// round-trip representation, NaN as null).
+pub fn metrics_json(cases: &[CaseResult]) -> String {
+    let mut map: BTreeMap<&str, &BTreeMap<String, f64>> = BTreeMap::new();
+    for c in cases {
+        map.insert(&c.id, &c.metrics);
+    }
+    let mut s = String::from("{\n");
+    for (i, (id, m)) in map.iter().enumerate() {
+        s.push_str(&format!("  {}: {{\n", serde_json::to_string(id).unwrap()));
+        for (j, (k, v)) in m.iter().enumerate() {
+            let val = if v.is_finite() {
+                format!("{v:?}")
+            } else {
+                "null".into()
+            };
+            s.push_str(&format!(
+                "    {}: {}{}\n",
+                serde_json::to_string(k).unwrap(),
+                val,
+                if j + 1 < m.len() { "," } else { "" }
+            ));
+        }
+        s.push_str(&format!(
+            "  }}{}\n",
+            if i + 1 < map.len() { "," } else { "" }
+        ));
+    }
+    s.push_str("}\n");
+    s
+}
+
+fn trace_csv(c: &CaseResult) -> String {
+    let mut s = String::from(
+        "t,clock,segment,moving,sigma,alpha,h,hd,hdot,path_dev,orient_dev,track_err\n",
+    );
+    for x in &c.samples {
+        s.push_str(&format!(
+            "{:.4},{:.6},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3e},{:.3e},{:.3e}\n",
+            x.t,
+            x.clock,
+            x.segment + 1,
+            x.moving as u8,
+            x.sigma,
+            x.alpha,
+            x.h,
+            x.hd,
+            x.hdot,
+            x.path_dev,
+            x.orient_dev,
+            x.track_err
+        ));
+    }
+    s
+}
+
+/// Write `metrics.json` and `traces/<case>.csv` into `out` atomically (temporary sibling, then rename).
+pub fn write_run(out: &Path, cases: &[CaseResult]) -> std::io::Result<()> {
+    let parent = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent)?;
+    let tmp = parent.join(format!(
+        ".tmp-{}-{}",
+        out.file_name().and_then(|s| s.to_str()).unwrap_or("out"),
+        std::process::id()
+    ));
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp)?;
+    }
+    std::fs::create_dir_all(tmp.join("traces"))?;
+    std::fs::File::create(tmp.join("metrics.json"))?.write_all(metrics_json(cases).as_bytes())?;
+    for c in cases {
+        let name = c.id.replace('/', "__");
+        std::fs::File::create(tmp.join("traces").join(format!("{name}.csv")))?
+            .write_all(trace_csv(c).as_bytes())?;
+    }
+    // keep files in `out` that this run does not produce (figures from other commands)
+    if out.exists() {
+        for entry in ["metrics.json", "traces"] {
+            let p = out.join(entry);
+            if p.is_dir() {
+                std::fs::remove_dir_all(&p)?;
+            } else if p.exists() {
+                std::fs::remove_file(&p)?;
+            }
+        }
+        std::fs::rename(tmp.join("metrics.json"), out.join("metrics.json"))?;
+        std::fs::rename(tmp.join("traces"), out.join("traces"))?;
+        std::fs::remove_dir_all(&tmp)?;
+    } else {
+        std::fs::rename(&tmp, out)?;
+    }
+    Ok(())
+}

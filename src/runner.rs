@@ -1,0 +1,452 @@
+//! One simulated case: robot + path + shared controllers + one method, logged at every control step, and the
+//! metrics computed from that log (README "Metrics").
+
+use crate::control::impedance::TaskReference;
+use crate::control::{orientation_error, ImpedanceGains, TaskTerms};
+use crate::criteria::{criterion_by_name, Criterion};
+use crate::experiment::{ExperimentError, ExperimentFile};
+use crate::hd_search::{HdSearch, HdStatus};
+use crate::model::Model;
+use crate::path::Path;
+use crate::redundancy::NullSpace;
+use crate::scaling::{alpha_command, sync_error, AlphaFilter, Law, ScalingParams};
+use crate::sim::{SimSettings, Simulator};
+use crate::spatial::Se3;
+use nalgebra::{DVector, Rotation3, Vector3, Vector6};
+use std::collections::BTreeMap;
+
+/// One logged control step.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct Sample {
+    /// time [s]
+    pub t: f64,
+    /// trajectory clock τ [s]
+    pub clock: f64,
+    pub segment: usize,
+    /// true while the reference moves (not resting, σ < 1)
+    pub moving: bool,
+    pub sigma: f64,
+    pub alpha: f64,
+    /// H [kg]
+    pub h: f64,
+    /// H_d [kg]
+    pub hd: f64,
+    /// Ḣ = ∇H q̇ [kg/s]
+    pub hdot: f64,
+    /// distance of the EE from the geometric path segment [m]
+    pub path_dev: f64,
+    /// orientation deviation |log(R_d Rᵀ)| [rad]
+    pub orient_dev: f64,
+    /// |x_d − x| to the method's own reference [m]
+    pub track_err: f64,
+}
+
+pub struct CaseResult {
+    pub id: String,
+    pub samples: Vec<Sample>,
+    pub metrics: BTreeMap<String, f64>,
+    pub segment_labels: Vec<String>,
+}
+
+fn method_law(method: &str) -> (bool, Law) {
+    match method {
+        "nominal" => (false, Law::Nominal),
+        "ns" => (true, Law::Nominal),
+        "ts_g" => (true, Law::Gradient),
+        "ts_gh" => (true, Law::GradientHessian),
+        "ts_hd" => (true, Law::DesiredValue),
+        other => unreachable!("method `{other}` is validated when the experiment is loaded"),
+    }
+}
+
+/// Build the path of an experiment.
+pub fn build_path(exp: &ExperimentFile) -> Path {
+    let pts: Vec<(String, Vector3<f64>)> = exp
+        .path
+        .sequence
+        .iter()
+        .map(|s| {
+            let p = exp
+                .path
+                .points
+                .iter()
+                .find(|p| &p.name == s)
+                .expect("validated");
+            (s.clone(), Vector3::from(p.position))
+        })
+        .collect();
+    let [r, p, y] = exp.path.orientation_rpy;
+    Path::through(
+        &pts,
+        exp.path.peak_speed,
+        exp.path.rest,
+        *Rotation3::from_euler_angles(r, p, y).matrix(),
+    )
+}
+
+/// Inverse kinematics from `seed` onto the task pose (Newton steps with J^{M+}).
+pub fn solve_initial_q(
+    model: &Model,
+    terms: &mut TaskTerms,
+    seed: &DVector<f64>,
+    target: &Se3,
+) -> Option<DVector<f64>> {
+    let mut q = seed.clone();
+    let zero = DVector::zeros(model.nv);
+    for _ in 0..200 {
+        terms.update(model, &q, &zero).ok()?;
+        let ep = target.translation - terms.pose.translation;
+        let eo = orientation_error(&target.rotation, &terms.pose.rotation);
+        let full = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
+        let rows = terms.task.rows();
+        let mut e = Vector6::zeros();
+        for (a, &r) in rows.iter().enumerate() {
+            e[a] = full[r];
+        }
+        if e.norm() < 1e-12 {
+            return Some(q);
+        }
+        let f = terms.lambda * e;
+        let scale = (0.2 / e.norm()).min(1.0);
+        for i in 0..model.nv {
+            q[i] += scale
+                * (0..rows.len())
+                    .map(|a| terms.minv_jt[(i, a)] * f[a])
+                    .sum::<f64>();
+        }
+    }
+    None
+}
+
+/// Run one method of an experiment on `model` (armature already applied).
+pub fn run_case(
+    exp: &ExperimentFile,
+    model: &Model,
+    method: &str,
+    file: &std::path::Path,
+) -> Result<CaseResult, ExperimentError> {
+    let invalid = |key: &str, message: String| ExperimentError::Invalid {
+        path: file.to_path_buf(),
+        key: key.into(),
+        message,
+    };
+    let n = model.nv;
+    let frame = model.frame_id(&exp.ee).ok_or_else(|| {
+        invalid(
+            "ee",
+            format!(
+                "robot has no frame `{}`; frames: {}",
+                exp.ee,
+                model.frame_names()
+            ),
+        )
+    })?;
+    let task = exp.task_space().map_err(|m| invalid("task", m))?;
+    if exp.path.initial_q_deg.len() != n {
+        return Err(invalid(
+            "path.initial_q_deg",
+            format!(
+                "has {} entries, the robot has {n} joints",
+                exp.path.initial_q_deg.len()
+            ),
+        ));
+    }
+    let crit: Box<dyn Criterion> = criterion_by_name(&exp.criterion).expect("validated");
+    let path = build_path(exp);
+    let mut terms = TaskTerms::new(model, frame, task);
+    let seed = DVector::from_iterator(n, exp.path.initial_q_deg.iter().map(|d| d.to_radians()));
+    let start = Se3::new(path.rotation, path.segments[0].start);
+    let q0 = solve_initial_q(model, &mut terms, &seed, &start).ok_or_else(|| {
+        invalid(
+            "path.initial_q_deg",
+            "inverse kinematics to the first point did not converge".into(),
+        )
+    })?;
+    let (ns_on, law) = method_law(method);
+    let gains: ImpedanceGains = exp.impedance_gains();
+    let law_gains = match method {
+        "ts_gh" => &exp.scaling.ts_gh,
+        "ts_hd" => &exp.scaling.ts_hd,
+        _ => &exp.scaling.ts_g,
+    };
+    let params: ScalingParams = exp.scaling_params(law_gains);
+    let settings = SimSettings {
+        control_dt: exp.dt,
+        substeps: exp.substeps,
+    };
+    let mut sim = Simulator::new(model, settings, q0, DVector::zeros(n));
+    let mut ns = NullSpace::new(n, task.dim());
+    let mut hd_search = HdSearch::new(model, &terms, exp.hd_settings());
+    let mut probe = TaskTerms::new(model, frame, task);
+    let mut filter = AlphaFilter::new(params.filter_time_constant);
+    let (mut grad, mut grad_probe) = (DVector::zeros(n), DVector::zeros(n));
+    let mut h_n = DVector::zeros(ns.dim());
+    let (mut dq, mut q_probe, zero) = (DVector::zeros(n), DVector::zeros(n), DVector::zeros(n));
+    let (mut tau, mut tau_ns) = (DVector::zeros(n), DVector::zeros(n));
+    let nominal = path.nominal_duration();
+    let mut clock = 0.0;
+    let mut cycle_time = f64::NAN;
+    let mut samples =
+        Vec::with_capacity(((nominal / params.alpha_min + exp.settle_time) / exp.dt) as usize + 16);
+    let mut last_segment = usize::MAX;
+    let (mut hd_failures, mut hd_not_converged) = (0.0, 0.0);
+    let max_steps = ((nominal / params.alpha_min + exp.settle_time) / exp.dt).ceil() as usize + 10;
+    let numeric = |what: String| invalid("simulation", what);
+    for _ in 0..max_steps {
+        let t = sim.state.t;
+        if clock >= nominal && cycle_time.is_nan() {
+            cycle_time = t;
+        }
+        if !cycle_time.is_nan() && t >= cycle_time + exp.settle_time {
+            break;
+        }
+        terms
+            .update(model, &sim.state.q, &sim.state.qd)
+            .map_err(|e| numeric(format!("t = {t:.3} s: {e}")))?;
+        let here = path.locate(clock);
+        let u = path.segments[here.segment].direction();
+        if here.segment != last_segment {
+            hd_search.reset();
+            last_segment = here.segment;
+        }
+        let h = crit
+            .evaluate(model, &mut terms, &u, &mut grad)
+            .map_err(|e| numeric(format!("t = {t:.3} s: criterion: {e}")))?;
+        ns.update(&terms)
+            .map_err(|e| numeric(format!("t = {t:.3} s: {e}")))?;
+        ns.minimal_gradient(&grad, &mut h_n);
+        let (hdot_x, hdot_ns) = ns.hdot_split(&terms, &grad, &sim.state.qd);
+        let pose = terms.pose;
+        let hd = hd_search.find(model, crit.as_ref(), &sim.state.q, &pose, &u);
+        match hd.status {
+            HdStatus::Converged => {}
+            HdStatus::MaxIterations => hd_not_converged += 1.0,
+            HdStatus::Failed => hd_failures += 1.0,
+        }
+        let e_hdot = sync_error(hdot_x, hdot_ns);
+        let hess = if law == Law::GradientHessian {
+            // eq. 13–15: second difference of H along ±Zᵀh_n Δt
+            ns.lift(&h_n, &mut dq);
+            let mut hv = [0.0; 2];
+            for (k, sgn) in [-1.0, 1.0].iter().enumerate() {
+                q_probe.copy_from(&sim.state.q);
+                q_probe.axpy(sgn * params.hess_step, &dq, 1.0);
+                probe
+                    .update(model, &q_probe, &zero)
+                    .map_err(|e| numeric(format!("t = {t:.3} s: {e}")))?;
+                hv[k] = crit
+                    .evaluate(model, &mut probe, &u, &mut grad_probe)
+                    .map_err(|e| numeric(format!("{e}")))?;
+            }
+            let d2 = (2.0 * params.hess_step * dq.norm()).powi(2);
+            if d2 > 0.0 {
+                (hv[0] - 2.0 * h + hv[1]) / d2
+            } else {
+                0.0
+            }
+        } else {
+            0.0
+        };
+        let e_h = match law {
+            Law::DesiredValue => {
+                if hd.value.is_finite() {
+                    (h - hd.value).max(0.0)
+                } else {
+                    0.0
+                }
+            }
+            _ => h_n.norm(),
+        };
+        let (alpha, alpha_dot) = if law == Law::Nominal {
+            (1.0, 0.0)
+        } else {
+            filter.step(
+                alpha_command(law, &params, e_h, e_hdot, hess),
+                exp.dt,
+                params.alpha_min,
+                1.0,
+            )
+        };
+        let r = path.reference(clock, alpha, alpha_dot);
+        let reference = TaskReference {
+            position: r.position,
+            rotation: path.rotation,
+            velocity: Vector6::new(r.velocity.x, r.velocity.y, r.velocity.z, 0.0, 0.0, 0.0),
+            acceleration: Vector6::new(
+                r.acceleration.x,
+                r.acceleration.y,
+                r.acceleration.z,
+                0.0,
+                0.0,
+                0.0,
+            ),
+        };
+        let mm = &terms.data.mass_matrix;
+        for j in 0..n {
+            let damping: f64 = (0..n).map(|k| mm[(j, k)] * sim.state.qd[k]).sum();
+            tau_ns[j] = -exp.nullspace.d_ns * damping
+                - if ns_on {
+                    exp.nullspace.k_ns * grad[j]
+                } else {
+                    0.0
+                };
+        }
+        gains.torque(&terms, &reference, &mut tau_ns, &mut tau);
+        let hdot = grad.dot(&sim.state.qd);
+        let seg = &path.segments[r.point.segment];
+        samples.push(Sample {
+            t,
+            clock,
+            segment: r.point.segment,
+            moving: !r.point.resting && r.point.sigma < 1.0,
+            sigma: r.point.sigma,
+            alpha,
+            h,
+            hd: hd.value,
+            hdot,
+            path_dev: task_distance(task, seg, &pose.translation),
+            orient_dev: if task.dim() == 6 {
+                orientation_error(&path.rotation, &pose.rotation).norm()
+            } else {
+                0.0
+            },
+            track_err: task_diff(task, &(r.position - pose.translation)),
+        });
+        sim.step(&tau)
+            .map_err(|e| numeric(format!("t = {t:.3} s: {e}")))?;
+        clock += alpha * exp.dt;
+    }
+    if cycle_time.is_nan() {
+        return Err(numeric(format!(
+            "the clock did not reach the end of the path within {max_steps} steps"
+        )));
+    }
+    let mut metrics = compute_metrics(&samples, &path, cycle_time, params.alpha_min);
+    metrics.insert("hd_fail_count".into(), hd_failures);
+    metrics.insert("hd_not_converged_count".into(), hd_not_converged);
+    Ok(CaseResult {
+        id: format!("{}/{}", exp.name, method),
+        samples,
+        metrics,
+        segment_labels: path.segments.iter().map(|s| s.label.clone()).collect(),
+    })
+}
+
+fn task_distance(
+    task: crate::control::TaskSpace,
+    seg: &crate::path::Segment,
+    p: &Vector3<f64>,
+) -> f64 {
+    if task == crate::control::TaskSpace::PlanarXY {
+        let q = Vector3::new(p.x, p.y, seg.start.z);
+        seg.distance(&q)
+    } else {
+        seg.distance(p)
+    }
+}
+
+fn task_diff(task: crate::control::TaskSpace, d: &Vector3<f64>) -> f64 {
+    if task == crate::control::TaskSpace::PlanarXY {
+        (d.x * d.x + d.y * d.y).sqrt()
+    } else {
+        d.norm()
+    }
+}
+
+/// Metrics of README "Metrics" over the samples of one run.
+pub fn compute_metrics(
+    samples: &[Sample],
+    path: &Path,
+    cycle_time: f64,
+    alpha_min: f64,
+) -> BTreeMap<String, f64> {
+    let mut out = BTreeMap::new();
+    let nominal = path.nominal_duration();
+    out.insert("cycle_time".into(), cycle_time);
+    out.insert(
+        "extra_time_pct".into(),
+        100.0 * (cycle_time / nominal - 1.0),
+    );
+    let dt = if samples.len() > 1 {
+        samples[1].t - samples[0].t
+    } else {
+        0.0
+    };
+    let mut weighted = (0.0, 0.0, 0.0);
+    for (k, seg) in path.segments.iter().enumerate() {
+        let s: Vec<&Sample> = samples
+            .iter()
+            .filter(|x| x.segment == k && x.moving)
+            .collect();
+        let m = window_metrics(&s, dt, alpha_min);
+        let l = seg.length();
+        weighted.0 += l * m["h_mean_sigma"];
+        weighted.1 += l * m["hd_gap_mean_sigma"];
+        weighted.2 += l;
+        for (key, v) in m {
+            out.insert(format!("{key}@seg{}", k + 1), v);
+        }
+    }
+    let all: Vec<&Sample> = samples.iter().filter(|x| x.moving).collect();
+    let mut whole = window_metrics(&all, dt, alpha_min);
+    whole.insert("h_mean_sigma".into(), weighted.0 / weighted.2);
+    whole.insert("hd_gap_mean_sigma".into(), weighted.1 / weighted.2);
+    whole.insert(
+        "h_final".into(),
+        samples.last().map(|s| s.h).unwrap_or(f64::NAN),
+    );
+    let alpha_all = samples
+        .iter()
+        .map(|s| s.alpha)
+        .fold(f64::INFINITY, f64::min);
+    whole.insert("alpha_min".into(), alpha_all);
+    whole.insert(
+        "time_at_alpha_min".into(),
+        samples
+            .iter()
+            .filter(|s| s.alpha <= alpha_min + 1e-3)
+            .count() as f64
+            * dt,
+    );
+    out.extend(whole);
+    out
+}
+
+fn window_metrics(s: &[&Sample], dt: f64, alpha_min: f64) -> BTreeMap<String, f64> {
+    let mut m = BTreeMap::new();
+    let mut integral = (0.0, 0.0, 0.0);
+    for w in s.windows(2) {
+        let ds = w[1].sigma - w[0].sigma;
+        integral.0 += 0.5 * (w[0].h + w[1].h) * ds;
+        integral.1 += 0.5 * ((w[0].h - w[0].hd) + (w[1].h - w[1].hd)) * ds;
+        integral.2 += ds;
+    }
+    let span = if integral.2 > 0.0 {
+        integral.2
+    } else {
+        f64::NAN
+    };
+    m.insert("h_mean_sigma".into(), integral.0 / span);
+    m.insert("hd_gap_mean_sigma".into(), integral.1 / span);
+    let fold_max =
+        |f: &dyn Fn(&Sample) -> f64| s.iter().map(|x| f(x)).fold(f64::NEG_INFINITY, f64::max);
+    m.insert("h_max".into(), fold_max(&|x| x.h));
+    m.insert("h_final".into(), s.last().map(|x| x.h).unwrap_or(f64::NAN));
+    m.insert(
+        "hdot_pos_frac".into(),
+        s.iter().filter(|x| x.hdot > 0.0).count() as f64 / s.len().max(1) as f64,
+    );
+    m.insert("path_dev_max".into(), fold_max(&|x| x.path_dev));
+    m.insert("orient_dev_max".into(), fold_max(&|x| x.orient_dev));
+    m.insert("track_err_max".into(), fold_max(&|x| x.track_err));
+    m.insert(
+        "alpha_min".into(),
+        s.iter().map(|x| x.alpha).fold(f64::INFINITY, f64::min),
+    );
+    m.insert(
+        "time_at_alpha_min".into(),
+        s.iter().filter(|x| x.alpha <= alpha_min + 1e-3).count() as f64 * dt,
+    );
+    m.insert("duration".into(), s.len() as f64 * dt);
+    m
+}

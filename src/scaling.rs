@@ -1,0 +1,180 @@
+//! The paper's time-scaling laws (Mansfeld et al., Sec. III) and the α filter.
+//!
+//! α = 1 − (K_H e_H + K_Ḣ e_Ḣ) (eq. 5), clipped to [α_min, 1], then a critically damped second-order filter
+//! (time constant `filter_time_constant`) so that α is continuous and α̇ exists.
+//! e_Ḣ (eq. 7) = Ḣ_x − Ḣ_ns if sign(Ḣ_x) ≠ sign(Ḣ_ns) and |Ḣ_x| > |Ḣ_ns|, else 0.
+//! * TS_G  (eq. 12): e_H = |h_n|.
+//! * TS_GH (eq. 13–16): as TS_G, but α = α_min when the second difference h′_n along ∓Zᵀh_n is negative
+//!   (a constrained local maximum).
+//! * TS_Hd (eq. 17): e_H = H − H_d, H_d the next constrained local minimum ([`crate::hd_search`]).
+
+/// Which error drives α.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Law {
+    /// α ≡ 1
+    Nominal,
+    /// e_H = |h_n| (eq. 12)
+    Gradient,
+    /// e_H = |h_n|, α = α_min at a constrained maximum (eq. 16)
+    GradientHessian,
+    /// e_H = H − H_d (eq. 17)
+    DesiredValue,
+}
+
+/// Parameters of the laws (experiment keys in brackets).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScalingParams {
+    /// lower bound α_min ∈ (0, 1] [alpha_min] (paper: 0.3)
+    pub alpha_min: f64,
+    /// gain on e_H [k_h], units 1/[e_H]
+    pub k_h: f64,
+    /// gain on e_Ḣ [k_hdot], units s/[H]
+    pub k_hdot: f64,
+    /// time constant of the critically damped α filter [s] [filter_time_constant]
+    pub filter_time_constant: f64,
+    /// step Δt of the second difference h′_n (eq. 14–15) [hess_step]
+    pub hess_step: f64,
+}
+
+impl Default for ScalingParams {
+    fn default() -> Self {
+        Self {
+            alpha_min: 0.3,
+            k_h: 1.0,
+            k_hdot: 1.0,
+            filter_time_constant: 0.02,
+            hess_step: 1e-3,
+        }
+    }
+}
+
+impl ScalingParams {
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.alpha_min > 0.0 && self.alpha_min <= 1.0) {
+            return Err(format!("alpha_min = {} must lie in (0, 1]", self.alpha_min));
+        }
+        for (k, v) in [("k_h", self.k_h), ("k_hdot", self.k_hdot)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{k} = {v} must be a finite number ≥ 0"));
+            }
+        }
+        for (k, v) in [
+            ("filter_time_constant", self.filter_time_constant),
+            ("hess_step", self.hess_step),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{k} = {v} must be a finite number > 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Synchronisation error e_Ḣ (eq. 7) [units of H per s].
+pub fn sync_error(hdot_x: f64, hdot_ns: f64) -> f64 {
+    if hdot_x.signum() != hdot_ns.signum() && hdot_x != 0.0 && hdot_x.abs() > hdot_ns.abs() {
+        hdot_x - hdot_ns
+    } else {
+        0.0
+    }
+}
+
+/// Unfiltered α command of eq. 5 / eq. 16, clipped to [α_min, 1]. `hess` is h′_n (TS_GH only).
+pub fn alpha_command(law: Law, p: &ScalingParams, e_h: f64, e_hdot: f64, hess: f64) -> f64 {
+    match law {
+        Law::Nominal => 1.0,
+        Law::GradientHessian if hess < 0.0 => p.alpha_min,
+        _ => (1.0 - (p.k_h * e_h + p.k_hdot * e_hdot)).clamp(p.alpha_min, 1.0),
+    }
+}
+
+/// Critically damped second-order filter α̈ = ω²(α_cmd − α) − 2ω α̇ (ω = 1/T), exact discretisation per step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AlphaFilter {
+    pub alpha: f64,
+    pub alpha_dot: f64,
+    omega: f64,
+}
+
+impl AlphaFilter {
+    pub fn new(time_constant: f64) -> Self {
+        Self {
+            alpha: 1.0,
+            alpha_dot: 0.0,
+            omega: 1.0 / time_constant,
+        }
+    }
+
+    /// Advance by `dt` [s] towards `command`; the output is clipped to [lo, hi] (a critically damped filter
+    /// overshoots only from a non-zero initial rate).
+    pub fn step(&mut self, command: f64, dt: f64, lo: f64, hi: f64) -> (f64, f64) {
+        // exact solution of the critically damped system with constant input over dt
+        let w = self.omega;
+        let x0 = self.alpha - command;
+        let v0 = self.alpha_dot;
+        let e = (-w * dt).exp();
+        let x = (x0 + (v0 + w * x0) * dt) * e;
+        let v = (v0 - (v0 + w * x0) * w * dt) * e;
+        let unclipped = command + x;
+        self.alpha = unclipped.clamp(lo, hi);
+        self.alpha_dot = if unclipped == self.alpha { v } else { 0.0 };
+        (self.alpha, self.alpha_dot)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sync_error_only_when_the_task_outruns_the_null_space_against_it() {
+        assert_eq!(sync_error(2.0, -1.0), 3.0);
+        assert_eq!(sync_error(0.5, -1.0), 0.0, "null space wins");
+        assert_eq!(sync_error(2.0, 1.0), 0.0, "same sign");
+        assert_eq!(sync_error(-2.0, -1.0), 0.0, "both decrease H");
+        assert_eq!(sync_error(0.0, -1.0), 0.0);
+    }
+
+    #[test]
+    fn alpha_is_clipped_and_maximum_commands_alpha_min() {
+        let p = ScalingParams {
+            alpha_min: 0.3,
+            k_h: 1.0,
+            k_hdot: 1.0,
+            ..Default::default()
+        };
+        assert_eq!(alpha_command(Law::Gradient, &p, 5.0, 0.0, 0.0), 0.3);
+        assert_eq!(alpha_command(Law::Gradient, &p, 0.25, 0.25, 0.0), 0.5);
+        assert_eq!(
+            alpha_command(Law::GradientHessian, &p, 0.0, 0.0, -1.0),
+            0.3,
+            "constrained maximum"
+        );
+        assert_eq!(alpha_command(Law::GradientHessian, &p, 0.0, 0.0, 1.0), 1.0);
+        assert_eq!(alpha_command(Law::Nominal, &p, 9.0, 9.0, -1.0), 1.0);
+    }
+
+    #[test]
+    fn filter_is_continuous_critically_damped_and_bounded() {
+        let mut f = AlphaFilter::new(0.02);
+        let dt = 1e-3;
+        let mut prev = f.alpha;
+        let mut max_jump: f64 = 0.0;
+        for k in 0..400 {
+            let cmd = if (k / 100) % 2 == 0 { 0.3 } else { 1.0 };
+            let (a, _) = f.step(cmd, dt, 0.3, 1.0);
+            assert!((0.3..=1.0).contains(&a));
+            max_jump = max_jump.max((a - prev).abs());
+            prev = a;
+        }
+        // a step of 0.7 spreads over many samples: the largest per-step change is far below the step
+        assert!(max_jump < 0.02, "max per-step change {max_jump}");
+        // after 10 time constants it has settled with no overshoot
+        let mut f = AlphaFilter::new(0.02);
+        let mut min_seen: f64 = 1.0;
+        for _ in 0..200 {
+            min_seen = min_seen.min(f.step(0.5, dt, 0.3, 1.0).0);
+        }
+        assert!(min_seen >= 0.5 - 1e-12 && (f.alpha - 0.5).abs() < 1e-3);
+    }
+}

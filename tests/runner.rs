@@ -1,0 +1,56 @@
+//! End-to-end runs of the LWR experiment: determinism, α bounds, geometry preserved by time scaling.
+
+use std::path::Path;
+use tsbench::experiment::ExperimentFile;
+use tsbench::runner::run_case;
+
+fn setup() -> (ExperimentFile, tsbench::Model, std::path::PathBuf) {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/lwr_pick_place.toml");
+    let exp = ExperimentFile::load(&file).unwrap();
+    let mut model = tsbench::urdf::load_robot(&exp.robot).unwrap();
+    model.armature = exp.armature.clone().unwrap();
+    (exp, model, file)
+}
+
+#[test]
+fn time_scaling_runs_are_deterministic_bounded_and_keep_the_geometry() {
+    let (exp, model, file) = setup();
+    let ns = run_case(&exp, &model, "ns", &file).unwrap();
+    let a = run_case(&exp, &model, "ts_hd", &file).unwrap();
+    let b = run_case(&exp, &model, "ts_hd", &file).unwrap();
+    assert_eq!(a.metrics.len(), b.metrics.len());
+    for (k, v) in &a.metrics {
+        assert_eq!(
+            v.to_bits(),
+            b.metrics[k].to_bits(),
+            "{k} differs between identical runs"
+        );
+    }
+    let am = &a.metrics;
+    assert!(am["alpha_min"] >= exp.scaling.alpha_min - 1e-12);
+    assert!(a
+        .samples
+        .iter()
+        .all(|s| s.alpha <= 1.0 && s.alpha >= exp.scaling.alpha_min));
+    // α continuous: per-step change bounded by the filter
+    let max_jump = a
+        .samples
+        .windows(2)
+        .map(|w| (w[1].alpha - w[0].alpha).abs())
+        .fold(0.0, f64::max);
+    assert!(max_jump < 0.05, "α jumps by {max_jump}");
+    assert!(
+        am["cycle_time"] > ns.metrics["cycle_time"],
+        "time scaling costs time"
+    );
+    assert!(
+        am["h_mean_sigma"] < ns.metrics["h_mean_sigma"],
+        "and lowers the mean reflected mass"
+    );
+    assert!(
+        am["path_dev_max"] < 2.0 * ns.metrics["path_dev_max"].max(1e-4),
+        "geometry kept: {}",
+        am["path_dev_max"]
+    );
+    assert_eq!(am["hd_fail_count"], 0.0);
+}
