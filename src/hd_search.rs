@@ -111,6 +111,28 @@ impl HdSearch {
         Ok(hv)
     }
 
+    /// H at `self.q` (or `self.q_trial` if `trial`), leaving the direction there.
+    fn eval_stored(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        u: &Vector3<f64>,
+        trial: bool,
+    ) -> Result<f64, NumericError> {
+        let q = std::mem::take(if trial {
+            &mut self.q_trial
+        } else {
+            &mut self.q
+        });
+        let r = self.eval(model, crit, &q, u);
+        *(if trial {
+            &mut self.q_trial
+        } else {
+            &mut self.q
+        }) = q;
+        r
+    }
+
     /// Newton steps q_trial ← q_trial + J^{M+} e onto the task pose `target`.
     fn project(&mut self, model: &Model, target: &Se3) -> Result<(), NumericError> {
         for _ in 0..4 {
@@ -176,19 +198,12 @@ impl HdSearch {
         if self.have_min {
             self.q_trial.copy_from(&self.q_min);
             self.project(model, target)?;
-            let q_trial = std::mem::take(&mut self.q_trial);
-            let h_warm = self.eval(model, crit, &q_trial, u);
-            self.q_trial = q_trial;
-            match h_warm {
+            match self.eval_stored(model, crit, u, true) {
                 Ok(hw) if hw <= h_cur => {
                     self.q.copy_from(&self.q_trial);
                     h_cur = hw;
                 }
-                _ => {
-                    let q = std::mem::take(&mut self.q);
-                    h_cur = self.eval(model, crit, &q, u)?;
-                    self.q = q;
-                }
+                _ => h_cur = self.eval_stored(model, crit, u, false)?,
             }
         }
         let mut status = HdStatus::MaxIterations;
@@ -198,10 +213,7 @@ impl HdSearch {
             self.q_trial.copy_from(&self.q);
             self.q_trial.axpy(self.step, &self.dq, 1.0);
             self.project(model, target)?;
-            let q_trial = std::mem::take(&mut self.q_trial);
-            let h_new = self.eval(model, crit, &q_trial, u);
-            self.q_trial = q_trial;
-            match h_new {
+            match self.eval_stored(model, crit, u, true) {
                 Ok(hn) if hn < h_cur => {
                     let decrease = h_cur - hn;
                     self.q.copy_from(&self.q_trial);
@@ -214,10 +226,7 @@ impl HdSearch {
                 }
                 _ => {
                     // rejected: restore the direction at the current point and shrink the step
-                    let q = std::mem::take(&mut self.q);
-                    let r = self.eval(model, crit, &q, u);
-                    self.q = q;
-                    r?;
+                    self.eval_stored(model, crit, u, false)?;
                     self.step *= 0.5;
                     if self.step * self.dq.norm() < 1e-10 {
                         status = HdStatus::Converged;
