@@ -58,7 +58,6 @@ pub struct HdSearch {
     pub settings: HdSettings,
     probe: TaskTerms,
     ns: NullSpace,
-    zero: DVector<f64>,
     q: DVector<f64>,
     q_trial: DVector<f64>,
     q_min: DVector<f64>,
@@ -79,7 +78,6 @@ impl HdSearch {
             settings,
             probe,
             ns,
-            zero: DVector::zeros(n),
             q: DVector::zeros(n),
             q_trial: DVector::zeros(n),
             q_min: DVector::zeros(n),
@@ -99,7 +97,7 @@ impl HdSearch {
         q: &DVector<f64>,
         u: &Vector3<f64>,
     ) -> Result<f64, NumericError> {
-        self.probe.update(model, q, &self.zero)?;
+        self.probe.update_configuration(model, q)?;
         let hv = crit.evaluate(model, &mut self.probe, u, &mut self.grad)?;
         self.ns.update(&self.probe)?;
         self.ns.minimal_gradient(&self.grad, &mut self.h);
@@ -136,7 +134,7 @@ impl HdSearch {
     /// Newton steps q_trial ← q_trial + J^{M+} e onto the task pose `target`.
     fn project(&mut self, model: &Model, target: &Se3) -> Result<(), NumericError> {
         for _ in 0..4 {
-            self.probe.update(model, &self.q_trial, &self.zero)?;
+            self.probe.update_configuration(model, &self.q_trial)?;
             let ep = target.translation - self.probe.pose.translation;
             let eo = orientation_error(&target.rotation, &self.probe.pose.rotation);
             let e_full = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);

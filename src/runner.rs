@@ -92,9 +92,8 @@ pub fn solve_initial_q(
     target: &Se3,
 ) -> Option<DVector<f64>> {
     let mut q = seed.clone();
-    let zero = DVector::zeros(model.nv);
     for _ in 0..200 {
-        terms.update(model, &q, &zero).ok()?;
+        terms.update_configuration(model, &q).ok()?;
         let ep = target.translation - terms.pose.translation;
         let eo = orientation_error(&target.rotation, &terms.pose.rotation);
         let full = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
@@ -181,7 +180,7 @@ pub fn run_case(
     let mut filter = AlphaFilter::new(params.filter_time_constant);
     let (mut grad, mut grad_probe) = (DVector::zeros(n), DVector::zeros(n));
     let mut h_n = DVector::zeros(ns.dim());
-    let (mut dq, mut q_probe, zero) = (DVector::zeros(n), DVector::zeros(n), DVector::zeros(n));
+    let (mut dq, mut q_probe) = (DVector::zeros(n), DVector::zeros(n));
     let (mut tau, mut tau_ns) = (DVector::zeros(n), DVector::zeros(n));
     let nominal = path.nominal_duration();
     let mut clock = 0.0;
@@ -232,7 +231,7 @@ pub fn run_case(
                 q_probe.copy_from(&sim.state.q);
                 q_probe.axpy(sgn * params.hess_step, &dq, 1.0);
                 probe
-                    .update(model, &q_probe, &zero)
+                    .update_configuration(model, &q_probe)
                     .map_err(|e| numeric(format!("t = {t:.3} s: {e}")))?;
                 hv[k] = crit
                     .evaluate(model, &mut probe, &u, &mut grad_probe)

@@ -7,7 +7,11 @@ use nalgebra::DVector;
 
 /// Kinetic energy [J] from `data.mass_matrix` (requires CRBA at the current q).
 pub fn kinetic_energy(data: &Data, qd: &DVector<f64>) -> f64 {
-    0.5 * data.mass_matrix.dot(&(qd * qd.transpose()))
+    let m = &data.mass_matrix;
+    let n = qd.len();
+    0.5 * (0..n)
+        .map(|i| qd[i] * (0..n).map(|j| m[(i, j)] * qd[j]).sum::<f64>())
+        .sum::<f64>()
 }
 
 /// Potential energy [J] relative to the base origin; runs forward kinematics.

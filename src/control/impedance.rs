@@ -89,7 +89,7 @@ impl ImpedanceGains {
             acc[a] = r.acceleration[row] - terms.jdot_qdot[row];
             k[a] = if row < 3 { self.k_pos } else { self.k_rot };
         }
-        let d = self.damping(&terms.lambda, &k, m);
+        let d = self.damping(&terms.lambda, &k);
         let mut f = Vector6::from_fn(|i, _| k[i] * e[i]) + d * ed;
         if self.feedforward {
             f += terms.lambda * acc;
@@ -101,7 +101,7 @@ impl ImpedanceGains {
     }
 
     /// D = A D_ζ K½ + K½ D_ζ A with A = Λ^{½} (symmetric square root; unused rows have K = 0).
-    pub fn damping(&self, lambda: &Matrix6<f64>, k: &Vector6<f64>, _m: usize) -> Matrix6<f64> {
+    pub fn damping(&self, lambda: &Matrix6<f64>, k: &Vector6<f64>) -> Matrix6<f64> {
         let eig = SymmetricEigen::new(*lambda);
         let sqrt_vals = eig.eigenvalues.map(|x| x.max(0.0).sqrt());
         let a =

@@ -82,12 +82,27 @@ impl TaskTerms {
         q: &DVector<f64>,
         qd: &DVector<f64>,
     ) -> Result<(), NumericError> {
+        self.update_configuration(model, q)?;
         let d = &mut self.data;
-        algorithms::crba(model, d, q);
-        algorithms::factor_mass_matrix(d)?;
         algorithms::nonlinear_effects(model, d, q, qd);
         algorithms::gravity(model, d, q);
         self.jdot_qdot = frame_jdot_qdot(model, d, self.frame, q, qd);
+        for i in 0..6 {
+            self.twist[i] = (0..model.nv).map(|j| self.jac_full[(i, j)] * qd[j]).sum();
+        }
+        Ok(())
+    }
+
+    /// Only the configuration-dependent terms (M and its factor, pose, J, M⁻¹Jᵀ, Λ): what a probe at another q
+    /// needs for a criterion or a projection. Velocity terms (C q̇ + g, g, twist, J̇q̇) are left as they were.
+    pub fn update_configuration(
+        &mut self,
+        model: &Model,
+        q: &DVector<f64>,
+    ) -> Result<(), NumericError> {
+        let d = &mut self.data;
+        algorithms::crba(model, d, q);
+        algorithms::factor_mass_matrix(d)?;
         frame_jacobian(model, d, self.frame, &mut self.jac_full);
         self.pose = frame_placement(model, d, self.frame);
         let rows = self.task.rows();
@@ -95,9 +110,6 @@ impl TaskTerms {
             for j in 0..model.nv {
                 self.jac[(r, j)] = self.jac_full[(row, j)];
             }
-        }
-        for i in 0..6 {
-            self.twist[i] = (0..model.nv).map(|j| self.jac_full[(i, j)] * qd[j]).sum();
         }
         for r in 0..rows.len() {
             for j in 0..model.nv {
