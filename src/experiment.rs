@@ -97,9 +97,9 @@ pub struct PathConfig {
     pub orientation_rpy: [f64; 3],
     /// seed of the inverse kinematics for the start configuration [deg]
     pub initial_q_deg: Vec<f64>,
-    /// use `initial_q_deg` as is (its end-effector position defines the first point) instead of solving IK
+    /// move the start configuration along the self-motion manifold to the local minimum of H before the run
     #[serde(default)]
-    pub initial_q_exact: bool,
+    pub start_at_minimum: bool,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -157,12 +157,18 @@ pub struct HdConfig {
     pub tol: f64,
     #[serde(default = "hd_step")]
     pub initial_step: f64,
+    /// largest joint displacement of one descent trial [rad]
+    #[serde(default = "hd_max_step")]
+    pub max_step: f64,
+}
+fn hd_max_step() -> f64 {
+    0.02
 }
 fn hd_iter() -> usize {
     20
 }
 fn hd_tol() -> f64 {
-    1e-6
+    1e-4
 }
 fn hd_step() -> f64 {
     1e-3
@@ -173,6 +179,7 @@ impl Default for HdConfig {
             max_iter: hd_iter(),
             tol: hd_tol(),
             initial_step: hd_step(),
+            max_step: hd_max_step(),
         }
     }
 }
@@ -293,6 +300,7 @@ impl ExperimentFile {
             max_iter: self.hd_search.max_iter,
             tol: self.hd_search.tol,
             initial_step: self.hd_search.initial_step,
+            max_step: self.hd_search.max_step,
         }
     }
 }

@@ -19,18 +19,22 @@ use nalgebra::{DVector, Vector3, Vector6};
 pub struct HdSettings {
     /// descent iterations per control step (default 20)
     pub max_iter: usize,
-    /// convergence when |h_n| · δ-scaled decrease of H falls below this [units of H] (default 1e-6)
+    /// convergence when the null-space gradient |Z ∇Hᵀ| (orthonormal Z) falls below this [units of H per rad]
+    /// (default 1e-4)
     pub tol: f64,
     /// initial step δ (default 1e-3)
     pub initial_step: f64,
+    /// largest joint displacement |δ Zᵀh_n| of one trial [rad] (default 0.02)
+    pub max_step: f64,
 }
 
 impl Default for HdSettings {
     fn default() -> Self {
         Self {
             max_iter: 20,
-            tol: 1e-6,
+            tol: 1e-4,
             initial_step: 1e-3,
+            max_step: 0.02,
         }
     }
 }
@@ -66,6 +70,7 @@ pub struct HdSearch {
     h: DVector<f64>,
     dq: DVector<f64>,
     step: f64,
+    stationarity: f64,
 }
 
 impl HdSearch {
@@ -86,6 +91,7 @@ impl HdSearch {
             h: DVector::zeros(r),
             dq: DVector::zeros(n),
             step: settings.initial_step,
+            stationarity: f64::INFINITY,
         }
     }
 
@@ -103,6 +109,20 @@ impl HdSearch {
         self.ns.minimal_gradient(&self.grad, &mut self.h);
         self.ns.lift(&self.h, &mut self.dq);
         self.dq *= -1.0;
+        // |Z ∇Hᵀ| with orthonormal Z: the Euclidean null-space gradient, independent of the basis
+        self.stationarity = (0..self.ns.dim())
+            .map(|a| {
+                self.ns
+                    .z
+                    .row(a)
+                    .iter()
+                    .zip(self.grad.iter())
+                    .map(|(z, g)| z * g)
+                    .sum::<f64>()
+                    .powi(2)
+            })
+            .sum::<f64>()
+            .sqrt();
         if !hv.is_finite() {
             return Err(NumericError::NonFinite { what: "criterion" });
         }
@@ -156,6 +176,11 @@ impl HdSearch {
         Ok(())
     }
 
+    /// Configuration of the last minimum found (valid after a successful [`HdSearch::find`]).
+    pub fn minimiser(&self) -> &DVector<f64> {
+        &self.q_min
+    }
+
     /// Forget the warm start (e.g. when the criterion direction changes).
     pub fn reset(&mut self) {
         self.have_min = false;
@@ -204,35 +229,41 @@ impl HdSearch {
                 _ => h_cur = self.eval_stored(model, crit, u, false)?,
             }
         }
-        let mut status = HdStatus::MaxIterations;
         let mut iterations = 0;
-        while iterations < self.settings.max_iter {
+        let status = loop {
+            if self.stationarity < self.settings.tol {
+                break HdStatus::Converged;
+            }
+            if iterations == self.settings.max_iter {
+                break HdStatus::MaxIterations;
+            }
             iterations += 1;
+            // cap the joint displacement so that a trial cannot jump over a ridge into another valley
+            let dq_norm = self.dq.norm();
+            self.step = self
+                .step
+                .min(self.settings.max_step / dq_norm.max(f64::MIN_POSITIVE));
             self.q_trial.copy_from(&self.q);
             self.q_trial.axpy(self.step, &self.dq, 1.0);
             self.project(model, target)?;
             match self.eval_stored(model, crit, u, true) {
                 Ok(hn) if hn < h_cur => {
-                    let decrease = h_cur - hn;
+                    // accepted; the direction and stationarity now belong to the new point
                     self.q.copy_from(&self.q_trial);
                     h_cur = hn;
-                    self.step *= 1.5;
-                    if decrease < self.settings.tol {
-                        status = HdStatus::Converged;
-                        break;
-                    }
+                    self.step *= 2.0;
                 }
                 _ => {
                     // rejected: restore the direction at the current point and shrink the step
                     self.eval_stored(model, crit, u, false)?;
                     self.step *= 0.5;
-                    if self.step * self.dq.norm() < 1e-10 {
-                        status = HdStatus::Converged;
-                        break;
+                    if self.step * self.dq.norm() < 1e-12 {
+                        // no decrease possible at machine precision: stationary
+                        break HdStatus::Converged;
                     }
                 }
             }
-        }
+        };
         self.q_min.copy_from(&self.q);
         self.have_min = true;
         Ok(HdResult {

@@ -5,7 +5,7 @@ use crate::control::impedance::TaskReference;
 use crate::control::{orientation_error, ImpedanceGains, TaskTerms};
 use crate::criteria::{criterion_by_name, Criterion};
 use crate::experiment::{ExperimentError, ExperimentFile};
-use crate::hd_search::{HdSearch, HdStatus};
+use crate::hd_search::{HdSearch, HdSettings, HdStatus};
 use crate::model::Model;
 use crate::path::Path;
 use crate::redundancy::NullSpace;
@@ -161,6 +161,34 @@ pub fn run_case(
             "inverse kinematics to the first point did not converge".into(),
         )
     })?;
+    let q0 = if exp.path.start_at_minimum {
+        // every method starts from the same local minimum of H on the start pose's self-motion manifold,
+        // as after a long rest under null-space control
+        let mut search = HdSearch::new(
+            model,
+            &terms,
+            HdSettings {
+                max_iter: 500,
+                ..exp.hd_settings()
+            },
+        );
+        let r = search.find(
+            model,
+            crit.as_ref(),
+            &q0,
+            &start,
+            &path.segments[0].direction(),
+        );
+        if r.status != HdStatus::Converged {
+            return Err(invalid(
+                "path.start_at_minimum",
+                format!("the start minimum search ended with {:?}", r.status),
+            ));
+        }
+        search.minimiser().clone()
+    } else {
+        q0
+    };
     let (ns_on, law) = method_law(method);
     let gains: ImpedanceGains = exp.impedance_gains();
     let law_gains = match method {
