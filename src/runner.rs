@@ -9,7 +9,9 @@ use crate::hd_search::{HdSearch, HdSettings, HdStatus};
 use crate::model::Model;
 use crate::path::Path;
 use crate::redundancy::NullSpace;
-use crate::scaling::{alpha_command, sync_error, AlphaFilter, Law, ScalingParams};
+use crate::scaling::{
+    alpha_command, sync_error, AlphaFilter, Law, MinimalCurvature, ScalingParams,
+};
 use crate::sim::{SimSettings, Simulator};
 use crate::spatial::Se3;
 use nalgebra::{DVector, Rotation3, Vector3, Vector6};
@@ -204,11 +206,10 @@ pub fn run_case(
     let mut sim = Simulator::new(model, settings, q0, DVector::zeros(n));
     let mut ns = NullSpace::new(n, task.dim());
     let mut hd_search = HdSearch::new(model, &terms, exp.hd_settings());
-    let mut probe = TaskTerms::new(model, frame, task);
+    let mut curvature = MinimalCurvature::new(model, &terms);
     let mut filter = AlphaFilter::new(params.filter_time_constant);
-    let (mut grad, mut grad_probe) = (DVector::zeros(n), DVector::zeros(n));
+    let mut grad = DVector::zeros(n);
     let mut h_n = DVector::zeros(ns.dim());
-    let (mut dq, mut q_probe) = (DVector::zeros(n), DVector::zeros(n));
     let (mut tau, mut tau_ns) = (DVector::zeros(n), DVector::zeros(n));
     let nominal = path.nominal_duration();
     let mut clock = 0.0;
@@ -252,25 +253,18 @@ pub fn run_case(
         }
         let e_hdot = sync_error(hdot_x, hdot_ns);
         let hess = if law == Law::GradientHessian {
-            // eq. 13–15: second difference of H along ±Zᵀh_n Δt
-            ns.lift(&h_n, &mut dq);
-            let mut hv = [0.0; 2];
-            for (k, sgn) in [-1.0, 1.0].iter().enumerate() {
-                q_probe.copy_from(&sim.state.q);
-                q_probe.axpy(sgn * params.hess_step, &dq, 1.0);
-                probe
-                    .update_configuration(model, &q_probe)
-                    .map_err(|e| numeric(format!("t = {t:.3} s: {e}")))?;
-                hv[k] = crit
-                    .evaluate(model, &mut probe, &u, &mut grad_probe)
-                    .map_err(|e| numeric(format!("{e}")))?;
-            }
-            let d2 = (2.0 * params.hess_step * dq.norm()).powi(2);
-            if d2 > 0.0 {
-                (hv[0] - 2.0 * h + hv[1]) / d2
-            } else {
-                0.0
-            }
+            curvature
+                .evaluate(
+                    model,
+                    crit.as_ref(),
+                    &ns,
+                    &h_n,
+                    &sim.state.q,
+                    h,
+                    params.hess_step,
+                    &u,
+                )
+                .map_err(|e| numeric(format!("t = {t:.3} s: h'_n: {e}")))?
         } else {
             0.0
         };

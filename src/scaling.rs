@@ -8,6 +8,13 @@
 //!   (a constrained local maximum).
 //! * TS_Hd (eq. 17): e_H = H − H_d, H_d the next constrained local minimum ([`crate::hd_search`]).
 
+use crate::control::TaskTerms;
+use crate::criteria::Criterion;
+use crate::error::NumericError;
+use crate::model::Model;
+use crate::redundancy::NullSpace;
+use nalgebra::{DVector, Vector3};
+
 /// Which error drives α.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Law {
@@ -85,6 +92,56 @@ pub fn alpha_command(law: Law, p: &ScalingParams, e_h: f64, e_hdot: f64, hess: f
         Law::Nominal => 1.0,
         Law::GradientHessian if hess < 0.0 => p.alpha_min,
         _ => (1.0 - (p.k_h * e_h + p.k_hdot * e_hdot)).clamp(p.alpha_min, 1.0),
+    }
+}
+
+/// h′_n of eq. 13–15: the second difference of H along ∓Zᵀh_n Δt around q. Owns its probe workspace.
+pub struct MinimalCurvature {
+    probe: TaskTerms,
+    q: DVector<f64>,
+    dq: DVector<f64>,
+    grad: DVector<f64>,
+}
+
+impl MinimalCurvature {
+    pub fn new(model: &Model, terms: &TaskTerms) -> Self {
+        let n = model.nv;
+        Self {
+            probe: TaskTerms::new(model, terms.frame, terms.task),
+            q: DVector::zeros(n),
+            dq: DVector::zeros(n),
+            grad: DVector::zeros(n),
+        }
+    }
+
+    /// h′_n = (H(q₋) − 2H(q) + H(q₊)) / |q₊ − q₋|², q∓ = q ∓ Zᵀh_n Δt, with `h` = H(q) and `ns` at q.
+    /// Zero when h_n = 0 (no direction to probe).
+    #[allow(clippy::too_many_arguments)]
+    pub fn evaluate(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        ns: &NullSpace,
+        h_n: &DVector<f64>,
+        q: &DVector<f64>,
+        h: f64,
+        step: f64,
+        u: &Vector3<f64>,
+    ) -> Result<f64, NumericError> {
+        ns.lift(h_n, &mut self.dq);
+        let mut hv = [0.0; 2];
+        for (k, sgn) in [-1.0, 1.0].iter().enumerate() {
+            self.q.copy_from(q);
+            self.q.axpy(sgn * step, &self.dq, 1.0);
+            self.probe.update_configuration(model, &self.q)?;
+            hv[k] = crit.evaluate(model, &mut self.probe, u, &mut self.grad)?;
+        }
+        let d2 = (2.0 * step * self.dq.norm()).powi(2);
+        Ok(if d2 > 0.0 {
+            (hv[0] - 2.0 * h + hv[1]) / d2
+        } else {
+            0.0
+        })
     }
 }
 

@@ -1,0 +1,219 @@
+//! H_d search against a dense scan along the self-motion manifold, and TS_GH's curvature test at a
+//! constructed constrained local maximum.
+
+mod common;
+use common::*;
+use nalgebra::{DVector, Vector3};
+use tsbench::control::{orientation_error, TaskSpace, TaskTerms};
+use tsbench::criteria::{Criterion, ReflectedMass};
+use tsbench::error::NumericError;
+use tsbench::hd_search::{HdSearch, HdSettings, HdStatus};
+use tsbench::redundancy::NullSpace;
+use tsbench::scaling::{alpha_command, Law, MinimalCurvature, ScalingParams};
+use tsbench::spatial::Se3;
+use tsbench::Model;
+
+/// −H: turns minima into maxima.
+struct Negated;
+impl Criterion for Negated {
+    fn name(&self) -> &'static str {
+        "negated_reflected_mass"
+    }
+    fn evaluate(
+        &self,
+        m: &Model,
+        t: &mut TaskTerms,
+        u: &Vector3<f64>,
+        g: &mut DVector<f64>,
+    ) -> Result<f64, NumericError> {
+        let h = ReflectedMass.evaluate(m, t, u, g)?;
+        *g *= -1.0;
+        Ok(-h)
+    }
+}
+
+fn lwr() -> Model {
+    let mut m = robot("lwr4");
+    m.armature = vec![0.01; 7];
+    m
+}
+
+/// H along the manifold: fixed Euclidean steps along ±Z (sign chosen by descent), projected back onto the pose,
+/// until H rises. Independent of the search's step control and warm start.
+fn scan_to_minimum(model: &Model, q0: &DVector<f64>, u: &Vector3<f64>) -> f64 {
+    let mut terms = TaskTerms::new(model, ee(model), TaskSpace::Pose);
+    let mut ns = NullSpace::new(7, 6);
+    let mut grad = DVector::zeros(7);
+    terms.update_configuration(model, q0).unwrap();
+    let target = terms.pose;
+    let mut q = q0.clone();
+    let h_at = |q: &DVector<f64>, terms: &mut TaskTerms, grad: &mut DVector<f64>| {
+        terms.update_configuration(model, q).unwrap();
+        ReflectedMass.evaluate(model, terms, u, grad).unwrap()
+    };
+    let mut h = h_at(&q, &mut terms, &mut grad);
+    ns.update(&terms).unwrap();
+    // first direction: downhill; afterwards keep Z oriented like the previous step
+    let mut prev: DVector<f64> = ns.z.row(0).transpose();
+    if prev.dot(&grad) > 0.0 {
+        prev *= -1.0;
+    }
+    for _ in 0..20000 {
+        ns.update(&terms).unwrap();
+        let mut z: DVector<f64> = ns.z.row(0).transpose();
+        if z.dot(&prev) < 0.0 {
+            z *= -1.0;
+        }
+        prev.copy_from(&z);
+        let mut next = &q + z * 5e-4;
+        for _ in 0..6 {
+            terms.update_configuration(model, &next).unwrap();
+            let ep = target.translation - terms.pose.translation;
+            let eo = orientation_error(&target.rotation, &terms.pose.rotation);
+            let e = nalgebra::Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
+            let f = terms.lambda * e;
+            next += &terms.minv_jt * DVector::from_column_slice(f.as_slice());
+        }
+        let hn = h_at(&next, &mut terms, &mut grad);
+        if hn > h {
+            return h;
+        }
+        q = next;
+        h = hn;
+    }
+    panic!("scan did not reach a minimum");
+}
+
+#[test]
+fn search_agrees_with_a_dense_scan_and_stays_on_the_pose() {
+    let model = lwr();
+    let u = Vector3::new(0.0, 1.0, 0.0);
+    for seed in [
+        [0.0, 40.0, 0.0, -80.0, 0.0, 60.0, 0.0],
+        [-25.0, 50.0, 20.0, -70.0, 10.0, 50.0, 0.0],
+        [10.0, 30.0, -30.0, -90.0, 20.0, 45.0, 5.0],
+    ] {
+        let q0 = deg(&seed);
+        let mut terms = TaskTerms::new(&model, ee(&model), TaskSpace::Pose);
+        terms.update_configuration(&model, &q0).unwrap();
+        let pose: Se3 = terms.pose;
+        let mut search = HdSearch::new(
+            &model,
+            &terms,
+            HdSettings {
+                max_iter: 2000,
+                ..Default::default()
+            },
+        );
+        let r = search.find(&model, &ReflectedMass, &q0, &pose, &u);
+        assert_eq!(r.status, HdStatus::Converged, "{seed:?}");
+        let scan = scan_to_minimum(&model, &q0, &u);
+        assert!(
+            (r.value - scan).abs() < 1e-4,
+            "{seed:?}: search {} vs scan {scan}",
+            r.value
+        );
+        // the minimiser keeps the task pose
+        terms
+            .update_configuration(&model, search.minimiser())
+            .unwrap();
+        assert!((terms.pose.translation - pose.translation).norm() < 1e-9);
+        assert!(orientation_error(&pose.rotation, &terms.pose.rotation).norm() < 1e-9);
+        // warm start from there converges at once to the same value
+        let again = search.find(&model, &ReflectedMass, &q0, &pose, &u);
+        assert!(
+            (again.value - r.value).abs() < 1e-9 && again.iterations <= 2,
+            "{again:?}"
+        );
+    }
+}
+
+#[test]
+fn iteration_budget_is_reported_not_hidden() {
+    let model = lwr();
+    let q0 = deg(&[-25.0, 50.0, 20.0, -70.0, 10.0, 50.0, 0.0]);
+    let mut terms = TaskTerms::new(&model, ee(&model), TaskSpace::Pose);
+    terms.update_configuration(&model, &q0).unwrap();
+    let pose = terms.pose;
+    let mut search = HdSearch::new(
+        &model,
+        &terms,
+        HdSettings {
+            max_iter: 1,
+            ..Default::default()
+        },
+    );
+    let r = search.find(&model, &ReflectedMass, &q0, &pose, &Vector3::y());
+    assert_eq!(r.status, HdStatus::MaxIterations);
+    assert!(r.value.is_finite());
+}
+
+#[test]
+fn gradient_hessian_law_commands_alpha_min_at_a_constrained_maximum() {
+    let model = lwr();
+    let u = Vector3::z();
+    let q0 = deg(&[0.0, 40.0, 0.0, -80.0, 0.0, 60.0, 0.0]);
+    let mut terms = TaskTerms::new(&model, ee(&model), TaskSpace::Pose);
+    terms.update_configuration(&model, &q0).unwrap();
+    let pose = terms.pose;
+    // a constrained maximum of H = a constrained minimum of −H
+    let mut search = HdSearch::new(
+        &model,
+        &terms,
+        HdSettings {
+            max_iter: 2000,
+            ..Default::default()
+        },
+    );
+    let r = search.find(&model, &Negated, &q0, &pose, &u);
+    assert_eq!(r.status, HdStatus::Converged);
+    let q_max = search.minimiser().clone();
+    // perturb slightly along the manifold so that h_n ≠ 0 (at the exact extremum there is no direction)
+    let mut ns = NullSpace::new(7, 6);
+    terms.update_configuration(&model, &q_max).unwrap();
+    ns.update(&terms).unwrap();
+    let q = &q_max + ns.z.row(0).transpose() * 2e-3;
+    terms.update_configuration(&model, &q).unwrap();
+    let mut grad = DVector::zeros(7);
+    let h = ReflectedMass
+        .evaluate(&model, &mut terms, &u, &mut grad)
+        .unwrap();
+    ns.update(&terms).unwrap();
+    let mut h_n = DVector::zeros(1);
+    ns.minimal_gradient(&grad, &mut h_n);
+    let mut curvature = MinimalCurvature::new(&model, &terms);
+    let hess = curvature
+        .evaluate(&model, &ReflectedMass, &ns, &h_n, &q, h, 1e-3, &u)
+        .unwrap();
+    assert!(hess < 0.0, "h'_n = {hess} at a maximum");
+    let p = ScalingParams::default();
+    assert_eq!(
+        alpha_command(Law::GradientHessian, &p, h_n.norm(), 0.0, hess),
+        p.alpha_min
+    );
+    // TS_G sees only a small gradient there and would not slow down much
+    assert!(alpha_command(Law::Gradient, &p, h_n.norm(), 0.0, hess) > 0.9);
+    // at the minimum the curvature is positive
+    let mut search = HdSearch::new(
+        &model,
+        &terms,
+        HdSettings {
+            max_iter: 2000,
+            ..Default::default()
+        },
+    );
+    search.find(&model, &ReflectedMass, &q0, &pose, &u);
+    let q_min = &search.minimiser().clone() + ns.z.row(0).transpose() * 2e-3;
+    terms.update_configuration(&model, &q_min).unwrap();
+    let h = ReflectedMass
+        .evaluate(&model, &mut terms, &u, &mut grad)
+        .unwrap();
+    ns.update(&terms).unwrap();
+    ns.minimal_gradient(&grad, &mut h_n);
+    assert!(
+        curvature
+            .evaluate(&model, &ReflectedMass, &ns, &h_n, &q_min, h, 1e-3, &u)
+            .unwrap()
+            > 0.0
+    );
+}
