@@ -9,6 +9,7 @@ pub mod data;
 pub mod error;
 pub mod experiment;
 pub mod hd_search;
+pub mod hierarchy;
 pub mod inspect;
 pub mod model;
 pub mod path;

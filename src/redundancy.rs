@@ -45,7 +45,15 @@ impl NullSpace {
 
     /// Compute Z at the state in `terms` (pivoted Gram–Schmidt on the columns of I − Jᵀ(JJᵀ)⁻¹J) and factor ZMZᵀ.
     pub fn update(&mut self, terms: &TaskTerms) -> Result<(), NumericError> {
-        let j = &terms.jac;
+        self.update_basis(&terms.jac, &terms.data.mass_matrix)
+    }
+
+    /// Compute Z for any Jacobian `j` (m×n, m ≤ 6, e.g. a stacked one) and factor Z M Zᵀ with `mass`.
+    pub fn update_basis(
+        &mut self,
+        j: &DMatrix<f64>,
+        mass: &DMatrix<f64>,
+    ) -> Result<(), NumericError> {
         let (m, n) = j.shape();
         let r = self.dim();
         let mut jjt = Matrix6::<f64>::identity();
@@ -107,18 +115,17 @@ impl NullSpace {
                 }
             }
         }
-        self.factor_zmz(terms)
+        self.factor_zmz(mass)
     }
 
     /// Refactor Z M Zᵀ after `z` was changed by hand (e.g. another basis of the same null space).
     pub fn refactor(&mut self, terms: &TaskTerms) -> Result<(), NumericError> {
-        self.factor_zmz(terms)
+        self.factor_zmz(&terms.data.mass_matrix)
     }
 
-    fn factor_zmz(&mut self, terms: &TaskTerms) -> Result<(), NumericError> {
+    fn factor_zmz(&mut self, mm: &DMatrix<f64>) -> Result<(), NumericError> {
         let n = self.z.ncols();
         let r = self.dim();
-        let mm = &terms.data.mass_matrix;
         for a in 0..r {
             for b in 0..=a {
                 let mut s = 0.0;
