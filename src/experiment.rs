@@ -7,7 +7,10 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// Method ids implemented by the runner.
-pub const METHODS: &[&str] = &["nominal", "ns", "ts_g", "ts_gh", "ts_hd"];
+pub const METHODS: &[&str] = &["nominal", "ns", "ts_g", "ts_gh", "ts_hd", "ts_hd_weighted"];
+
+/// Methods available with a `[hierarchy]` table (multi-task scaling, paper Sec. V).
+pub const HIERARCHY_METHODS: &[&str] = &["nominal", "ns", "ts_hd", "ts_hd_weighted"];
 
 #[derive(Debug, thiserror::Error)]
 pub enum ExperimentError {
@@ -62,6 +65,41 @@ pub struct ExperimentFile {
     pub scaling: ScalingConfig,
     #[serde(default)]
     pub hd_search: HdConfig,
+    /// priority levels between the primary task and the criterion (paper Sec. V); absent: one auxiliary task
+    #[serde(default)]
+    pub hierarchy: Option<HierarchyConfig>,
+}
+
+/// An auxiliary task-space level: minimise H = ½(x − target)², x one position coordinate of a frame.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LevelConfig {
+    /// frame (URDF link) whose position is the level's task
+    pub frame: String,
+    /// position coordinate: 0 = x, 1 = y, 2 = z (world)
+    pub axis: usize,
+    /// target value of that coordinate [m]
+    pub target: f64,
+    /// gain on −(J̄^{M+})ᵀ∇H [N/m]
+    pub k: f64,
+    /// damping rate in the level's Λ̄ metric [1/s]
+    pub d: f64,
+    /// time-scaling gains of this level
+    pub k_h: f64,
+    pub k_hdot: f64,
+    /// |H − H_d| below which the level counts as converged [m²]
+    pub converge_eps: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HierarchyConfig {
+    /// levels 2 … r−1, in priority order; level r is `criterion` with the `nullspace` and `scaling.ts_hd` gains
+    pub levels: Vec<LevelConfig>,
+    /// weights w_2 … w_r of eq. 24 for `ts_hd_weighted`: non-negative, decreasing, summing to 1
+    pub weights: Vec<f64>,
+    /// convergence threshold of the criterion level [units of H]
+    pub criterion_converge_eps: f64,
 }
 
 fn default_ee() -> String {

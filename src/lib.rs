@@ -12,6 +12,7 @@ pub mod hd_search;
 pub mod hierarchy;
 pub mod inspect;
 pub mod model;
+pub mod multitask;
 pub mod path;
 pub mod redundancy;
 pub mod report;

@@ -65,8 +65,7 @@ fn run_experiments(a: &RunArgs) -> Result<(), String> {
     for (path, exp, model) in &loaded {
         for method in &exp.methods {
             let started = std::time::Instant::now();
-            let r =
-                tsbench::runner::run_case(exp, model, method, path).map_err(|e| e.to_string())?;
+            let r = tsbench::runner::run(exp, model, method, path).map_err(|e| e.to_string())?;
             if !a.quiet {
                 eprintln!(
                     "{:<40} {:>6.2} s simulated in {:.2} s",

@@ -41,6 +41,9 @@ pub struct Sample {
     pub orient_dev: f64,
     /// |x_d − x| to the method's own reference [m]
     pub track_err: f64,
+    /// H_2 and H_{2,d} of a second priority level (NaN without a hierarchy)
+    pub h2: f64,
+    pub hd2: f64,
 }
 
 pub struct CaseResult {
@@ -119,7 +122,21 @@ pub fn solve_initial_q(
     None
 }
 
-/// Run one method of an experiment on `model` (armature already applied).
+/// Run one method of any experiment (single auxiliary task or hierarchy).
+pub fn run(
+    exp: &ExperimentFile,
+    model: &Model,
+    method: &str,
+    file: &std::path::Path,
+) -> Result<CaseResult, ExperimentError> {
+    if exp.hierarchy.is_some() {
+        crate::multitask::run_hierarchy_case(exp, model, method, file)
+    } else {
+        run_case(exp, model, method, file)
+    }
+}
+
+/// Run one method of a single-auxiliary-task experiment on `model` (armature already applied).
 pub fn run_case(
     exp: &ExperimentFile,
     model: &Model,
@@ -332,6 +349,8 @@ pub fn run_case(
                 0.0
             },
             track_err: task_diff(task, &(r.position - pose.translation)),
+            h2: f64::NAN,
+            hd2: f64::NAN,
         });
         sim.step(&tau)
             .map_err(|e| numeric(format!("t = {t:.3} s: {e}")))?;
@@ -353,7 +372,7 @@ pub fn run_case(
     })
 }
 
-fn task_distance(
+pub(crate) fn task_distance(
     task: crate::control::TaskSpace,
     seg: &crate::path::Segment,
     p: &Vector3<f64>,
@@ -366,7 +385,7 @@ fn task_distance(
     }
 }
 
-fn task_diff(task: crate::control::TaskSpace, d: &Vector3<f64>) -> f64 {
+pub(crate) fn task_diff(task: crate::control::TaskSpace, d: &Vector3<f64>) -> f64 {
     if task == crate::control::TaskSpace::PlanarXY {
         (d.x * d.x + d.y * d.y).sqrt()
     } else {

@@ -54,3 +54,39 @@ fn time_scaling_runs_are_deterministic_bounded_and_keep_the_geometry() {
     );
     assert_eq!(am["hd_fail_count"], 0.0);
 }
+
+#[test]
+fn planar4r_hierarchy_both_levels_converge_and_time_scaling_keeps_them_closer() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/planar4r_hierarchy.toml");
+    let exp = ExperimentFile::load(&file).unwrap();
+    let model = tsbench::urdf::load_robot(&exp.robot).unwrap();
+    let ns = tsbench::runner::run(&exp, &model, "ns", &file).unwrap();
+    let ts = tsbench::runner::run(&exp, &model, "ts_hd", &file).unwrap();
+    let again = tsbench::runner::run(&exp, &model, "ts_hd", &file).unwrap();
+    for (k, v) in &ts.metrics {
+        assert_eq!(
+            v.to_bits(),
+            again.metrics[k].to_bits(),
+            "{k} not deterministic"
+        );
+    }
+    for r in [&ns, &ts] {
+        assert!(
+            r.metrics["h2_converge_time"].is_finite(),
+            "{}: level 2 converges",
+            r.id
+        );
+        assert!(
+            r.metrics["h3_converge_time"].is_finite(),
+            "{}: level 3 converges",
+            r.id
+        );
+    }
+    assert!(ts.metrics["h2_gap_mean_sigma"] < ns.metrics["h2_gap_mean_sigma"]);
+    assert!(ts.metrics["h3_gap_mean_sigma"] < ns.metrics["h3_gap_mean_sigma"]);
+    assert!(ts
+        .samples
+        .iter()
+        .all(|s| (exp.scaling.alpha_min..=1.0).contains(&s.alpha)));
+    assert!(ts.metrics["path_dev_max"] < 1e-4);
+}
