@@ -183,7 +183,7 @@ pub struct ScalingConfig {
     pub ts_hd: LawGains,
 }
 fn default_hess_step() -> f64 {
-    1e-3
+    0.01
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -8,6 +8,7 @@ pub mod criteria;
 pub mod data;
 pub mod error;
 pub mod experiment;
+pub mod figures;
 pub mod hd_search;
 pub mod hierarchy;
 pub mod inspect;

@@ -77,8 +77,29 @@ fn run_experiments(a: &RunArgs) -> Result<(), String> {
             cases.push(r);
         }
     }
-    tsbench::report::write_run(&a.out, &cases)
-        .map_err(|e| format!("{}: cannot write results: {e}", a.out.display()))?;
+    let by_experiment: Vec<(
+        &ExperimentFile,
+        &tsbench::Model,
+        Vec<&tsbench::runner::CaseResult>,
+    )> = loaded
+        .iter()
+        .map(|(_, exp, model)| {
+            let prefix = format!("{}/", exp.name);
+            (
+                exp,
+                model,
+                cases.iter().filter(|c| c.id.starts_with(&prefix)).collect(),
+            )
+        })
+        .collect();
+    tsbench::report::write_run(&a.out, &cases, |dir| {
+        for (exp, model, cs) in &by_experiment {
+            tsbench::figures::experiment_figures(dir, exp, model, cs)
+                .map_err(|e| format!("figures of {}: {e}", exp.name))?;
+        }
+        Ok(())
+    })
+    .map_err(|e| format!("cannot write results: {e}"))?;
     if !a.quiet {
         eprintln!(
             "wrote {}/metrics.json and {} traces",

@@ -459,6 +459,7 @@ pub fn run_hierarchy_case(
     let mut searches: Vec<LevelSearch> = (1..=last)
         .map(|l| LevelSearch::new(model, &levels, l, exp.hd_settings()))
         .collect();
+    let q_start: Vec<f64> = q0.iter().copied().collect();
     let mut sim = Simulator::new(
         model,
         SimSettings {
@@ -582,6 +583,7 @@ pub fn run_hierarchy_case(
             track_err: task_diff(task, &(r.position - pose.translation)),
             h2: if last > 1 { levels.values[1] } else { f64::NAN },
             hd2: if last > 1 { hd[1] } else { f64::NAN },
+            x2: if last > 1 { levels.x[1] } else { f64::NAN },
         });
         let mut values = [f64::NAN; MAX_LEVELS];
         values[..=last].copy_from_slice(&levels.values);
@@ -650,5 +652,7 @@ pub fn run_hierarchy_case(
         samples,
         metrics,
         segment_labels: path.segments.iter().map(|s| s.label.clone()).collect(),
+        q_start,
+        q_end: sim.state.q.iter().copied().collect(),
     })
 }

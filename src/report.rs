@@ -64,43 +64,54 @@ fn trace_csv(c: &CaseResult) -> String {
     s
 }
 
-/// Write `metrics.json` and `traces/<case>.csv` into `out` atomically (temporary sibling, then rename).
-pub fn write_run(out: &Path, cases: &[CaseResult]) -> std::io::Result<()> {
+/// Write `metrics.json`, `traces/<case>.csv` and whatever `extra` puts into the directory it is given, into
+/// `out`: everything is first written to a temporary sibling directory and only then moved into place, so a
+/// failure leaves `out` as it was. Files in `out` that this run does not produce are kept.
+pub fn write_run(
+    out: &Path,
+    cases: &[CaseResult],
+    extra: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), String> {
+    let io = |e: std::io::Error| format!("{}: {e}", out.display());
     let parent = out
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent)?;
+    std::fs::create_dir_all(parent).map_err(io)?;
     let tmp = parent.join(format!(
         ".tmp-{}-{}",
         out.file_name().and_then(|s| s.to_str()).unwrap_or("out"),
         std::process::id()
     ));
     if tmp.exists() {
-        std::fs::remove_dir_all(&tmp)?;
+        std::fs::remove_dir_all(&tmp).map_err(io)?;
     }
-    std::fs::create_dir_all(tmp.join("traces"))?;
-    std::fs::File::create(tmp.join("metrics.json"))?.write_all(metrics_json(cases).as_bytes())?;
-    for c in cases {
-        let name = c.id.replace('/', "__");
-        std::fs::File::create(tmp.join("traces").join(format!("{name}.csv")))?
-            .write_all(trace_csv(c).as_bytes())?;
-    }
-    // keep files in `out` that this run does not produce (figures from other commands)
-    if out.exists() {
-        for entry in ["metrics.json", "traces"] {
-            let p = out.join(entry);
-            if p.is_dir() {
-                std::fs::remove_dir_all(&p)?;
-            } else if p.exists() {
-                std::fs::remove_file(&p)?;
-            }
+    let staged = (|| -> Result<(), String> {
+        std::fs::create_dir_all(tmp.join("traces")).map_err(io)?;
+        std::fs::File::create(tmp.join("metrics.json"))
+            .and_then(|mut f| f.write_all(metrics_json(cases).as_bytes()))
+            .map_err(io)?;
+        for c in cases {
+            let name = c.id.replace('/', "__");
+            std::fs::File::create(tmp.join("traces").join(format!("{name}.csv")))
+                .and_then(|mut f| f.write_all(trace_csv(c).as_bytes()))
+                .map_err(io)?;
         }
-        std::fs::rename(tmp.join("metrics.json"), out.join("metrics.json"))?;
-        std::fs::rename(tmp.join("traces"), out.join("traces"))?;
-        std::fs::remove_dir_all(&tmp)?;
-    } else {
-        std::fs::rename(&tmp, out)?;
+        extra(&tmp)
+    })();
+    if let Err(e) = staged {
+        let _ = std::fs::remove_dir_all(&tmp);
+        return Err(e);
     }
+    std::fs::create_dir_all(out).map_err(io)?;
+    for entry in std::fs::read_dir(&tmp).map_err(io)? {
+        let entry = entry.map_err(io)?;
+        let dest = out.join(entry.file_name());
+        if dest.is_dir() {
+            std::fs::remove_dir_all(&dest).map_err(io)?;
+        }
+        std::fs::rename(entry.path(), &dest).map_err(io)?;
+    }
+    std::fs::remove_dir_all(&tmp).map_err(io)?;
     Ok(())
 }

@@ -44,13 +44,19 @@ pub struct Sample {
     /// H_2 and H_{2,d} of a second priority level (NaN without a hierarchy)
     pub h2: f64,
     pub hd2: f64,
+    /// task value x_2 of that level (NaN without a hierarchy)
+    pub x2: f64,
 }
 
+#[derive(Clone, Debug)]
 pub struct CaseResult {
     pub id: String,
     pub samples: Vec<Sample>,
     pub metrics: BTreeMap<String, f64>,
     pub segment_labels: Vec<String>,
+    /// configuration at the start and at the end of the run [rad]
+    pub q_start: Vec<f64>,
+    pub q_end: Vec<f64>,
 }
 
 fn method_law(method: &str) -> (bool, Law) {
@@ -220,6 +226,7 @@ pub fn run_case(
         control_dt: exp.dt,
         substeps: exp.substeps,
     };
+    let q_start: Vec<f64> = q0.iter().copied().collect();
     let mut sim = Simulator::new(model, settings, q0, DVector::zeros(n));
     let mut ns = NullSpace::new(n, task.dim());
     let mut hd_search = HdSearch::new(model, &terms, exp.hd_settings());
@@ -235,6 +242,8 @@ pub fn run_case(
         Vec::with_capacity(((nominal / params.alpha_min + exp.settle_time) / exp.dt) as usize + 16);
     let mut last_segment = usize::MAX;
     let (mut hd_failures, mut hd_not_converged) = (0.0, 0.0);
+    // steps at which TS_GH saw a constrained maximum (h′_n < 0)
+    let mut concave_steps = 0.0;
     let max_steps = ((nominal / params.alpha_min + exp.settle_time) / exp.dt).ceil() as usize + 10;
     let numeric = |what: String| invalid("simulation", what);
     for _ in 0..max_steps {
@@ -285,6 +294,9 @@ pub fn run_case(
         } else {
             0.0
         };
+        if hess < 0.0 {
+            concave_steps += 1.0;
+        }
         let e_h = match law {
             Law::DesiredValue => {
                 if hd.value.is_finite() {
@@ -351,6 +363,7 @@ pub fn run_case(
             track_err: task_diff(task, &(r.position - pose.translation)),
             h2: f64::NAN,
             hd2: f64::NAN,
+            x2: f64::NAN,
         });
         sim.step(&tau)
             .map_err(|e| numeric(format!("t = {t:.3} s: {e}")))?;
@@ -363,12 +376,17 @@ pub fn run_case(
     }
     let mut metrics = compute_metrics(&samples, &path, cycle_time, params.alpha_min);
     metrics.insert("hd_fail_count".into(), hd_failures);
+    if law == Law::GradientHessian {
+        metrics.insert("concave_time".into(), concave_steps * exp.dt);
+    }
     metrics.insert("hd_not_converged_count".into(), hd_not_converged);
     Ok(CaseResult {
         id: format!("{}/{}", exp.name, method),
         samples,
         metrics,
         segment_labels: path.segments.iter().map(|s| s.label.clone()).collect(),
+        q_start,
+        q_end: sim.state.q.iter().copied().collect(),
     })
 }
 

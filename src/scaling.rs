@@ -39,7 +39,7 @@ pub struct ScalingParams {
     pub k_hdot: f64,
     /// time constant of the critically damped α filter [s] [filter_time_constant]
     pub filter_time_constant: f64,
-    /// step Δt of the second difference h′_n (eq. 14–15) [hess_step]
+    /// probe distance δ of the second difference h′_n (eq. 13–15, normalised direction) [rad] [hess_step]
     pub hess_step: f64,
 }
 
@@ -50,7 +50,7 @@ impl Default for ScalingParams {
             k_h: 1.0,
             k_hdot: 1.0,
             filter_time_constant: 0.02,
-            hess_step: 1e-3,
+            hess_step: 0.01,
         }
     }
 }
@@ -114,8 +114,12 @@ impl MinimalCurvature {
         }
     }
 
-    /// h′_n = (H(q₋) − 2H(q) + H(q₊)) / |q₊ − q₋|², q∓ = q ∓ Zᵀh_n Δt, with `h` = H(q) and `ns` at q.
-    /// Zero when h_n = 0 (no direction to probe).
+    /// h′_n = (H(q₋) − 2H(q) + H(q₊)) / |q₊ − q₋|² with q∓ = q ∓ δ d, d = Zᵀh_n / |Zᵀh_n| and δ = `step` [rad].
+    ///
+    /// Deviation from eq. 14–15 (q∓ = q ∓ Zᵀh_n Δt): there the probe distance is proportional to |h_n| and
+    /// vanishes at an extremum, exactly where the test matters, so the quotient becomes rounding noise. The
+    /// direction is the same; at h_n = 0 the first null-space direction is used (a second difference does not
+    /// depend on the sign of its direction). `h` = H(q), `ns` evaluated at q.
     #[allow(clippy::too_many_arguments)]
     pub fn evaluate(
         &mut self,
@@ -129,6 +133,14 @@ impl MinimalCurvature {
         u: &Vector3<f64>,
     ) -> Result<f64, NumericError> {
         ns.lift(h_n, &mut self.dq);
+        let norm = self.dq.norm();
+        if norm > 1e-12 {
+            self.dq /= norm;
+        } else {
+            for i in 0..self.dq.len() {
+                self.dq[i] = ns.z[(0, i)];
+            }
+        }
         let mut hv = [0.0; 2];
         for (k, sgn) in [-1.0, 1.0].iter().enumerate() {
             self.q.copy_from(q);
@@ -136,12 +148,7 @@ impl MinimalCurvature {
             self.probe.update_configuration(model, &self.q)?;
             hv[k] = crit.evaluate(model, &mut self.probe, u, &mut self.grad)?;
         }
-        let d2 = (2.0 * step * self.dq.norm()).powi(2);
-        Ok(if d2 > 0.0 {
-            (hv[0] - 2.0 * h + hv[1]) / d2
-        } else {
-            0.0
-        })
+        Ok((hv[0] - 2.0 * h + hv[1]) / (2.0 * step).powi(2))
     }
 }
 
