@@ -4,6 +4,7 @@ use crate::control::{ImpedanceGains, TaskSpace};
 use crate::hd_search::HdSettings;
 use crate::scaling::ScalingParams;
 use serde::Deserialize;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Method ids implemented by the runner.
@@ -68,6 +69,47 @@ pub struct ExperimentFile {
     /// priority levels between the primary task and the criterion (paper Sec. V); absent: one auxiliary task
     #[serde(default)]
     pub hierarchy: Option<HierarchyConfig>,
+    /// parameter sweeps: each expands into one case per point of the Cartesian product of its axes
+    #[serde(default)]
+    pub sweeps: Vec<SweepConfig>,
+    /// regression tolerances of `tsbench check`: `default` and per metric name (suffix `@segK` ignored)
+    #[serde(default)]
+    pub tolerances: BTreeMap<String, Tolerance>,
+}
+
+/// One sweep: a method and axes `"dotted.key" = [values]` (any numeric key of this file).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepConfig {
+    pub method: String,
+    pub axes: BTreeMap<String, Vec<f64>>,
+}
+
+/// |new − old| ≤ atol + rtol·|old|.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Tolerance {
+    pub atol: f64,
+    pub rtol: f64,
+}
+
+impl Default for Tolerance {
+    /// Defaults: atol 1e-9, rtol 1e-6 (runs are bit-identical on one machine; this absorbs libm differences).
+    fn default() -> Self {
+        Self {
+            atol: 1e-9,
+            rtol: 1e-6,
+        }
+    }
+}
+
+/// One runnable case: id, method and the (possibly swept) experiment.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// `<experiment>/<method>[/<param>=<value>…]`
+    pub id: String,
+    pub method: String,
+    pub exp: ExperimentFile,
 }
 
 /// An auxiliary task-space level: minimise H = ½(x − target)², x one position coordinate of a frame.
@@ -239,6 +281,90 @@ impl ExperimentFile {
         Ok(exp)
     }
 
+    /// Load and expand into cases: every listed method once, then every sweep point (in file order, axes
+    /// sorted by key, values in the given order). Sweep points are validated like the file itself.
+    pub fn load_cases(path: &Path) -> Result<(ExperimentFile, Vec<Case>), ExperimentError> {
+        let base = Self::load(path)?;
+        let text = std::fs::read_to_string(path).map_err(|e| ExperimentError::Read {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let raw: toml::Table = toml::from_str(&text).map_err(|e| ExperimentError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let mut cases: Vec<Case> = base
+            .methods
+            .iter()
+            .map(|m| Case {
+                id: format!("{}/{}", base.name, m),
+                method: m.clone(),
+                exp: base.clone(),
+            })
+            .collect();
+        for (si, sweep) in base.sweeps.iter().enumerate() {
+            let key = format!("sweeps[{si}]");
+            let invalid = |message: String| ExperimentError::Invalid {
+                path: path.to_path_buf(),
+                key: key.clone(),
+                message,
+            };
+            if !base.methods.contains(&sweep.method) && !METHODS.contains(&sweep.method.as_str()) {
+                return Err(invalid(format!("unknown method `{}`", sweep.method)));
+            }
+            if sweep.axes.is_empty() || sweep.axes.values().any(|v| v.is_empty()) {
+                return Err(invalid(
+                    "needs at least one axis with at least one value".into(),
+                ));
+            }
+            let axes: Vec<(&String, &Vec<f64>)> = sweep.axes.iter().collect();
+            let total: usize = axes.iter().map(|a| a.1.len()).product();
+            for mut k in 0..total {
+                let mut table = raw.clone();
+                let mut suffix = String::new();
+                for (axis, values) in axes.iter().rev() {
+                    let v = values[k % values.len()];
+                    k /= values.len();
+                    set_dotted(&mut table, axis, v)
+                        .map_err(|m| invalid(format!("axis `{axis}`: {m}")))?;
+                    let short = axis.rsplit('.').next().unwrap_or(axis);
+                    suffix = format!("/{short}={v:?}{suffix}");
+                }
+                let mut exp: ExperimentFile = toml::Value::Table(table)
+                    .try_into()
+                    .map_err(|e: toml::de::Error| invalid(e.message().to_string()))?;
+                exp.sweeps.clear();
+                exp.validate(path)?;
+                cases.push(Case {
+                    id: format!("{}/{}{}", base.name, sweep.method, suffix),
+                    method: sweep.method.clone(),
+                    exp,
+                });
+            }
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        for c in &cases {
+            if !seen.insert(c.id.clone()) {
+                return Err(ExperimentError::Invalid {
+                    path: path.to_path_buf(),
+                    key: "sweeps".into(),
+                    message: format!("duplicate case id `{}`", c.id),
+                });
+            }
+        }
+        Ok((base, cases))
+    }
+
+    /// Tolerance for a metric (its `@segK` suffix ignored), else `default`, else the built-in default.
+    pub fn tolerance(&self, metric: &str) -> Tolerance {
+        let base = metric.split('@').next().unwrap_or(metric);
+        self.tolerances
+            .get(base)
+            .or_else(|| self.tolerances.get("default"))
+            .copied()
+            .unwrap_or_default()
+    }
+
     fn validate(&self, path: &Path) -> Result<(), ExperimentError> {
         let bad = |key: &str, message: String| ExperimentError::Invalid {
             path: path.to_path_buf(),
@@ -353,4 +479,27 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
         .unwrap_or(0)
         + 1;
     (line, col)
+}
+
+/// Set `a.b.c = value` in a TOML table; the key must already exist with a numeric value.
+fn set_dotted(table: &mut toml::Table, dotted: &str, value: f64) -> Result<(), String> {
+    let mut parts: Vec<&str> = dotted.split('.').collect();
+    let last = parts.pop().ok_or("empty key")?;
+    let mut t = table;
+    for p in parts {
+        t = t
+            .get_mut(p)
+            .and_then(|v| v.as_table_mut())
+            .ok_or_else(|| format!("no table `{p}` in the file"))?;
+    }
+    match t.get(last) {
+        Some(toml::Value::Float(_)) | Some(toml::Value::Integer(_)) => {
+            t.insert(last.to_string(), toml::Value::Float(value));
+            Ok(())
+        }
+        Some(_) => Err(format!("`{last}` is not a number")),
+        None => Err(format!(
+            "no key `{last}` in the file (a swept key must be set in the file)"
+        )),
+    }
 }

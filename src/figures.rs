@@ -312,7 +312,12 @@ pub fn experiment_figures(
     model: &Model,
     cases: &[&CaseResult],
 ) -> Res {
-    let owned: Vec<CaseResult> = cases.iter().map(|c| (*c).clone()).collect();
+    // Fig. 3 / Fig. 4 show the methods at the file's own parameters, not the sweep points
+    let owned: Vec<CaseResult> = cases
+        .iter()
+        .filter(|c| c.id.split('/').count() == 2)
+        .map(|c| (*c).clone())
+        .collect();
     if let Some(h) = &exp.hierarchy {
         let ee = model.frame_id(&exp.ee).ok_or("end-effector frame")?;
         let plane = h.levels.first().map(|l| l.target).unwrap_or(0.0);
@@ -334,5 +339,81 @@ pub fn experiment_figures(
         }
         fig3(&dir.join(format!("fig3_{}.svg", exp.name)), &owned, &segs)?;
     }
+    let key = if exp.hierarchy.is_some() {
+        format!(
+            "h{}_mean_sigma",
+            exp.hierarchy
+                .as_ref()
+                .map(|h| h.levels.len() + 2)
+                .unwrap_or(2)
+        )
+    } else {
+        "h_mean_sigma".to_string()
+    };
+    fronts(&dir.join(format!("fronts_{}.svg", exp.name)), cases, &key)?;
+    Ok(())
+}
+
+/// Trade-off fronts of one experiment: mean criterion over σ against cycle time and against geometric path
+/// deviation, one point per case, Pareto-optimal points ringed.
+pub fn fronts(path: &Path, cases: &[&CaseResult], criterion_key: &str) -> Res {
+    let root = SVGBackend::new(path, (1100, 450)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let areas = root.split_evenly((1, 2));
+    for (area, (xkey, xdesc)) in areas.iter().zip([
+        ("cycle_time", "cycle time [s]"),
+        ("path_dev_max", "max path deviation [m]"),
+    ]) {
+        let pts: Vec<(f64, f64)> = cases
+            .iter()
+            .map(|c| {
+                (
+                    c.metrics.get(xkey).copied().unwrap_or(f64::NAN),
+                    c.metrics.get(criterion_key).copied().unwrap_or(f64::NAN),
+                )
+            })
+            .collect();
+        let (xlo, xhi) = range(pts.iter().map(|p| p.0));
+        let (ylo, yhi) = range(pts.iter().map(|p| p.1));
+        let mut chart = ChartBuilder::on(area)
+            .caption(
+                format!("mean criterion over σ vs {xdesc}"),
+                ("sans-serif", 16),
+            )
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(60)
+            .build_cartesian_2d(xlo..xhi, ylo..yhi)?;
+        chart
+            .configure_mesh()
+            .x_desc(xdesc)
+            .y_desc(criterion_key)
+            .draw()?;
+        let mut seen = std::collections::BTreeSet::new();
+        for (c, p) in cases.iter().zip(&pts) {
+            let method = c.id.split('/').nth(1).unwrap_or("");
+            let (color, name) = method_style(method);
+            let series = chart.draw_series(std::iter::once(Circle::new(*p, 4, color.filled())))?;
+            if seen.insert(method.to_string()) {
+                series
+                    .label(name)
+                    .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
+            }
+        }
+        for i in crate::reports::pareto(&pts) {
+            chart.draw_series(std::iter::once(Circle::new(
+                pts[i],
+                8,
+                BLACK.stroke_width(1),
+            )))?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 11))
+            .draw()?;
+    }
+    root.present()?;
     Ok(())
 }

@@ -3,6 +3,7 @@
 //! See `ARCHITECTURE.md` for the map of the crate.
 
 pub mod algorithms;
+pub mod claims;
 pub mod control;
 pub mod criteria;
 pub mod data;
@@ -17,10 +18,12 @@ pub mod multitask;
 pub mod path;
 pub mod redundancy;
 pub mod report;
+pub mod reports;
 pub mod runner;
 pub mod scaling;
 pub mod sim;
 pub mod spatial;
+pub mod study;
 pub mod urdf;
 
 pub use data::Data;

@@ -1,8 +1,9 @@
 //! The `tsbench` command line.
 
 use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
 use std::process::ExitCode;
-use tsbench::urdf;
+use tsbench::{study, urdf};
 
 #[derive(Parser)]
 #[command(
@@ -17,95 +18,168 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run experiment files and write metrics, traces, figures and a report into --out.
+    Run(RunArgs),
+    /// Run every experiment in experiments/ and regenerate reports/.
+    All(AllArgs),
+    /// Rerun the experiments and compare with the golden reports/metrics.json (exit 1 on regressions).
+    Check(CheckArgs),
+    /// List robots, criteria, methods (with parameters) and experiments.
+    List,
     /// Print a robot's dynamics terms at one state (angles in rad).
     Model(ModelArgs),
-    /// Run experiment files; writes DIR/metrics.json and DIR/traces/*.csv.
-    Run(RunArgs),
 }
 
 #[derive(Args)]
 struct RunArgs {
     /// experiment files (TOML)
     #[arg(required = true)]
-    experiments: Vec<std::path::PathBuf>,
+    experiments: Vec<PathBuf>,
     /// output directory
     #[arg(long, default_value = "reports")]
-    out: std::path::PathBuf,
-    /// no progress output
+    out: PathBuf,
+    /// no progress bar
     #[arg(long)]
     quiet: bool,
 }
 
-fn run_experiments(a: &RunArgs) -> Result<(), String> {
-    use tsbench::experiment::{ExperimentError, ExperimentFile};
-    // load and validate everything before simulating anything
-    let mut loaded = Vec::new();
-    for path in &a.experiments {
-        let exp = ExperimentFile::load(path).map_err(|e| e.to_string())?;
-        let mut model = urdf::load_robot(&exp.robot).map_err(|e| {
-            ExperimentError::Model {
-                path: path.clone(),
-                source: e,
-            }
-            .to_string()
-        })?;
-        if let Some(arm) = &exp.armature {
-            if arm.len() != model.nv || arm.iter().any(|x| !x.is_finite() || *x < 0.0) {
-                return Err(format!(
-                    "{}: `armature`: needs {} finite values ≥ 0 [kg·m²]",
-                    path.display(),
-                    model.nv
-                ));
-            }
-            model.armature = arm.clone();
-        }
-        loaded.push((path.clone(), exp, model));
+#[derive(Args)]
+struct AllArgs {
+    /// output directory
+    #[arg(long, default_value_os_t = root().join("reports"))]
+    out: PathBuf,
+    /// no progress bar
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Args)]
+struct CheckArgs {
+    /// golden metrics file
+    #[arg(long, default_value_os_t = root().join("reports").join("metrics.json"))]
+    golden: PathBuf,
+    /// experiment files (default: every file in experiments/)
+    experiments: Vec<PathBuf>,
+    /// no progress bar
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Failure of a command: input errors exit 2, regressions exit 1.
+enum Failure {
+    Input(String),
+    Regression(String),
+}
+
+impl From<String> for Failure {
+    fn from(s: String) -> Self {
+        Failure::Input(s)
     }
-    let mut cases = Vec::new();
-    for (path, exp, model) in &loaded {
-        for method in &exp.methods {
-            let started = std::time::Instant::now();
-            let r = tsbench::runner::run(exp, model, method, path).map_err(|e| e.to_string())?;
-            if !a.quiet {
-                eprintln!(
-                    "{:<40} {:>6.2} s simulated in {:.2} s",
-                    r.id,
-                    r.samples.last().map(|s| s.t).unwrap_or(0.0),
-                    started.elapsed().as_secs_f64()
-                );
-            }
-            cases.push(r);
-        }
-    }
-    let by_experiment: Vec<(
-        &ExperimentFile,
-        &tsbench::Model,
-        Vec<&tsbench::runner::CaseResult>,
-    )> = loaded
-        .iter()
-        .map(|(_, exp, model)| {
-            let prefix = format!("{}/", exp.name);
-            (
-                exp,
-                model,
-                cases.iter().filter(|c| c.id.starts_with(&prefix)).collect(),
-            )
-        })
-        .collect();
-    tsbench::report::write_run(&a.out, &cases, |dir| {
-        for (exp, model, cs) in &by_experiment {
-            tsbench::figures::experiment_figures(dir, exp, model, cs)
-                .map_err(|e| format!("figures of {}: {e}", exp.name))?;
-        }
-        Ok(())
-    })
-    .map_err(|e| format!("cannot write results: {e}"))?;
-    if !a.quiet {
+}
+
+fn run_and_report(
+    files: &[PathBuf],
+    out: &std::path::Path,
+    quiet: bool,
+    command: &str,
+) -> Result<(), Failure> {
+    let loaded = study::load(files)?;
+    let started = std::time::Instant::now();
+    let cases = study::run_cases(&loaded, !quiet)?;
+    study::write_reports(out, &loaded, &cases, command)
+        .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    if !quiet {
         eprintln!(
-            "wrote {}/metrics.json and {} traces",
-            a.out.display(),
-            cases.len()
+            "{} cases in {:.1} s; wrote {}",
+            cases.len(),
+            started.elapsed().as_secs_f64(),
+            out.display()
         );
+    }
+    Ok(())
+}
+
+fn check(a: &CheckArgs) -> Result<(), Failure> {
+    let golden = study::read_golden(&a.golden)?;
+    let files = if a.experiments.is_empty() {
+        study::experiment_files(&root().join("experiments"))?
+    } else {
+        a.experiments.clone()
+    };
+    let loaded = study::load(&files)?;
+    let cases = study::run_cases(&loaded, !a.quiet)?;
+    let tolerance = |case: &str, metric: &str| {
+        loaded
+            .iter()
+            .find(|l| case.starts_with(&format!("{}/", l.base.name)))
+            .map(|l| l.base.tolerance(metric))
+            .unwrap_or_default()
+    };
+    let violations = study::compare(&golden, &cases, tolerance);
+    let n_metrics: usize = cases.iter().map(|c| c.metrics.len()).sum();
+    if violations.is_empty() {
+        println!(
+            "check: {} cases, {} metrics within tolerance of {}",
+            cases.len(),
+            n_metrics,
+            a.golden.display()
+        );
+        Ok(())
+    } else {
+        print!("{}", study::violation_table(&violations));
+        Err(Failure::Regression(format!(
+            "{} of {} metrics outside tolerance (or missing) against {}",
+            violations.len(),
+            n_metrics,
+            a.golden.display()
+        )))
+    }
+}
+
+fn list() -> Result<(), Failure> {
+    println!("robots (experiments/robots/*.urdf):");
+    for name in urdf::known_robots() {
+        match urdf::load_robot(&name) {
+            Ok(m) => println!(
+                "  {name:<12} {} joints, {:.2} kg moving, gravity {:?} m/s²",
+                m.nv,
+                m.total_mass(),
+                m.gravity.as_slice()
+            ),
+            Err(e) => println!("  {name:<12} (cannot load: {e})"),
+        }
+    }
+    println!("criteria:");
+    for c in tsbench::criteria::CRITERIA {
+        println!("  {c}");
+    }
+    println!("methods (parameters in the experiment file; defaults in brackets):");
+    for (m, doc) in [
+        ("nominal", "no null-space control (damping only), α = 1"),
+        ("ns", "null-space control, α = 1  [nullspace.k_ns, nullspace.d_ns]"),
+        ("ts_g", "TS_G, e_H = |h_n| (eq. 12)  [scaling.ts_g.k_h, .k_hdot; scaling.alpha_min, filter_time_constant]"),
+        ("ts_gh", "TS_GH, α_min where h′_n < 0 (eq. 16)  [scaling.ts_gh.*, scaling.hess_step (0.01 rad)]"),
+        ("ts_hd", "TS_Hd, e_H = H − H_d (eq. 17); with [hierarchy]: α = min α_i (eq. 23)  [scaling.ts_hd.*, hd_search.* (max_iter 20, tol 1e-4, initial_step 1e-3, max_step 0.02)]"),
+        ("ts_hd_weighted", "hierarchy only: α = Σ w_i α_i (eq. 24)  [hierarchy.weights]"),
+    ] {
+        println!("  {m:<16} {doc}");
+    }
+    println!("experiments (experiments/*.toml):");
+    let files = study::experiment_files(&root().join("experiments"))?;
+    for f in files {
+        match tsbench::experiment::ExperimentFile::load_cases(&f) {
+            Ok((base, cases)) => println!(
+                "  {:<22} {} cases  ({})",
+                base.name,
+                cases.len(),
+                f.display()
+            ),
+            Err(e) => println!("  {} (invalid: {e})", f.display()),
+        }
     }
     Ok(())
 }
@@ -204,15 +278,26 @@ fn run_model(a: &ModelArgs) -> Result<(), String> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match &cli.command {
-        Command::Model(a) => run_model(a),
-        Command::Run(a) => run_experiments(a),
+    let result: Result<(), Failure> = match &cli.command {
+        Command::Run(a) => run_and_report(&a.experiments, &a.out, a.quiet, "tsbench run"),
+        Command::All(a) => study::experiment_files(&root().join("experiments"))
+            .map_err(Failure::from)
+            .and_then(|files| {
+                run_and_report(&files, &a.out, a.quiet, "cargo run --release -- all")
+            }),
+        Command::Check(a) => check(a),
+        Command::List => list(),
+        Command::Model(a) => run_model(a).map_err(Failure::Input),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(msg) => {
+        Err(Failure::Input(msg)) => {
             eprintln!("error: {msg}");
             ExitCode::from(2)
+        }
+        Err(Failure::Regression(msg)) => {
+            eprintln!("check failed: {msg}");
+            ExitCode::from(1)
         }
     }
 }

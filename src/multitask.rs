@@ -491,7 +491,9 @@ pub fn run_hierarchy_case(
     let (mut clock, mut cycle_time) = (0.0, f64::NAN);
     let (mut hd_failures, mut hd_not_converged) = (0.0, 0.0);
     let numeric = |what: String| invalid("simulation", what);
+    let mut durations: Vec<f32> = Vec::with_capacity(max_steps);
     for _ in 0..max_steps {
+        let step_start = std::time::Instant::now();
         let t = sim.state.t;
         if clock >= nominal && cycle_time.is_nan() {
             cycle_time = t;
@@ -588,6 +590,7 @@ pub fn run_hierarchy_case(
         let mut values = [f64::NAN; MAX_LEVELS];
         values[..=last].copy_from_slice(&levels.values);
         level_log.push((t, values, hd));
+        durations.push(step_start.elapsed().as_secs_f32() * 1e6);
         sim.step(&tau)
             .map_err(|e| numeric(format!("t = {t:.3} s: {e}")))?;
         clock += alpha * exp.dt;
@@ -654,5 +657,6 @@ pub fn run_hierarchy_case(
         segment_labels: path.segments.iter().map(|s| s.label.clone()).collect(),
         q_start,
         q_end: sim.state.q.iter().copied().collect(),
+        step_cost_us: crate::runner::percentiles(durations),
     })
 }

@@ -57,6 +57,19 @@ pub struct CaseResult {
     /// configuration at the start and at the end of the run [rad]
     pub q_start: Vec<f64>,
     pub q_end: Vec<f64>,
+    /// per-step controller cost (everything but the plant integration), p50 and p99 [µs]; machine dependent,
+    /// never part of `metrics`
+    pub step_cost_us: [f64; 2],
+}
+
+/// p50 and p99 of per-step durations [µs].
+pub(crate) fn percentiles(mut durations: Vec<f32>) -> [f64; 2] {
+    if durations.is_empty() {
+        return [f64::NAN; 2];
+    }
+    durations.sort_by(|a, b| a.total_cmp(b));
+    let at = |p: f64| durations[((durations.len() - 1) as f64 * p).round() as usize] as f64;
+    [at(0.5), at(0.99)]
 }
 
 fn method_law(method: &str) -> (bool, Law) {
@@ -246,7 +259,9 @@ pub fn run_case(
     let mut concave_steps = 0.0;
     let max_steps = ((nominal / params.alpha_min + exp.settle_time) / exp.dt).ceil() as usize + 10;
     let numeric = |what: String| invalid("simulation", what);
+    let mut durations: Vec<f32> = Vec::with_capacity(max_steps);
     for _ in 0..max_steps {
+        let step_start = std::time::Instant::now();
         let t = sim.state.t;
         if clock >= nominal && cycle_time.is_nan() {
             cycle_time = t;
@@ -365,6 +380,7 @@ pub fn run_case(
             hd2: f64::NAN,
             x2: f64::NAN,
         });
+        durations.push(step_start.elapsed().as_secs_f32() * 1e6);
         sim.step(&tau)
             .map_err(|e| numeric(format!("t = {t:.3} s: {e}")))?;
         clock += alpha * exp.dt;
@@ -387,6 +403,7 @@ pub fn run_case(
         segment_labels: path.segments.iter().map(|s| s.label.clone()).collect(),
         q_start,
         q_end: sim.state.q.iter().copied().collect(),
+        step_cost_us: crate::runner::percentiles(durations),
     })
 }
 
