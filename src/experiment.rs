@@ -391,11 +391,69 @@ impl ExperimentFile {
                 ),
             ));
         }
+        let allowed: &[&str] = if self.hierarchy.is_some() {
+            HIERARCHY_METHODS
+        } else {
+            &METHODS[..5]
+        };
         for m in &self.methods {
-            if !METHODS.contains(&m.as_str()) {
+            if !allowed.contains(&m.as_str()) {
                 return Err(bad(
                     "methods",
-                    format!("unknown method `{m}`; known: {}", METHODS.join(", ")),
+                    format!(
+                        "unknown method `{m}` for this experiment; known: {}",
+                        allowed.join(", ")
+                    ),
+                ));
+            }
+        }
+        if let Some(h) = &self.hierarchy {
+            if h.weights.len() != h.levels.len() + 1 {
+                return Err(bad(
+                    "hierarchy.weights",
+                    format!(
+                        "needs {} weights (levels 2…r), got {}",
+                        h.levels.len() + 1,
+                        h.weights.len()
+                    ),
+                ));
+            }
+            let sum: f64 = h.weights.iter().sum();
+            if h.weights.iter().any(|w| !(w.is_finite() && *w >= 0.0))
+                || (sum - 1.0).abs() > 1e-9
+                || h.weights.windows(2).any(|w| w[0] <= w[1])
+            {
+                return Err(bad(
+                    "hierarchy.weights",
+                    format!(
+                        "{:?} must be ≥ 0, strictly decreasing and sum to 1 (eq. 24)",
+                        h.weights
+                    ),
+                ));
+            }
+            for (i, l) in h.levels.iter().enumerate() {
+                if l.axis > 2 {
+                    return Err(bad(
+                        &format!("hierarchy.levels[{i}].axis"),
+                        format!("{} must be 0 (x), 1 (y) or 2 (z)", l.axis),
+                    ));
+                }
+                if [l.target, l.k, l.d, l.k_h, l.k_hdot, l.converge_eps]
+                    .iter()
+                    .any(|v| !v.is_finite())
+                {
+                    return Err(bad(
+                        &format!("hierarchy.levels[{i}]"),
+                        "non-finite number".into(),
+                    ));
+                }
+            }
+        }
+        for (k, t) in &self.tolerances {
+            if !(t.atol.is_finite() && t.atol >= 0.0 && t.rtol.is_finite() && t.rtol >= 0.0) {
+                return Err(bad(
+                    &format!("tolerances.{k}"),
+                    "atol and rtol must be finite numbers ≥ 0".into(),
                 ));
             }
         }

@@ -1,0 +1,299 @@
+//! `tsbench run/check/list` end to end: determinism across thread counts, the regression check, and one clear
+//! error per kind of bad input with the output directory left untouched.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn tsbench(args: &[&str], threads: Option<&str>) -> (i32, String, String) {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_tsbench"));
+    cmd.args(args);
+    if let Some(t) = threads {
+        cmd.env("RAYON_NUM_THREADS", t);
+    }
+    let out = cmd.output().expect("run tsbench");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tsbench-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn experiment(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("experiments")
+        .join(name)
+}
+
+/// A copy of the 4R experiment without sweeps (fast), with `edit` applied to its text.
+fn variant(dir: &Path, file: &str, edit: impl Fn(String) -> String) -> PathBuf {
+    let text = std::fs::read_to_string(experiment("planar4r_hierarchy.toml")).unwrap();
+    let cut = text.find("[[sweeps]]").unwrap_or(text.len());
+    let p = dir.join(file);
+    std::fs::write(&p, edit(text[..cut].to_string())).unwrap();
+    p
+}
+
+#[test]
+fn same_metrics_for_one_and_two_threads_and_check_catches_perturbations() {
+    let dir = tmp("determinism");
+    let exp = variant(&dir, "r4.toml", |t| {
+        t.replace(
+            r#"methods = ["nominal", "ns", "ts_hd", "ts_hd_weighted"]"#,
+            r#"methods = ["ns", "ts_hd", "ts_hd_weighted"]"#,
+        )
+    });
+    let (o1, o2) = (dir.join("one"), dir.join("two"));
+    let e = exp.to_str().unwrap();
+    assert_eq!(
+        tsbench(
+            &["run", e, "--out", o1.to_str().unwrap(), "--quiet"],
+            Some("1")
+        )
+        .0,
+        0
+    );
+    assert_eq!(
+        tsbench(
+            &["run", e, "--out", o2.to_str().unwrap(), "--quiet"],
+            Some("2")
+        )
+        .0,
+        0
+    );
+    let m1 = std::fs::read(o1.join("metrics.json")).unwrap();
+    assert_eq!(
+        m1,
+        std::fs::read(o2.join("metrics.json")).unwrap(),
+        "metrics differ between 1 and 2 threads"
+    );
+    for f in [
+        "README.md",
+        "metrics.csv",
+        "timings.json",
+        "fig4_planar4r_hierarchy.svg",
+        "fronts_planar4r_hierarchy.svg",
+    ] {
+        assert!(o1.join(f).is_file(), "{f} written");
+    }
+    // the fresh run passes against itself
+    let golden = o1.join("metrics.json");
+    let (code, out, err) = tsbench(
+        &["check", "--golden", golden.to_str().unwrap(), e, "--quiet"],
+        None,
+    );
+    assert_eq!(code, 0, "{out}{err}");
+    // a perturbed value fails with a table naming case and metric
+    let text = String::from_utf8(m1).unwrap();
+    let needle = "\"cycle_time\": ";
+    let at = text.find(needle).unwrap() + needle.len();
+    let end = at + text[at..].find([',', '\n']).unwrap();
+    let perturbed = format!("{}{}{}", &text[..at], "1.5", &text[end..]);
+    let bad = dir.join("perturbed.json");
+    std::fs::write(&bad, perturbed).unwrap();
+    let (code, out, err) = tsbench(
+        &["check", "--golden", bad.to_str().unwrap(), e, "--quiet"],
+        None,
+    );
+    assert_eq!(code, 1, "{out}{err}");
+    assert!(
+        out.contains("case")
+            && out.contains("metric")
+            && out.contains("old")
+            && out.contains("new"),
+        "{out}"
+    );
+    assert!(
+        out.contains("planar4r_hierarchy/ns")
+            && out.contains("cycle_time")
+            && out.contains("1.500000e0"),
+        "{out}"
+    );
+    // a missing case fails too
+    let fewer = variant(&dir, "fewer.toml", |t| {
+        t.replace(
+            r#"methods = ["nominal", "ns", "ts_hd", "ts_hd_weighted"]"#,
+            r#"methods = ["ns", "ts_hd"]"#,
+        )
+    });
+    let (code, out, _) = tsbench(
+        &[
+            "check",
+            "--golden",
+            golden.to_str().unwrap(),
+            fewer.to_str().unwrap(),
+            "--quiet",
+        ],
+        None,
+    );
+    assert_eq!(code, 1);
+    assert!(
+        out.contains("planar4r_hierarchy/ts_hd_weighted") && out.contains("missing"),
+        "{out}"
+    );
+    // a corrupt golden file is an input error
+    let corrupt = dir.join("corrupt.json");
+    std::fs::write(&corrupt, "{\"a\": [1, 2").unwrap();
+    let (code, _, err) = tsbench(
+        &["check", "--golden", corrupt.to_str().unwrap(), e, "--quiet"],
+        None,
+    );
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("corrupt.json") && err.contains("not a metrics file"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_inputs_give_one_line_errors_and_leave_the_output_untouched() {
+    let dir = tmp("errors");
+    let out = dir.join("out");
+    type Edit = fn(String) -> String;
+    let cases: Vec<(&str, Edit, &[&str])> = vec![
+        (
+            "malformed.toml",
+            |t| t.replace("dt = 0.001", "dt = = 0.001"),
+            &["malformed.toml", "line 8, column 6"],
+        ),
+        (
+            "unknown_key.toml",
+            |t| t.replace("dt = 0.001", "dt = 0.001\ntimestep = 2"),
+            &["unknown_key.toml", "unknown field `timestep`"],
+        ),
+        (
+            "unknown_method.toml",
+            |t| t.replace(r#""ts_hd_weighted"]"#, r#""sns"]"#),
+            &[
+                "unknown_method.toml",
+                "`methods`",
+                "unknown method `sns`",
+                "ts_hd_weighted",
+            ],
+        ),
+        (
+            "unknown_robot.toml",
+            |t| t.replace(r#"robot = "planar4r""#, r#"robot = "kuka9""#),
+            &[
+                "unknown_robot.toml",
+                "unknown robot `kuka9`",
+                "lwr4, planar4r",
+            ],
+        ),
+        (
+            "unknown_criterion.toml",
+            |t| {
+                t.replace(
+                    r#"criterion = "reflected_mass""#,
+                    r#"criterion = "manipulability""#,
+                )
+            },
+            &["unknown_criterion.toml", "`criterion`", "reflected_mass"],
+        ),
+        (
+            "dt.toml",
+            |t| t.replace("dt = 0.001", "dt = -0.001"),
+            &["dt.toml", "`dt`", "> 0"],
+        ),
+        (
+            "alpha.toml",
+            |t| t.replace("alpha_min = 0.3", "alpha_min = 1.5"),
+            &["alpha.toml", "alpha_min", "(0, 1]"],
+        ),
+        (
+            "qlen.toml",
+            |t| {
+                t.replace(
+                    "initial_q_deg = [135.0, -90.0, -45.0, -45.0]",
+                    "initial_q_deg = [135.0, -90.0]",
+                )
+            },
+            &["qlen.toml", "initial_q_deg", "2 entries", "4 joints"],
+        ),
+        (
+            "armature.toml",
+            |t| t.replace("substeps = 1", "substeps = 1\narmature = [0.1, 0.1]"),
+            &["armature.toml", "armature", "4 finite values"],
+        ),
+        (
+            "urdf.toml",
+            |t| {
+                t.replace(
+                    r#"robot = "planar4r""#,
+                    r#"robot = "/nonexistent/bot.urdf""#,
+                )
+            },
+            &["urdf.toml", "/nonexistent/bot.urdf", "cannot read URDF"],
+        ),
+        (
+            "weights.toml",
+            |t| t.replace("weights = [0.6, 0.4]", "weights = [0.4, 0.6]"),
+            &["weights.toml", "hierarchy.weights", "decreasing"],
+        ),
+        (
+            "nonfinite.toml",
+            |t| t.replace("target = 0.5", "target = nan"),
+            &["nonfinite.toml", "hierarchy.levels[0]", "non-finite"],
+        ),
+    ];
+    for (file, edit, needles) in cases {
+        let p = variant(&dir, file, edit);
+        let (code, stdout, err) = tsbench(
+            &[
+                "run",
+                p.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--quiet",
+            ],
+            None,
+        );
+        assert_eq!(code, 2, "{file}: {err}");
+        assert!(stdout.is_empty(), "{file}: {stdout}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{file}: {err}");
+        assert!(!err.contains("panicked"), "{file}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{file}: expected `{n}` in: {err}");
+        }
+        assert!(!out.exists(), "{file}: output directory was created");
+    }
+    let (code, _, err) = tsbench(
+        &[
+            "run",
+            "/no/such/experiment.toml",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("/no/such/experiment.toml: cannot read"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn list_names_everything() {
+    let (code, out, err) = tsbench(&["list"], None);
+    assert_eq!(code, 0, "{err}");
+    for n in [
+        "lwr4",
+        "planar4r",
+        "reflected_mass",
+        "ts_gh",
+        "ts_hd_weighted",
+        "lwr_pick_place",
+        "planar4r_hierarchy",
+        "k_h",
+    ] {
+        assert!(out.contains(n), "list lacks {n}:\n{out}");
+    }
+}
