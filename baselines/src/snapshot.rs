@@ -1,0 +1,81 @@
+//! What a baseline sees at one control step: plain matrices, built in one place by the root crate
+//! (`tsbench::methods::snapshot`). Every baseline reads the same snapshot; none computes dynamics itself.
+
+use nalgebra::{DMatrix, DVector};
+
+/// Per-step problem data. Units: q [rad], velocities [rad/s], task [m] (and [rad] for orientation rows).
+#[derive(Clone, Debug)]
+pub struct Snapshot {
+    /// joint-space inertia M (n×n)
+    pub mass: DMatrix<f64>,
+    /// primary task Jacobian J (m×n)
+    pub jac: DMatrix<f64>,
+    /// criterion value H and gradient ∇H (n)
+    pub h: f64,
+    pub grad_h: DVector<f64>,
+    /// desired criterion value H_d (the same search for every method)
+    pub h_d: f64,
+    /// task error fed to the QP, e = x_d − x (or x_d − x_r for set-point methods), m
+    pub task_error: DVector<f64>,
+    /// desired task velocity ẋ_d at the current clock rate (m)
+    pub task_velocity: DVector<f64>,
+    /// path tangent per unit clock time x′_d = dx_p/dτ (m); ẋ_d = α x′_d
+    pub path_tangent: DVector<f64>,
+    /// measured joint position and velocity (n)
+    pub q: DVector<f64>,
+    pub qd: DVector<f64>,
+    /// joint position limits and velocity limits (n)
+    pub q_min: DVector<f64>,
+    pub q_max: DVector<f64>,
+    pub qd_max: DVector<f64>,
+    /// control period [s]
+    pub dt: f64,
+    /// the method's previous scaling value (s or α) [-]
+    pub previous_scale: f64,
+}
+
+impl Snapshot {
+    /// A zeroed snapshot of the given size (buffers for the root crate to fill).
+    pub fn zeros(n: usize, m: usize) -> Self {
+        Self {
+            mass: DMatrix::identity(n, n),
+            jac: DMatrix::zeros(m, n),
+            h: 0.0,
+            grad_h: DVector::zeros(n),
+            h_d: 0.0,
+            task_error: DVector::zeros(m),
+            task_velocity: DVector::zeros(m),
+            path_tangent: DVector::zeros(m),
+            q: DVector::zeros(n),
+            qd: DVector::zeros(n),
+            q_min: DVector::from_element(n, f64::NEG_INFINITY),
+            q_max: DVector::from_element(n, f64::INFINITY),
+            qd_max: DVector::from_element(n, f64::INFINITY),
+            dt: 1e-3,
+            previous_scale: 1.0,
+        }
+    }
+
+    pub fn dims(&self) -> (usize, usize) {
+        (self.jac.ncols(), self.jac.nrows())
+    }
+
+    /// Joint-velocity box shaped by the position limits: max(−q̇_max, k (q_min − q)) ≤ q̇ ≤ min(q̇_max, k (q_max − q)),
+    /// `k` [1/s] the limit-approach gain. Infinite limits stay infinite (the caller clamps to a large finite value).
+    pub fn velocity_box(&self, k: f64, i: usize) -> (f64, f64) {
+        let lo = (-self.qd_max[i]).max(k * (self.q_min[i] - self.q[i]));
+        let hi = self.qd_max[i].min(k * (self.q_max[i] - self.q[i]));
+        (lo, hi)
+    }
+
+    /// q̇_ns = −k_H M⁻¹ ∇Hᵀ, the criterion's desired joint velocity.
+    pub fn null_space_velocity(&self, k_h: f64) -> DVector<f64> {
+        let l = self
+            .mass
+            .clone()
+            .cholesky()
+            .map(|c| c.solve(&self.grad_h))
+            .unwrap_or_else(|| self.grad_h.clone());
+        l * (-k_h)
+    }
+}
