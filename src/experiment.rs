@@ -8,7 +8,35 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Method ids implemented by the runner.
-pub const METHODS: &[&str] = &["nominal", "ns", "ts_g", "ts_gh", "ts_hd", "ts_hd_weighted"];
+pub const METHODS: &[&str] = &[
+    "nominal",
+    "ns",
+    "ts_g",
+    "ts_gh",
+    "ts_hd",
+    "constant",
+    "constant_matched",
+    "qp_scaling",
+    "qp_relax",
+    "priority_switch",
+    "priority_switch_projector",
+    "ts_hd_weighted",
+];
+
+/// Methods of single-auxiliary-task experiments (everything but the hierarchy-only `ts_hd_weighted`).
+pub const SINGLE_TASK_METHODS: &[&str] = &[
+    "nominal",
+    "ns",
+    "ts_g",
+    "ts_gh",
+    "ts_hd",
+    "constant",
+    "constant_matched",
+    "qp_scaling",
+    "qp_relax",
+    "priority_switch",
+    "priority_switch_projector",
+];
 
 /// Methods available with a `[hierarchy]` table (multi-task scaling, paper Sec. V).
 pub const HIERARCHY_METHODS: &[&str] = &["nominal", "ns", "ts_hd", "ts_hd_weighted"];
@@ -72,9 +100,145 @@ pub struct ExperimentFile {
     /// parameter sweeps: each expands into one case per point of the Cartesian product of its axes
     #[serde(default)]
     pub sweeps: Vec<SweepConfig>,
+    /// parameters of the baselines (all optional, documented defaults)
+    #[serde(default)]
+    pub baselines: BaselinesConfig,
     /// regression tolerances of `tsbench check`: `default` and per metric name (suffix `@segK` ignored)
     #[serde(default)]
     pub tolerances: BTreeMap<String, Tolerance>,
+}
+
+/// Baseline parameters (SPEC §8); every key optional.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct BaselinesConfig {
+    pub constant: ConstantConfig,
+    pub constant_matched: ConstantMatchedConfig,
+    pub qp_scaling: QpScalingConfig,
+    pub qp_relax: QpRelaxConfig,
+    pub priority_switch: PrioritySwitchConfig,
+}
+
+/// α ≡ c.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ConstantConfig {
+    /// constant scaling c ∈ [α_min, 1] (default 0.7)
+    pub c: f64,
+}
+impl Default for ConstantConfig {
+    fn default() -> Self {
+        Self { c: 0.7 }
+    }
+}
+
+/// α ≡ c with c chosen so the cycle time equals that of `reference`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ConstantMatchedConfig {
+    /// method whose cycle time is matched (default `ts_hd`)
+    pub reference: String,
+    /// cycle-time tolerance of the search [s] (default 1e-3)
+    pub tol: f64,
+}
+impl Default for ConstantMatchedConfig {
+    fn default() -> Self {
+        Self {
+            reference: "ts_hd".into(),
+            tol: 1e-3,
+        }
+    }
+}
+
+/// See `tsbench_baselines::qp_scaling` (defaults there; α_min is `scaling.alpha_min`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct QpScalingConfig {
+    pub epsilon: f64,
+    pub w_s: f64,
+    pub w_xi: f64,
+    pub gamma: f64,
+    pub k_p: f64,
+    pub k_h: f64,
+    pub s_rate: f64,
+    pub limit_gain: f64,
+}
+impl Default for QpScalingConfig {
+    fn default() -> Self {
+        let d = tsbench_baselines::qp_scaling::QpScalingParams::default();
+        Self {
+            epsilon: d.epsilon,
+            w_s: d.w_s,
+            w_xi: d.w_xi,
+            gamma: d.gamma,
+            k_p: d.k_p,
+            k_h: d.k_h,
+            s_rate: d.s_rate,
+            limit_gain: d.limit_gain,
+        }
+    }
+}
+
+/// See `tsbench_baselines::qp_relax` (full slack).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct QpRelaxConfig {
+    pub epsilon: f64,
+    pub w_delta: f64,
+    pub w_xi: f64,
+    pub gamma: f64,
+    pub k_p: f64,
+    pub k_h: f64,
+    pub limit_gain: f64,
+}
+impl Default for QpRelaxConfig {
+    fn default() -> Self {
+        let d = tsbench_baselines::qp_relax::QpRelaxParams::default();
+        Self {
+            epsilon: d.epsilon,
+            w_delta: d.w_delta,
+            w_xi: d.w_xi,
+            gamma: d.gamma,
+            k_p: d.k_p,
+            k_h: d.k_h,
+            limit_gain: d.limit_gain,
+        }
+    }
+}
+
+/// Priority switching: activation from e_H = H − H_d with hysteresis, rate limit and smoothstep.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PrioritySwitchConfig {
+    /// switch on when e_H exceeds this [units of H] (default 0.1)
+    pub e_on: f64,
+    /// switch off when e_H falls below this (< e_on) (default 0.03)
+    pub e_off: f64,
+    /// activation rate limit [1/s] (default 4)
+    pub rate: f64,
+    /// weight of the criterion slack in ordering C's first stage and of the primary slack (see baselines)
+    pub w_delta: f64,
+    pub epsilon: f64,
+    pub gamma: f64,
+    pub k_p: f64,
+    pub k_h: f64,
+    pub limit_gain: f64,
+}
+impl Default for PrioritySwitchConfig {
+    fn default() -> Self {
+        let d = tsbench_baselines::qp_relax::QpRelaxParams::default();
+        Self {
+            e_on: 0.1,
+            e_off: 0.03,
+            rate: 4.0,
+            w_delta: d.w_delta,
+            epsilon: d.epsilon,
+            gamma: d.gamma,
+            k_p: d.k_p,
+            k_h: d.k_h,
+            limit_gain: d.limit_gain,
+        }
+    }
 }
 
 /// One sweep: a method and axes `"dotted.key" = [values]` (any numeric key of this file).
@@ -449,6 +613,53 @@ impl ExperimentFile {
                 }
             }
         }
+        let b = &self.baselines;
+        if !(b.constant.c >= self.scaling.alpha_min && b.constant.c <= 1.0) {
+            return Err(bad(
+                "baselines.constant.c",
+                format!(
+                    "{} must lie in [alpha_min, 1] = [{}, 1]",
+                    b.constant.c, self.scaling.alpha_min
+                ),
+            ));
+        }
+        let refm = b.constant_matched.reference.as_str();
+        if !["nominal", "ns", "ts_g", "ts_gh", "ts_hd", "qp_scaling"].contains(&refm) {
+            return Err(bad(
+                "baselines.constant_matched.reference",
+                format!("`{refm}` must be one of nominal, ns, ts_g, ts_gh, ts_hd, qp_scaling"),
+            ));
+        }
+        if !(b.constant_matched.tol.is_finite() && b.constant_matched.tol > 0.0) {
+            return Err(bad(
+                "baselines.constant_matched.tol",
+                "must be a number > 0 [s]".into(),
+            ));
+        }
+        self.qp_scaling_params()
+            .validate()
+            .map_err(|m| bad("baselines.qp_scaling", m))?;
+        self.qp_relax_params()
+            .validate()
+            .map_err(|m| bad("baselines.qp_relax", m))?;
+        let ps = &b.priority_switch;
+        if !(ps.e_on.is_finite()
+            && ps.e_off.is_finite()
+            && ps.e_off < ps.e_on
+            && ps.rate.is_finite()
+            && ps.rate > 0.0)
+        {
+            return Err(bad(
+                "baselines.priority_switch",
+                format!(
+                    "needs finite e_off < e_on and rate > 0 (got e_on {}, e_off {}, rate {})",
+                    ps.e_on, ps.e_off, ps.rate
+                ),
+            ));
+        }
+        self.priority_relax_params()
+            .validate()
+            .map_err(|m| bad("baselines.priority_switch", m))?;
         for (k, t) in &self.tolerances {
             if !(t.atol.is_finite() && t.atol >= 0.0 && t.rtol.is_finite() && t.rtol >= 0.0) {
                 return Err(bad(
@@ -514,6 +725,50 @@ impl ExperimentFile {
             k_hdot: g.k_hdot,
             filter_time_constant: self.scaling.filter_time_constant,
             hess_step: self.scaling.hess_step,
+        }
+    }
+
+    pub fn qp_scaling_params(&self) -> tsbench_baselines::qp_scaling::QpScalingParams {
+        let c = &self.baselines.qp_scaling;
+        tsbench_baselines::qp_scaling::QpScalingParams {
+            epsilon: c.epsilon,
+            w_s: c.w_s,
+            w_xi: c.w_xi,
+            gamma: c.gamma,
+            k_p: c.k_p,
+            k_h: c.k_h,
+            alpha_min: self.scaling.alpha_min,
+            s_rate: c.s_rate,
+            limit_gain: c.limit_gain,
+        }
+    }
+
+    pub fn qp_relax_params(&self) -> tsbench_baselines::qp_relax::QpRelaxParams {
+        let c = &self.baselines.qp_relax;
+        tsbench_baselines::qp_relax::QpRelaxParams {
+            epsilon: c.epsilon,
+            w_delta: c.w_delta,
+            w_xi: c.w_xi,
+            gamma: c.gamma,
+            k_p: c.k_p,
+            k_h: c.k_h,
+            limit_gain: c.limit_gain,
+            ..Default::default()
+        }
+    }
+
+    /// Relaxation parameters of the priority-switching cascades.
+    pub fn priority_relax_params(&self) -> tsbench_baselines::qp_relax::QpRelaxParams {
+        let c = &self.baselines.priority_switch;
+        tsbench_baselines::qp_relax::QpRelaxParams {
+            epsilon: c.epsilon,
+            w_delta: c.w_delta,
+            w_xi: 1.0,
+            gamma: c.gamma,
+            k_p: c.k_p,
+            k_h: c.k_h,
+            limit_gain: c.limit_gain,
+            ..Default::default()
         }
     }
 

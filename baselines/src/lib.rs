@@ -6,6 +6,7 @@
 //! any solution independently of the solver.
 
 pub mod check;
+pub mod priority_switch;
 pub mod qp;
 pub mod qp_relax;
 pub mod qp_scaling;

@@ -209,3 +209,78 @@ fn infeasible_instances_return_a_status() {
     snap.grad_h[1] = f64::NAN;
     assert_eq!(qp.solve(&snap).outcome.status, QpStatus::SetupFailed);
 }
+
+use tsbench_baselines::priority_switch::{smoothstep, Activation, PrioritySwitch};
+
+#[test]
+fn activation_has_hysteresis_rate_limit_and_smoothstep() {
+    let mut a = Activation::new(0.1, 0.03, 4.0);
+    let dt = 0.01;
+    for _ in 0..10 {
+        a.update(0.2, dt);
+    }
+    assert!((a.h - 0.4).abs() < 1e-12, "rate limited: {}", a.h);
+    for _ in 0..100 {
+        a.update(0.05, dt); // between e_off and e_on: stays on
+    }
+    assert_eq!(a.h, 1.0);
+    for _ in 0..10 {
+        a.update(0.0, dt);
+    }
+    assert!((a.h - 0.6).abs() < 1e-12);
+    assert_eq!(smoothstep(0.0), 0.0);
+    assert_eq!(smoothstep(1.0), 1.0);
+    assert_eq!(smoothstep(0.5), 0.5);
+}
+
+#[test]
+fn cascades_respect_their_priorities() {
+    let mut rng = Rng(6);
+    let (n, m) = (7, 3);
+    for _ in 0..10 {
+        let mut snap = random_snapshot(&mut rng, n, m);
+        snap.h_d = snap.h - 1.0; // large error: the criterion row asks for a strong decrease
+        let residuals = |sw: &PrioritySwitch, snap: &Snapshot, k_p: f64, gamma: f64| {
+            let qd = sw.qdot();
+            let primary = (&snap.jac * qd - &snap.task_velocity - &snap.task_error * k_p).norm();
+            let criterion = (snap.grad_h.dot(qd) + gamma * (snap.h - snap.h_d)).max(0.0);
+            (primary, criterion)
+        };
+        let params = QpRelaxParams {
+            w_delta: 10.0,
+            ..Default::default()
+        };
+        // h = 0: ordering P only
+        let mut p_only =
+            PrioritySwitch::new(n, m, params, Activation::new(1e9, 1e8, 1.0), &tight());
+        let out = p_only.solve(&snap);
+        assert!(out.solved && out.blend == 0.0 && out.outcomes.len() == 2);
+        let (prim_p, crit_p) = residuals(&p_only, &snap, params.k_p, params.gamma);
+        // h = 1: ordering C only (activation saturated)
+        let mut c_only = PrioritySwitch::new(
+            n,
+            m,
+            params,
+            Activation {
+                h: 1.0,
+                on: true,
+                e_on: -1e9,
+                e_off: -2e9,
+                rate: 1.0,
+            },
+            &tight(),
+        );
+        let out = c_only.solve(&snap);
+        assert!(out.solved && out.blend == 1.0 && out.outcomes.len() == 2);
+        let (prim_c, crit_c) = residuals(&c_only, &snap, params.k_p, params.gamma);
+        // each ordering wins on its own priority
+        assert!(
+            prim_p <= prim_c + 1e-7,
+            "P keeps the primary better: {prim_p} vs {prim_c}"
+        );
+        assert!(
+            crit_c <= crit_p + 1e-7,
+            "C keeps the criterion better: {crit_c} vs {crit_p}"
+        );
+    }
+}

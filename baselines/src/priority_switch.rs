@@ -1,0 +1,281 @@
+//! Priority switching (continuous task transitions: Han & Park 2013, Dietrich et al. 2012, Petrič & Žlajpah
+//! 2013) between two lexicographic QP cascades (Kanoun et al. 2011, Escande et al. 2014).
+//!
+//! Each stage is the task QP over x = [q̇ (n); δ (m); ξ]:
+//!
+//!   minimise   ½ (q̇ − q̇_ns)ᵀ (εM) (q̇ − q̇_ns) + ½ w_δ |δ|² + w_ξ ξ
+//!   subject to J q̇ − δ = ẋ_d + K_p e,   q̇_lo ≤ q̇ ≤ q̇_hi,   ∇H q̇ − ξ ≤ −γ (H − H_d),   0 ≤ ξ ≤ ξ_max
+//!
+//! * ordering P (primary over criterion): stage 1 ignores the criterion (w_ξ = 0) and yields δ₁*; stage 2 freezes
+//!   the primary slack (δ = δ₁*, i.e. no slack with the right-hand side shifted) and minimises the criterion slack.
+//! * ordering C (criterion over primary): stage 1 minimises the criterion slack (primary slack nearly free) and
+//!   yields ξ₁*; stage 2 minimises the primary slack subject to ξ ≤ ξ₁*.
+//!
+//! The output is q̇ = (1 − S(h)) q̇_P + S(h) q̇_C with S(h) = 3h² − 2h³ and the activation h driven by
+//! e_H = H − H_d with hysteresis (on above e_on, off below e_off) and rate limit; only P is solved when h = 0,
+//! only C when h = 1.
+
+use crate::qp::{ConeBlock, CscBuilder, QpOutcome, QpSettings, ReusableQp};
+use crate::qp_relax::QpRelaxParams;
+use crate::qp_scaling::BIG;
+use crate::snapshot::Snapshot;
+use nalgebra::{DMatrix, DVector};
+
+/// Smoothstep S(h) = 3h² − 2h³ on [0, 1].
+pub fn smoothstep(h: f64) -> f64 {
+    let h = h.clamp(0.0, 1.0);
+    h * h * (3.0 - 2.0 * h)
+}
+
+/// Activation with hysteresis and a rate limit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Activation {
+    /// current activation h ∈ [0, 1]
+    pub h: f64,
+    /// hysteresis state
+    pub on: bool,
+    pub e_on: f64,
+    pub e_off: f64,
+    /// rate limit [1/s]
+    pub rate: f64,
+}
+
+impl Activation {
+    pub fn new(e_on: f64, e_off: f64, rate: f64) -> Self {
+        Self {
+            h: 0.0,
+            on: false,
+            e_on,
+            e_off,
+            rate,
+        }
+    }
+
+    /// Update with the criterion error e_H over dt [s]; returns S(h).
+    pub fn update(&mut self, e_h: f64, dt: f64) -> f64 {
+        if e_h > self.e_on {
+            self.on = true;
+        } else if e_h < self.e_off {
+            self.on = false;
+        }
+        let target = if self.on { 1.0 } else { 0.0 };
+        let step = self.rate * dt;
+        self.h = (self.h + (target - self.h).clamp(-step, step)).clamp(0.0, 1.0);
+        smoothstep(self.h)
+    }
+}
+
+/// One stage of a cascade (fixed structure).
+struct Stage {
+    n: usize,
+    m: usize,
+    slack: bool,
+    qp: ReusableQp,
+    p: DMatrix<f64>,
+    q: Vec<f64>,
+    a: DMatrix<f64>,
+    b: Vec<f64>,
+}
+
+impl Stage {
+    fn new(n: usize, m: usize, slack: bool, settings: &QpSettings) -> Self {
+        let k = if slack { m } else { 0 };
+        let nv = n + k + 1;
+        let rows = m + 2 * n + 3;
+        let p_pat = CscBuilder::from_mask(nv, nv, true, move |r, c| {
+            (r < n && c < n) || (r >= n && r < n + k && r == c)
+        });
+        let a_pat = CscBuilder::from_mask(rows, nv, false, move |r, c| {
+            if r < m {
+                c < n || (slack && c == n + r)
+            } else if r < m + 2 * n {
+                c == (r - m) % n
+            } else if r == m + 2 * n {
+                c < n || c == n + k
+            } else {
+                c == n + k
+            }
+        });
+        Self {
+            n,
+            m,
+            slack,
+            qp: ReusableQp::new(
+                p_pat,
+                a_pat,
+                &[ConeBlock::Zero(m), ConeBlock::Nonnegative(2 * n + 3)],
+                settings,
+            ),
+            p: DMatrix::zeros(nv, nv),
+            q: vec![0.0; nv],
+            a: DMatrix::zeros(rows, nv),
+            b: vec![0.0; rows],
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn solve(
+        &mut self,
+        snap: &Snapshot,
+        pr: &QpRelaxParams,
+        qd_ns: &DVector<f64>,
+        w_delta: f64,
+        w_xi: f64,
+        rhs_shift: Option<&DVector<f64>>,
+        xi_max: f64,
+    ) -> QpOutcome {
+        let (n, m) = (self.n, self.m);
+        let k = if self.slack { m } else { 0 };
+        self.p.fill(0.0);
+        for r in 0..n {
+            for c in 0..n {
+                self.p[(r, c)] = pr.epsilon * snap.mass[(r, c)];
+            }
+        }
+        for j in 0..k {
+            self.p[(n + j, n + j)] = w_delta;
+        }
+        let m_qns = &snap.mass * qd_ns;
+        self.q.iter_mut().for_each(|x| *x = 0.0);
+        for i in 0..n {
+            self.q[i] = -pr.epsilon * m_qns[i];
+        }
+        self.q[n + k] = w_xi;
+        self.a.fill(0.0);
+        for r in 0..m {
+            for c in 0..n {
+                self.a[(r, c)] = snap.jac[(r, c)];
+            }
+            if self.slack {
+                self.a[(r, n + r)] = -1.0;
+            }
+            self.b[r] = snap.task_velocity[r]
+                + pr.k_p * snap.task_error[r]
+                + rhs_shift.map(|s| s[r]).unwrap_or(0.0);
+        }
+        for i in 0..n {
+            let (lo, hi) = snap.velocity_box(pr.limit_gain, i);
+            self.a[(m + i, i)] = 1.0;
+            self.b[m + i] = hi.min(BIG);
+            self.a[(m + n + i, i)] = -1.0;
+            self.b[m + n + i] = (-lo).min(BIG);
+        }
+        let r1 = m + 2 * n;
+        for i in 0..n {
+            self.a[(r1, i)] = snap.grad_h[i];
+        }
+        self.a[(r1, n + k)] = -1.0;
+        self.b[r1] = -pr.gamma * (snap.h - snap.h_d);
+        self.a[(r1 + 1, n + k)] = -1.0;
+        self.b[r1 + 1] = 0.0;
+        self.a[(r1 + 2, n + k)] = 1.0;
+        self.b[r1 + 2] = xi_max.min(BIG);
+        self.qp.solve(&self.p, &self.q, &self.a, &self.b)
+    }
+
+    fn x(&self) -> &[f64] {
+        self.qp.x()
+    }
+}
+
+/// Outcome of one switching step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SwitchOutcome {
+    /// statuses of the stages that ran (P1, P2, C1, C2 order; skipped stages absent)
+    pub outcomes: Vec<QpOutcome>,
+    /// blending weight S(h)
+    pub blend: f64,
+    /// true if every stage that ran solved
+    pub solved: bool,
+}
+
+/// The two cascades and the activation.
+pub struct PrioritySwitch {
+    pub params: QpRelaxParams,
+    pub activation: Activation,
+    /// criterion-slack weight of the criterion stages
+    pub w_xi: f64,
+    p1: Stage,
+    p2: Stage,
+    c1: Stage,
+    c2: Stage,
+    qdot: DVector<f64>,
+}
+
+impl PrioritySwitch {
+    pub fn new(
+        n: usize,
+        m: usize,
+        params: QpRelaxParams,
+        activation: Activation,
+        settings: &QpSettings,
+    ) -> Self {
+        Self {
+            params,
+            activation,
+            w_xi: 100.0,
+            p1: Stage::new(n, m, true, settings),
+            p2: Stage::new(n, m, false, settings),
+            c1: Stage::new(n, m, true, settings),
+            c2: Stage::new(n, m, true, settings),
+            qdot: DVector::zeros(n),
+        }
+    }
+
+    /// One step: update the activation from e_H = H − H_d, run the needed stages, blend.
+    pub fn solve(&mut self, snap: &Snapshot) -> SwitchOutcome {
+        let pr = self.params;
+        let n = snap.q.len();
+        let m = snap.jac.nrows();
+        let blend = self.activation.update(snap.h - snap.h_d, snap.dt);
+        let qd_ns = snap.null_space_velocity(pr.k_h);
+        let mut outcomes = Vec::with_capacity(4);
+        let mut solved = true;
+        self.qdot.fill(0.0);
+        if blend < 1.0 {
+            let o1 = self.p1.solve(snap, &pr, &qd_ns, pr.w_delta, 0.0, None, BIG);
+            outcomes.push(o1);
+            solved &= o1.status.is_solved();
+            if o1.status.is_solved() {
+                let delta = DVector::from_column_slice(&self.p1.x()[n..n + m]);
+                let o2 = self
+                    .p2
+                    .solve(snap, &pr, &qd_ns, 0.0, self.w_xi, Some(&delta), BIG);
+                outcomes.push(o2);
+                solved &= o2.status.is_solved();
+                for i in 0..n {
+                    self.qdot[i] += (1.0 - blend) * self.p2.x()[i];
+                }
+            }
+        }
+        if blend > 0.0 {
+            // stage 1: criterion first, primary slack nearly free (tiny weight keeps the QP strictly convex)
+            let o1 = self
+                .c1
+                .solve(snap, &pr, &qd_ns, pr.w_delta * 1e-6, self.w_xi, None, BIG);
+            outcomes.push(o1);
+            solved &= o1.status.is_solved();
+            if o1.status.is_solved() {
+                let xi1 = self.c1.x()[n + m];
+                let o2 = self
+                    .c2
+                    .solve(snap, &pr, &qd_ns, pr.w_delta, 0.0, None, xi1 + 1e-9);
+                outcomes.push(o2);
+                solved &= o2.status.is_solved();
+                for i in 0..n {
+                    self.qdot[i] += blend * self.c2.x()[i];
+                }
+            }
+        }
+        SwitchOutcome {
+            outcomes,
+            blend,
+            solved,
+        }
+    }
+
+    /// Blended q̇ of the last step (valid when `solved`).
+    pub fn qdot(&self) -> &DVector<f64> {
+        &self.qdot
+    }
+}
