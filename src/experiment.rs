@@ -336,9 +336,10 @@ pub struct PathConfig {
     pub peak_speed: f64,
     /// rest before each segment [s]
     pub rest: f64,
-    /// constant end-effector orientation, fixed-axis roll-pitch-yaw [rad]
+    /// constant end-effector orientation, fixed-axis roll-pitch-yaw [rad]; absent: the orientation of the
+    /// end-effector at `initial_q_deg`
     #[serde(default)]
-    pub orientation_rpy: [f64; 3],
+    pub orientation_rpy: Option<[f64; 3]>,
     /// seed of the inverse kinematics for the start configuration [deg]
     pub initial_q_deg: Vec<f64>,
     /// move the start configuration along the self-motion manifold to the local minimum of H before the run
@@ -558,7 +559,7 @@ impl ExperimentFile {
         let allowed: &[&str] = if self.hierarchy.is_some() {
             HIERARCHY_METHODS
         } else {
-            &METHODS[..5]
+            SINGLE_TASK_METHODS
         };
         for m in &self.methods {
             if !allowed.contains(&m.as_str()) {
@@ -613,6 +614,10 @@ impl ExperimentFile {
                 }
             }
         }
+        // α_min first: the baseline bounds below depend on it
+        self.scaling_params(&self.scaling.ts_g)
+            .validate()
+            .map_err(|m| bad("scaling", m))?;
         let b = &self.baselines;
         if !(b.constant.c >= self.scaling.alpha_min && b.constant.c <= 1.0) {
             return Err(bad(

@@ -221,8 +221,9 @@ impl HdSearch {
         if self.have_min {
             self.q_trial.copy_from(&self.q_min);
             self.project(model, target)?;
+            let inside = within_limits(model, &self.q_trial);
             match self.eval_stored(model, crit, u, true) {
-                Ok(hw) if hw <= h_cur => {
+                Ok(hw) if hw <= h_cur && inside => {
                     self.q.copy_from(&self.q_trial);
                     h_cur = hw;
                 }
@@ -246,8 +247,9 @@ impl HdSearch {
             self.q_trial.copy_from(&self.q);
             self.q_trial.axpy(self.step, &self.dq, 1.0);
             self.project(model, target)?;
+            let inside = within_limits(model, &self.q_trial);
             match self.eval_stored(model, crit, u, true) {
-                Ok(hn) if hn < h_cur => {
+                Ok(hn) if hn < h_cur && inside => {
                     // accepted; the direction and stationarity now belong to the new point
                     self.q.copy_from(&self.q_trial);
                     h_cur = hn;
@@ -272,4 +274,15 @@ impl HdSearch {
             iterations,
         })
     }
+}
+
+/// Margin kept from the joint position limits by the searches [rad].
+pub const LIMIT_MARGIN: f64 = 0.05;
+
+/// Whether every joint lies inside its limits shrunk by [`LIMIT_MARGIN`]: the searches look for the next
+/// minimum of H on the part of the self-motion manifold the robot can reach.
+pub fn within_limits(model: &Model, q: &DVector<f64>) -> bool {
+    (0..model.nv).all(|i| {
+        q[i] >= model.lower_limits[i] + LIMIT_MARGIN && q[i] <= model.upper_limits[i] - LIMIT_MARGIN
+    })
 }

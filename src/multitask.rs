@@ -16,7 +16,8 @@ use crate::hd_search::{HdResult, HdSettings, HdStatus};
 use crate::hierarchy::Hierarchy;
 use crate::model::Model;
 use crate::runner::{
-    build_path, compute_metrics, solve_initial_q, task_diff, task_distance, CaseResult, Sample,
+    along_path_lag, build_path, compute_metrics, limit_margin, solve_initial_q, task_diff,
+    task_distance, torque_fraction, CaseResult, Sample,
 };
 use crate::scaling::{sync_error, AlphaFilter};
 use crate::sim::{SimSettings, Simulator};
@@ -285,8 +286,9 @@ impl LevelSearch {
         if self.have_min {
             self.q_trial.copy_from(&self.q_min);
             self.project(model, crit, u)?;
+            let inside = crate::hd_search::within_limits(model, &self.q_trial);
             match self.eval(model, crit, true, u) {
-                Ok(hw) if hw <= h_cur => {
+                Ok(hw) if hw <= h_cur && inside => {
                     self.q.copy_from(&self.q_trial);
                     h_cur = hw;
                 }
@@ -308,8 +310,9 @@ impl LevelSearch {
             self.q_trial.copy_from(&self.q);
             self.q_trial.axpy(self.step, &self.dq, 1.0);
             self.project(model, crit, u)?;
+            let inside = crate::hd_search::within_limits(model, &self.q_trial);
             match self.eval(model, crit, true, u) {
-                Ok(hn) if hn < h_cur => {
+                Ok(hn) if hn < h_cur && inside => {
                     self.q.copy_from(&self.q_trial);
                     h_cur = hn;
                     self.step *= 2.0;
@@ -418,14 +421,14 @@ pub fn run_hierarchy_case(
         ));
     }
     let crit: Box<dyn Criterion> = criterion_by_name(&exp.criterion).expect("validated");
-    let path = build_path(exp);
+    let path = build_path(exp, model);
     let mut ik_terms = TaskTerms::new(model, frame, task);
     let seed = DVector::from_iterator(n, exp.path.initial_q_deg.iter().map(|d| d.to_radians()));
     let start = Se3::new(path.rotation, path.segments[0].start);
     let q0 = solve_initial_q(model, &mut ik_terms, &seed, &start).ok_or_else(|| {
         invalid(
             "path.initial_q_deg",
-            "inverse kinematics to the first point did not converge".into(),
+            "inverse kinematics to the first point did not converge inside the joint limits".into(),
         )
     })?;
     let (aux_on, combine) = match method {
@@ -583,6 +586,9 @@ pub fn run_hierarchy_case(
                 0.0
             },
             track_err: task_diff(task, &(r.position - pose.translation)),
+            lag: along_path_lag(task, seg, r.point.sigma, &pose.translation),
+            tau_frac: torque_fraction(model, &tau),
+            qmargin: limit_margin(model, &sim.state.q),
             h2: if last > 1 { levels.values[1] } else { f64::NAN },
             hd2: if last > 1 { hd[1] } else { f64::NAN },
             x2: if last > 1 { levels.x[1] } else { f64::NAN },

@@ -6,6 +6,7 @@ use crate::control::{orientation_error, ImpedanceGains, TaskTerms};
 use crate::criteria::{criterion_by_name, Criterion};
 use crate::experiment::{ExperimentError, ExperimentFile};
 use crate::hd_search::{HdSearch, HdSettings, HdStatus};
+use crate::methods::{Input, MethodState};
 use crate::model::Model;
 use crate::path::Path;
 use crate::redundancy::NullSpace;
@@ -41,6 +42,12 @@ pub struct Sample {
     pub orient_dev: f64,
     /// |x_d − x| to the method's own reference [m]
     pub track_err: f64,
+    /// along-path lag (σ_ref − σ_ee)·L of the end-effector's projection onto the segment [m]
+    pub lag: f64,
+    /// max_i |τ_i| / τ_max,i [-]
+    pub tau_frac: f64,
+    /// smallest distance of a joint to its position limit [rad]
+    pub qmargin: f64,
     /// H_2 and H_{2,d} of a second priority level (NaN without a hierarchy)
     pub h2: f64,
     pub hd2: f64,
@@ -79,12 +86,20 @@ fn method_law(method: &str) -> (bool, Law) {
         "ts_g" => (true, Law::Gradient),
         "ts_gh" => (true, Law::GradientHessian),
         "ts_hd" => (true, Law::DesiredValue),
+        // the baselines keep the null-space controller and drive their own input (crate::methods)
+        "constant"
+        | "constant_matched"
+        | "qp_scaling"
+        | "qp_relax"
+        | "priority_switch"
+        | "priority_switch_projector" => (true, Law::Nominal),
         other => unreachable!("method `{other}` is validated when the experiment is loaded"),
     }
 }
 
 /// Build the path of an experiment.
-pub fn build_path(exp: &ExperimentFile) -> Path {
+/// Without `orientation_rpy` the constant orientation is that of the end-effector at the IK seed.
+pub fn build_path(exp: &ExperimentFile, model: &Model) -> Path {
     let pts: Vec<(String, Vector3<f64>)> = exp
         .path
         .sequence
@@ -99,16 +114,24 @@ pub fn build_path(exp: &ExperimentFile) -> Path {
             (s.clone(), Vector3::from(p.position))
         })
         .collect();
-    let [r, p, y] = exp.path.orientation_rpy;
-    Path::through(
-        &pts,
-        exp.path.peak_speed,
-        exp.path.rest,
-        *Rotation3::from_euler_angles(r, p, y).matrix(),
-    )
+    let rotation = match exp.path.orientation_rpy {
+        Some([r, p, y]) => *Rotation3::from_euler_angles(r, p, y).matrix(),
+        None => {
+            let seed = DVector::from_iterator(
+                model.nv,
+                exp.path.initial_q_deg.iter().map(|d| d.to_radians()),
+            );
+            let mut data = crate::data::Data::new(model);
+            crate::algorithms::forward_kinematics(model, &mut data, &seed);
+            let frame = model.frame_id(&exp.ee).unwrap_or(0);
+            crate::algorithms::frame_placement(model, &data, frame).rotation
+        }
+    };
+    Path::through(&pts, exp.path.peak_speed, exp.path.rest, rotation)
 }
 
-/// Inverse kinematics from `seed` onto the task pose (Newton steps with J^{M+}).
+/// Inverse kinematics from `seed` onto the task pose (Newton steps with J^{M+}); `None` if it does not converge
+/// or ends outside the joint limits.
 pub fn solve_initial_q(
     model: &Model,
     terms: &mut TaskTerms,
@@ -127,7 +150,7 @@ pub fn solve_initial_q(
             e[a] = full[r];
         }
         if e.norm() < 1e-12 {
-            return Some(q);
+            return crate::hd_search::within_limits(model, &q).then_some(q);
         }
         let f = terms.lambda * e;
         let scale = (0.2 / e.norm()).min(1.0);
@@ -156,11 +179,73 @@ pub fn run(
 }
 
 /// Run one method of a single-auxiliary-task experiment on `model` (armature already applied).
+/// `constant_matched` searches its constant over whole runs (see [`match_constant`]).
 pub fn run_case(
     exp: &ExperimentFile,
     model: &Model,
     method: &str,
     file: &std::path::Path,
+) -> Result<CaseResult, ExperimentError> {
+    if method == "constant_matched" {
+        return match_constant(exp, model, file);
+    }
+    run_case_with(exp, model, method, file, None)
+}
+
+/// `constant_matched`: the constant c ∈ [α_min, 1] whose cycle time equals that of the reference method,
+/// found by the Illinois variant of regula falsi on whole runs (deterministic; |ΔT| ≤ tol or 30 runs).
+pub fn match_constant(
+    exp: &ExperimentFile,
+    model: &Model,
+    file: &std::path::Path,
+) -> Result<CaseResult, ExperimentError> {
+    let cfg = &exp.baselines.constant_matched;
+    let target = run_case_with(exp, model, &cfg.reference, file, None)?.metrics["cycle_time"];
+    let eval = |c: f64| -> Result<(f64, CaseResult), ExperimentError> {
+        let r = run_case_with(exp, model, "constant_matched", file, Some(c))?;
+        Ok((r.metrics["cycle_time"] - target, r))
+    };
+    let (mut a, mut b) = (exp.scaling.alpha_min, 1.0);
+    let (mut fa, ra) = eval(a)?;
+    let (mut fb, rb) = eval(b)?;
+    let mut best = if fa.abs() < fb.abs() {
+        (a, fa, ra)
+    } else {
+        (b, fb, rb)
+    };
+    let mut runs = 2;
+    if fa * fb < 0.0 {
+        let mut side = 0i8;
+        while best.1.abs() > cfg.tol && runs < 30 {
+            let c = (a * fb - b * fa) / (fb - fa);
+            let (fc, rc) = eval(c)?;
+            runs += 1;
+            if fc.abs() < best.1.abs() {
+                best = (c, fc, rc);
+            }
+            if fc * fb < 0.0 {
+                (a, fa) = (b, fb);
+                side = 0;
+            } else {
+                fa *= if side == 1 { 0.5 } else { 1.0 };
+                side = 1;
+            }
+            (b, fb) = (c, fc);
+        }
+    }
+    let (c, _, mut r) = best;
+    r.metrics.insert("matched_c".into(), c);
+    r.metrics.insert("matched_cycle_error".into(), best.1);
+    r.metrics.insert("matched_runs".into(), runs as f64);
+    Ok(r)
+}
+
+fn run_case_with(
+    exp: &ExperimentFile,
+    model: &Model,
+    method: &str,
+    file: &std::path::Path,
+    constant: Option<f64>,
 ) -> Result<CaseResult, ExperimentError> {
     let invalid = |key: &str, message: String| ExperimentError::Invalid {
         path: file.to_path_buf(),
@@ -189,14 +274,14 @@ pub fn run_case(
         ));
     }
     let crit: Box<dyn Criterion> = criterion_by_name(&exp.criterion).expect("validated");
-    let path = build_path(exp);
+    let path = build_path(exp, model);
     let mut terms = TaskTerms::new(model, frame, task);
     let seed = DVector::from_iterator(n, exp.path.initial_q_deg.iter().map(|d| d.to_radians()));
     let start = Se3::new(path.rotation, path.segments[0].start);
     let q0 = solve_initial_q(model, &mut terms, &seed, &start).ok_or_else(|| {
         invalid(
             "path.initial_q_deg",
-            "inverse kinematics to the first point did not converge".into(),
+            "inverse kinematics to the first point did not converge inside the joint limits".into(),
         )
     })?;
     let q0 = if exp.path.start_at_minimum {
@@ -246,6 +331,17 @@ pub fn run_case(
     let mut curvature = MinimalCurvature::new(model, &terms);
     let mut filter = AlphaFilter::new(params.filter_time_constant);
     let mut grad = DVector::zeros(n);
+    let mut method_state =
+        crate::methods::baseline_for(exp, method, n, task.dim(), constant).map(|b| {
+            MethodState::new(
+                b,
+                model,
+                task.dim(),
+                &path.segments[0].start,
+                &path.rotation,
+            )
+        });
+    let mut tau_crit = DVector::zeros(n);
     let mut h_n = DVector::zeros(ns.dim());
     let (mut tau, mut tau_ns) = (DVector::zeros(n), DVector::zeros(n));
     let nominal = path.nominal_duration();
@@ -322,30 +418,71 @@ pub fn run_case(
             }
             _ => h_n.norm(),
         };
-        let (alpha, alpha_dot) = if law == Law::Nominal {
-            (1.0, 0.0)
-        } else {
-            filter.step(
-                alpha_command(law, &params, e_h, e_hdot, hess),
-                exp.dt,
-                params.alpha_min,
-                1.0,
-            )
+        let path_reference = |alpha: f64, alpha_dot: f64| {
+            let r = path.reference(clock, alpha, alpha_dot);
+            TaskReference {
+                position: r.position,
+                rotation: path.rotation,
+                velocity: Vector6::new(r.velocity.x, r.velocity.y, r.velocity.z, 0.0, 0.0, 0.0),
+                acceleration: Vector6::new(
+                    r.acceleration.x,
+                    r.acceleration.y,
+                    r.acceleration.z,
+                    0.0,
+                    0.0,
+                    0.0,
+                ),
+            }
+        };
+        let (alpha, alpha_dot, reference, blend) = match method_state.as_mut() {
+            Some(ms) => {
+                ms.fill_snapshot(
+                    &terms,
+                    &grad,
+                    h,
+                    hd.value,
+                    &sim.state.q,
+                    &sim.state.qd,
+                    exp.dt,
+                );
+                match ms.decide(&path, clock, &terms) {
+                    Input::Clock { alpha, alpha_dot } => {
+                        (alpha, alpha_dot, path_reference(alpha, alpha_dot), 0.0)
+                    }
+                    Input::SetPoint {
+                        position,
+                        rotation,
+                        velocity,
+                        acceleration,
+                    } => (
+                        1.0,
+                        0.0,
+                        TaskReference {
+                            position,
+                            rotation,
+                            velocity,
+                            acceleration,
+                        },
+                        0.0,
+                    ),
+                    Input::NullSpaceBlend(b) => (1.0, 0.0, path_reference(1.0, 0.0), b),
+                }
+            }
+            None => {
+                let (alpha, alpha_dot) = if law == Law::Nominal {
+                    (1.0, 0.0)
+                } else {
+                    filter.step(
+                        alpha_command(law, &params, e_h, e_hdot, hess),
+                        exp.dt,
+                        params.alpha_min,
+                        1.0,
+                    )
+                };
+                (alpha, alpha_dot, path_reference(alpha, alpha_dot), 0.0)
+            }
         };
         let r = path.reference(clock, alpha, alpha_dot);
-        let reference = TaskReference {
-            position: r.position,
-            rotation: path.rotation,
-            velocity: Vector6::new(r.velocity.x, r.velocity.y, r.velocity.z, 0.0, 0.0, 0.0),
-            acceleration: Vector6::new(
-                r.acceleration.x,
-                r.acceleration.y,
-                r.acceleration.z,
-                0.0,
-                0.0,
-                0.0,
-            ),
-        };
         let mm = &terms.data.mass_matrix;
         for j in 0..n {
             let damping: f64 = (0..n).map(|k| mm[(j, k)] * sim.state.qd[k]).sum();
@@ -356,7 +493,14 @@ pub fn run_case(
                     0.0
                 };
         }
+        tau_crit.copy_from(&tau_ns);
         gains.torque(&terms, &reference, &mut tau_ns, &mut tau);
+        if blend > 0.0 {
+            // projector blend N_H = (1 − S) Nᵀ + S I: add back S times the part the projector removed
+            for j in 0..n {
+                tau[j] += blend * (tau_crit[j] - tau_ns[j]);
+            }
+        }
         let hdot = grad.dot(&sim.state.qd);
         let seg = &path.segments[r.point.segment];
         samples.push(Sample {
@@ -375,7 +519,10 @@ pub fn run_case(
             } else {
                 0.0
             },
-            track_err: task_diff(task, &(r.position - pose.translation)),
+            track_err: task_diff(task, &(reference.position - pose.translation)),
+            lag: along_path_lag(task, seg, r.point.sigma, &pose.translation),
+            tau_frac: torque_fraction(model, &tau),
+            qmargin: limit_margin(model, &sim.state.q),
             h2: f64::NAN,
             hd2: f64::NAN,
             x2: f64::NAN,
@@ -395,6 +542,26 @@ pub fn run_case(
     if law == Law::GradientHessian {
         metrics.insert("concave_time".into(), concave_steps * exp.dt);
     }
+    let ms = method_state.as_ref();
+    metrics.insert("qp_fail_count".into(), ms.map(|m| m.qp_fail).unwrap_or(0.0));
+    metrics.insert(
+        "qp_fallback_count".into(),
+        ms.map(|m| m.qp_fallback).unwrap_or(0.0),
+    );
+    metrics.insert(
+        "qp_iters_mean".into(),
+        ms.map(|m| {
+            if m.qp_solves > 0.0 {
+                m.qp_iterations / m.qp_solves
+            } else {
+                0.0
+            }
+        })
+        .unwrap_or(0.0),
+    );
+    if let Some(c) = constant {
+        metrics.insert("constant_c".into(), c);
+    }
     metrics.insert("hd_not_converged_count".into(), hd_not_converged);
     Ok(CaseResult {
         id: format!("{}/{}", exp.name, method),
@@ -405,6 +572,41 @@ pub fn run_case(
         q_end: sim.state.q.iter().copied().collect(),
         step_cost_us: crate::runner::percentiles(durations),
     })
+}
+
+/// Along-path lag [m]: (σ_ref − σ_ee)·L with σ_ee the projection of the end-effector onto the segment.
+pub(crate) fn along_path_lag(
+    task: crate::control::TaskSpace,
+    seg: &crate::path::Segment,
+    sigma_ref: f64,
+    p: &Vector3<f64>,
+) -> f64 {
+    let p = if task == crate::control::TaskSpace::PlanarXY {
+        Vector3::new(p.x, p.y, seg.start.z)
+    } else {
+        *p
+    };
+    let d = seg.end - seg.start;
+    let l2 = d.norm_squared();
+    if l2 == 0.0 {
+        return 0.0;
+    }
+    let sigma_ee = ((p - seg.start).dot(&d) / l2).clamp(0.0, 1.0);
+    (sigma_ref - sigma_ee) * l2.sqrt()
+}
+
+/// max_i |τ_i| / τ_max,i.
+pub(crate) fn torque_fraction(model: &Model, tau: &DVector<f64>) -> f64 {
+    (0..model.nv)
+        .map(|i| tau[i].abs() / model.effort_limits[i])
+        .fold(0.0, f64::max)
+}
+
+/// Smallest distance of any joint to its position limits [rad] (infinite for continuous joints).
+pub(crate) fn limit_margin(model: &Model, q: &DVector<f64>) -> f64 {
+    (0..model.nv)
+        .map(|i| (q[i] - model.lower_limits[i]).min(model.upper_limits[i] - q[i]))
+        .fold(f64::INFINITY, f64::min)
 }
 
 pub(crate) fn task_distance(
@@ -475,6 +677,18 @@ pub fn compute_metrics(
         .map(|s| s.alpha)
         .fold(f64::INFINITY, f64::min);
     whole.insert("alpha_min".into(), alpha_all);
+    // limits over the whole run, rests included
+    whole.insert(
+        "tau_limit_frac".into(),
+        samples.iter().map(|x| x.tau_frac).fold(0.0, f64::max),
+    );
+    whole.insert(
+        "qlimit_margin_min".into(),
+        samples
+            .iter()
+            .map(|x| x.qmargin)
+            .fold(f64::INFINITY, f64::min),
+    );
     whole.insert(
         "time_at_alpha_min".into(),
         samples
@@ -523,5 +737,11 @@ fn window_metrics(s: &[&Sample], dt: f64, alpha_min: f64) -> BTreeMap<String, f6
         s.iter().filter(|x| x.alpha <= alpha_min + 1e-3).count() as f64 * dt,
     );
     m.insert("duration".into(), s.len() as f64 * dt);
+    m.insert("lag_max".into(), fold_max(&|x| x.lag.abs()));
+    m.insert("tau_limit_frac".into(), fold_max(&|x| x.tau_frac));
+    m.insert(
+        "qlimit_margin_min".into(),
+        s.iter().map(|x| x.qmargin).fold(f64::INFINITY, f64::min),
+    );
     m
 }

@@ -6,7 +6,7 @@
 //!   minimise   ½ (q̇ − q̇_ns)ᵀ (εM) (q̇ − q̇_ns) + ½ w_δ |δ|² + w_ξ ξ
 //!   subject to J q̇ − δ = ẋ_d + K_p e,   q̇_lo ≤ q̇ ≤ q̇_hi,   ∇H q̇ − ξ ≤ −γ (H − H_d),   0 ≤ ξ ≤ ξ_max
 //!
-//! * ordering P (primary over criterion): stage 1 ignores the criterion (w_ξ = 0) and yields δ₁*; stage 2 freezes
+//! * ordering P (primary over criterion): stage 1 ignores the criterion (its row is dropped) and yields δ₁*; stage 2 freezes
 //!   the primary slack (δ = δ₁*, i.e. no slack with the right-hand side shifted) and minimises the criterion slack.
 //! * ordering C (criterion over primary): stage 1 minimises the criterion slack (primary slack nearly free) and
 //!   yields ξ₁*; stage 2 minimises the primary slack subject to ξ ≤ ξ₁*.
@@ -20,6 +20,11 @@ use crate::qp_relax::QpRelaxParams;
 use crate::qp_scaling::BIG;
 use crate::snapshot::Snapshot;
 use nalgebra::{DMatrix, DVector};
+
+/// Relative and absolute tolerance with which ordering C freezes its optimal criterion slack: stage 2 allows
+/// ξ ≤ ξ₁*(1 + FREEZE_REL) + FREEZE_ABS.
+pub const FREEZE_REL: f64 = 1e-4;
+pub const FREEZE_ABS: f64 = 1e-5;
 
 /// Smoothstep S(h) = 3h² − 2h³ on [0, 1].
 pub fn smoothstep(h: f64) -> f64 {
@@ -70,6 +75,8 @@ struct Stage {
     n: usize,
     m: usize,
     slack: bool,
+    /// whether the row ξ ≤ ξ_max exists (ordering C, stage 2)
+    xi_cap: bool,
     qp: ReusableQp,
     p: DMatrix<f64>,
     q: Vec<f64>,
@@ -78,10 +85,11 @@ struct Stage {
 }
 
 impl Stage {
-    fn new(n: usize, m: usize, slack: bool, settings: &QpSettings) -> Self {
+    fn new(n: usize, m: usize, slack: bool, xi_cap: bool, settings: &QpSettings) -> Self {
         let k = if slack { m } else { 0 };
         let nv = n + k + 1;
-        let rows = m + 2 * n + 3;
+        let ineq = 2 * n + 2 + usize::from(xi_cap);
+        let rows = m + ineq;
         let p_pat = CscBuilder::from_mask(nv, nv, true, move |r, c| {
             (r < n && c < n) || (r >= n && r < n + k && r == c)
         });
@@ -100,10 +108,11 @@ impl Stage {
             n,
             m,
             slack,
+            xi_cap,
             qp: ReusableQp::new(
                 p_pat,
                 a_pat,
-                &[ConeBlock::Zero(m), ConeBlock::Nonnegative(2 * n + 3)],
+                &[ConeBlock::Zero(m), ConeBlock::Nonnegative(ineq)],
                 settings,
             ),
             p: DMatrix::zeros(nv, nv),
@@ -123,6 +132,7 @@ impl Stage {
         w_xi: f64,
         rhs_shift: Option<&DVector<f64>>,
         xi_max: f64,
+        criterion: bool,
     ) -> QpOutcome {
         let (n, m) = (self.n, self.m);
         let k = if self.slack { m } else { 0 };
@@ -161,15 +171,22 @@ impl Stage {
             self.b[m + n + i] = (-lo).min(BIG);
         }
         let r1 = m + 2 * n;
+        // without the criterion (stage P1) the row degenerates to −ξ ≤ 0 and ξ = 0 at the optimum
         for i in 0..n {
-            self.a[(r1, i)] = snap.grad_h[i];
+            self.a[(r1, i)] = if criterion { snap.grad_h[i] } else { 0.0 };
         }
         self.a[(r1, n + k)] = -1.0;
-        self.b[r1] = -pr.gamma * (snap.h - snap.h_d);
+        self.b[r1] = if criterion {
+            -pr.gamma * (snap.h - snap.h_d)
+        } else {
+            0.0
+        };
         self.a[(r1 + 1, n + k)] = -1.0;
         self.b[r1 + 1] = 0.0;
-        self.a[(r1 + 2, n + k)] = 1.0;
-        self.b[r1 + 2] = xi_max.min(BIG);
+        if self.xi_cap {
+            self.a[(r1 + 2, n + k)] = 1.0;
+            self.b[r1 + 2] = xi_max;
+        }
         self.qp.solve(&self.p, &self.q, &self.a, &self.b)
     }
 
@@ -214,10 +231,10 @@ impl PrioritySwitch {
             params,
             activation,
             w_xi: 100.0,
-            p1: Stage::new(n, m, true, settings),
-            p2: Stage::new(n, m, false, settings),
-            c1: Stage::new(n, m, true, settings),
-            c2: Stage::new(n, m, true, settings),
+            p1: Stage::new(n, m, true, false, settings),
+            p2: Stage::new(n, m, false, false, settings),
+            c1: Stage::new(n, m, true, false, settings),
+            c2: Stage::new(n, m, true, true, settings),
             qdot: DVector::zeros(n),
         }
     }
@@ -233,14 +250,16 @@ impl PrioritySwitch {
         let mut solved = true;
         self.qdot.fill(0.0);
         if blend < 1.0 {
-            let o1 = self.p1.solve(snap, &pr, &qd_ns, pr.w_delta, 0.0, None, BIG);
+            let o1 = self
+                .p1
+                .solve(snap, &pr, &qd_ns, pr.w_delta, self.w_xi, None, BIG, false);
             outcomes.push(o1);
             solved &= o1.status.is_solved();
             if o1.status.is_solved() {
                 let delta = DVector::from_column_slice(&self.p1.x()[n..n + m]);
                 let o2 = self
                     .p2
-                    .solve(snap, &pr, &qd_ns, 0.0, self.w_xi, Some(&delta), BIG);
+                    .solve(snap, &pr, &qd_ns, 0.0, self.w_xi, Some(&delta), BIG, true);
                 outcomes.push(o2);
                 solved &= o2.status.is_solved();
                 for i in 0..n {
@@ -250,16 +269,32 @@ impl PrioritySwitch {
         }
         if blend > 0.0 {
             // stage 1: criterion first, primary slack nearly free (tiny weight keeps the QP strictly convex)
-            let o1 = self
-                .c1
-                .solve(snap, &pr, &qd_ns, pr.w_delta * 1e-6, self.w_xi, None, BIG);
+            let o1 = self.c1.solve(
+                snap,
+                &pr,
+                &qd_ns,
+                pr.w_delta * 1e-6,
+                self.w_xi,
+                None,
+                BIG,
+                true,
+            );
             outcomes.push(o1);
             solved &= o1.status.is_solved();
             if o1.status.is_solved() {
                 let xi1 = self.c1.x()[n + m];
-                let o2 = self
-                    .c2
-                    .solve(snap, &pr, &qd_ns, pr.w_delta, 0.0, None, xi1 + 1e-9);
+                // freeze the optimal criterion slack; the tolerance keeps the feasible set
+                // from degenerating to a point, which otherwise ends in AlmostSolved
+                let o2 = self.c2.solve(
+                    snap,
+                    &pr,
+                    &qd_ns,
+                    pr.w_delta,
+                    0.0,
+                    None,
+                    xi1 * (1.0 + FREEZE_REL) + FREEZE_ABS,
+                    true,
+                );
                 outcomes.push(o2);
                 solved &= o2.status.is_solved();
                 for i in 0..n {

@@ -127,7 +127,7 @@ impl QpRelax {
         });
         let a_pat = CscBuilder::from_mask(rows, nv, false, move |r, c| {
             if r < m {
-                c < n || (c >= n && c < n + k && (basis == SlackBasis::Tangent || c - n == r))
+                c < n || (c < n + k && (basis == SlackBasis::Tangent || c - n == r))
             } else if r < m + 2 * n {
                 c == (r - m) % n
             } else if r < m + 2 * n + 2 * kb {

@@ -72,7 +72,8 @@ impl QpScalingParams {
             ("limit_gain", self.limit_gain),
         ];
         for (k, v) in nonneg {
-            if !(v.is_finite() && v >= 0.0) && !(k == "s_rate" && v == f64::INFINITY) {
+            let unbounded_rate = k == "s_rate" && v == f64::INFINITY;
+            if !(v.is_finite() && v >= 0.0 || unbounded_rate) {
                 return Err(format!("{k} = {v} must be a number ≥ 0"));
             }
         }

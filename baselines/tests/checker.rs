@@ -210,7 +210,9 @@ fn infeasible_instances_return_a_status() {
     assert_eq!(qp.solve(&snap).outcome.status, QpStatus::SetupFailed);
 }
 
-use tsbench_baselines::priority_switch::{smoothstep, Activation, PrioritySwitch};
+use tsbench_baselines::priority_switch::{
+    smoothstep, Activation, PrioritySwitch, FREEZE_ABS, FREEZE_REL,
+};
 
 #[test]
 fn activation_has_hysteresis_rate_limit_and_smoothstep() {
@@ -279,7 +281,7 @@ fn cascades_respect_their_priorities() {
             "P keeps the primary better: {prim_p} vs {prim_c}"
         );
         assert!(
-            crit_c <= crit_p + 1e-7,
+            crit_c <= crit_p + FREEZE_ABS + FREEZE_REL * crit_p + 1e-7,
             "C keeps the criterion better: {crit_c} vs {crit_p}"
         );
     }
