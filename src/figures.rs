@@ -17,6 +17,12 @@ pub fn method_style(method: &str) -> (RGBColor, &'static str) {
         "ts_gh" => (RGBColor(210, 40, 40), "NS, TS_GH"),
         "ts_hd" => (RGBColor(230, 180, 0), "NS, TS_Hd"),
         "ts_hd_weighted" => (RGBColor(150, 80, 200), "NS, TS_Hd weighted"),
+        "constant" => (RGBColor(140, 90, 40), "constant α"),
+        "constant_matched" => (RGBColor(90, 50, 10), "constant α, matched"),
+        "qp_scaling" => (RGBColor(0, 150, 150), "QP scaling"),
+        "qp_relax" => (RGBColor(200, 0, 150), "QP relaxation"),
+        "priority_switch" => (RGBColor(100, 100, 255), "priority switching"),
+        "priority_switch_projector" => (RGBColor(255, 120, 180), "priority switching (projector)"),
         _ => (RGBColor(90, 90, 90), "other"),
     }
 }
