@@ -552,7 +552,7 @@ impl ExperimentFile {
                 format!(
                     "unknown criterion `{}`; known: {}",
                     self.criterion,
-                    crate::criteria::CRITERIA.join(", ")
+                    crate::criteria::names().join(", ")
                 ),
             ));
         }

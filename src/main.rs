@@ -154,7 +154,7 @@ fn list() -> Result<(), Failure> {
         }
     }
     println!("criteria:");
-    for c in tsbench::criteria::CRITERIA {
+    for c in tsbench::criteria::names() {
         println!("  {c}");
     }
     println!("methods (parameters in the experiment file; defaults in brackets):");

@@ -53,6 +53,8 @@ pub struct TaskTerms {
     pub twist: Vector6<f64>,
     /// J̇_full q̇ [m/s²; rad/s²]
     pub jdot_qdot: Vector6<f64>,
+    /// the configuration q of the last update [rad]
+    pub configuration: DVector<f64>,
     col: DVector<f64>,
 }
 
@@ -71,6 +73,7 @@ impl TaskTerms {
             pose: Se3::identity(),
             twist: Vector6::zeros(),
             jdot_qdot: Vector6::zeros(),
+            configuration: DVector::zeros(n),
             col: DVector::zeros(n),
         }
     }
@@ -100,6 +103,7 @@ impl TaskTerms {
         model: &Model,
         q: &DVector<f64>,
     ) -> Result<(), NumericError> {
+        self.configuration.copy_from(q);
         let d = &mut self.data;
         algorithms::crba(model, d, q);
         algorithms::factor_mass_matrix(d)?;
