@@ -39,7 +39,18 @@ pub const SINGLE_TASK_METHODS: &[&str] = &[
 ];
 
 /// Methods available with a `[hierarchy]` table (multi-task scaling, paper Sec. V).
-pub const HIERARCHY_METHODS: &[&str] = &["nominal", "ns", "ts_hd", "ts_hd_weighted"];
+pub const HIERARCHY_METHODS: &[&str] = &[
+    "nominal",
+    "ns",
+    "ts_hd",
+    "ts_hd_weighted",
+    "constant",
+    "constant_matched",
+    "qp_scaling",
+    "qp_relax",
+    "priority_switch",
+    "priority_switch_projector",
+];
 
 #[derive(Debug, thiserror::Error)]
 pub enum ExperimentError {

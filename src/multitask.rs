@@ -359,6 +359,7 @@ pub fn run_hierarchy_case(
     model: &Model,
     method: &str,
     file: &std::path::Path,
+    constant: Option<f64>,
 ) -> Result<CaseResult, ExperimentError> {
     let invalid = |key: &str, message: String| ExperimentError::Invalid {
         path: file.to_path_buf(),
@@ -436,6 +437,13 @@ pub fn run_hierarchy_case(
         "ns" => (true, Combine::None),
         "ts_hd" => (true, Combine::Min),
         "ts_hd_weighted" => (true, Combine::Weighted),
+        // baselines: the hierarchy's auxiliary control stays on, the method drives its own input
+        "constant"
+        | "constant_matched"
+        | "qp_scaling"
+        | "qp_relax"
+        | "priority_switch"
+        | "priority_switch_projector" => (true, Combine::None),
         other => {
             return Err(invalid(
                 "methods",
@@ -445,6 +453,19 @@ pub fn run_hierarchy_case(
     };
     let mut levels = Levels::new(model, TaskTerms::new(model, frame, task), aux);
     let last = levels.criterion_level();
+    // baselines act on the criterion level (the last one); the task levels keep their hierarchical control
+    let mut method_state =
+        crate::methods::baseline_for(exp, method, n, task.dim(), constant).map(|b| {
+            crate::methods::MethodState::new(
+                b,
+                model,
+                task.dim(),
+                &path.segments[0].start,
+                &path.rotation,
+            )
+        });
+    let mut tau_last = DVector::zeros(n);
+    let mut tau_free = DVector::zeros(n);
     let gains = exp.impedance_gains();
     let alpha_min = exp.scaling.alpha_min;
     // per auxiliary level l = 1..=last: (k, d, k_h, k_hdot, converge_eps)
@@ -516,15 +537,29 @@ pub fn run_hierarchy_case(
         let mut alphas = [1.0f64; MAX_LEVELS];
         for l in 1..=last {
             let (k, d, k_h, k_hdot, _) = level_params[l];
-            levels.hier.add_level_torque(
-                l,
-                if aux_on { k } else { 0.0 },
-                d,
-                &levels.grads[l],
-                &v[l],
-                &mut scratch[l],
-                &mut tau_aux,
-            );
+            if l == last {
+                tau_last.fill(0.0);
+                levels.hier.add_level_torque(
+                    l,
+                    if aux_on { k } else { 0.0 },
+                    d,
+                    &levels.grads[l],
+                    &v[l],
+                    &mut scratch[l],
+                    &mut tau_last,
+                );
+                tau_aux += &tau_last;
+            } else {
+                levels.hier.add_level_torque(
+                    l,
+                    if aux_on { k } else { 0.0 },
+                    d,
+                    &levels.grads[l],
+                    &v[l],
+                    &mut scratch[l],
+                    &mut tau_aux,
+                );
+            }
             let r = searches[l - 1].find(model, crit.as_ref(), &sim.state.q, &u);
             match r.status {
                 HdStatus::Converged => {}
@@ -547,26 +582,83 @@ pub fn run_hierarchy_case(
             Combine::Min => (1..=last).map(|l| alphas[l]).fold(1.0, f64::min),
             Combine::Weighted => (1..=last).map(|l| cfg.weights[l - 1] * alphas[l]).sum(),
         };
-        let (alpha, alpha_dot) = if combine == Combine::None {
-            (1.0, 0.0)
-        } else {
-            filter.step(command, exp.dt, alpha_min, 1.0)
+        let path_reference = |alpha: f64, alpha_dot: f64| {
+            let r = path.reference(clock, alpha, alpha_dot);
+            TaskReference {
+                position: r.position,
+                rotation: path.rotation,
+                velocity: Vector6::new(r.velocity.x, r.velocity.y, r.velocity.z, 0.0, 0.0, 0.0),
+                acceleration: Vector6::new(
+                    r.acceleration.x,
+                    r.acceleration.y,
+                    r.acceleration.z,
+                    0.0,
+                    0.0,
+                    0.0,
+                ),
+            }
+        };
+        let (alpha, alpha_dot, reference, blend) = match method_state.as_mut() {
+            Some(ms) => {
+                ms.fill_snapshot(
+                    &levels.terms,
+                    &levels.grads[last],
+                    levels.values[last],
+                    hd[last],
+                    &sim.state.q,
+                    &sim.state.qd,
+                    exp.dt,
+                );
+                match ms.decide(&path, clock, &levels.terms) {
+                    crate::methods::Input::Clock { alpha, alpha_dot } => {
+                        (alpha, alpha_dot, path_reference(alpha, alpha_dot), 0.0)
+                    }
+                    crate::methods::Input::SetPoint {
+                        position,
+                        rotation,
+                        velocity,
+                        acceleration,
+                    } => (
+                        1.0,
+                        0.0,
+                        TaskReference {
+                            position,
+                            rotation,
+                            velocity,
+                            acceleration,
+                        },
+                        0.0,
+                    ),
+                    crate::methods::Input::NullSpaceBlend(b) => {
+                        (1.0, 0.0, path_reference(1.0, 0.0), b)
+                    }
+                }
+            }
+            None => {
+                let (alpha, alpha_dot) = if combine == Combine::None {
+                    (1.0, 0.0)
+                } else {
+                    filter.step(command, exp.dt, alpha_min, 1.0)
+                };
+                (alpha, alpha_dot, path_reference(alpha, alpha_dot), 0.0)
+            }
         };
         let r = path.reference(clock, alpha, alpha_dot);
-        let reference = TaskReference {
-            position: r.position,
-            rotation: path.rotation,
-            velocity: Vector6::new(r.velocity.x, r.velocity.y, r.velocity.z, 0.0, 0.0, 0.0),
-            acceleration: Vector6::new(
-                r.acceleration.x,
-                r.acceleration.y,
-                r.acceleration.z,
-                0.0,
-                0.0,
-                0.0,
-            ),
-        };
+        if blend > 0.0 {
+            // projector blend on the criterion level: (1 − S) J̄_rᵀF_r + S (−k ∇Hᵀ − d M q̇), the latter unprojected
+            let (k, d, ..) = level_params[last];
+            let mm = &levels.terms.data.mass_matrix;
+            for j in 0..n {
+                tau_free[j] = -k * levels.grads[last][j]
+                    - d * (0..n).map(|c| mm[(j, c)] * sim.state.qd[c]).sum::<f64>();
+                tau_aux[j] -= blend * tau_last[j];
+            }
+        }
+        // tau_aux lies in the range of the primary's Nᵀ already, so the projection inside is a no-op for it
         gains.torque(&levels.terms, &reference, &mut tau_aux, &mut tau);
+        if blend > 0.0 {
+            tau.axpy(blend, &tau_free, 1.0);
+        }
         let pose = levels.terms.pose;
         let seg = &path.segments[r.point.segment];
         samples.push(Sample {
@@ -585,7 +677,7 @@ pub fn run_hierarchy_case(
             } else {
                 0.0
             },
-            track_err: task_diff(task, &(r.position - pose.translation)),
+            track_err: task_diff(task, &(reference.position - pose.translation)),
             lag: along_path_lag(task, seg, r.point.sigma, &pose.translation),
             tau_frac: torque_fraction(model, &tau),
             qmargin: limit_margin(model, &sim.state.q),
@@ -610,6 +702,26 @@ pub fn run_hierarchy_case(
         compute_metrics(&samples, &path, cycle_time, alpha_min);
     metrics.insert("hd_fail_count".into(), hd_failures);
     metrics.insert("hd_not_converged_count".into(), hd_not_converged);
+    let ms = method_state.as_ref();
+    metrics.insert("qp_fail_count".into(), ms.map(|m| m.qp_fail).unwrap_or(0.0));
+    metrics.insert(
+        "qp_fallback_count".into(),
+        ms.map(|m| m.qp_fallback).unwrap_or(0.0),
+    );
+    metrics.insert(
+        "qp_iters_mean".into(),
+        ms.map(|m| {
+            if m.qp_solves > 0.0 {
+                m.qp_iterations / m.qp_solves
+            } else {
+                0.0
+            }
+        })
+        .unwrap_or(0.0),
+    );
+    if let Some(c) = constant {
+        metrics.insert("constant_c".into(), c);
+    }
     for l in 1..=last {
         let name = l + 1; // paper numbering: the primary task is level 1
         let (_, values, _) = level_log.last().expect("at least one step");

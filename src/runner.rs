@@ -171,10 +171,24 @@ pub fn run(
     method: &str,
     file: &std::path::Path,
 ) -> Result<CaseResult, ExperimentError> {
+    if method == "constant_matched" {
+        return match_constant(exp, model, file);
+    }
+    run_with(exp, model, method, file, None)
+}
+
+/// Dispatch to the single-task or the hierarchy runner; `constant` overrides `baselines.constant.c`.
+fn run_with(
+    exp: &ExperimentFile,
+    model: &Model,
+    method: &str,
+    file: &std::path::Path,
+    constant: Option<f64>,
+) -> Result<CaseResult, ExperimentError> {
     if exp.hierarchy.is_some() {
-        crate::multitask::run_hierarchy_case(exp, model, method, file)
+        crate::multitask::run_hierarchy_case(exp, model, method, file, constant)
     } else {
-        run_case(exp, model, method, file)
+        run_case_with(exp, model, method, file, constant)
     }
 }
 
@@ -200,9 +214,9 @@ pub fn match_constant(
     file: &std::path::Path,
 ) -> Result<CaseResult, ExperimentError> {
     let cfg = &exp.baselines.constant_matched;
-    let target = run_case_with(exp, model, &cfg.reference, file, None)?.metrics["cycle_time"];
+    let target = run_with(exp, model, &cfg.reference, file, None)?.metrics["cycle_time"];
     let eval = |c: f64| -> Result<(f64, CaseResult), ExperimentError> {
-        let r = run_case_with(exp, model, "constant_matched", file, Some(c))?;
+        let r = run_with(exp, model, "constant_matched", file, Some(c))?;
         Ok((r.metrics["cycle_time"] - target, r))
     };
     let (mut a, mut b) = (exp.scaling.alpha_min, 1.0);

@@ -31,9 +31,22 @@ fn experiment(name: &str) -> PathBuf {
         .join(name)
 }
 
-/// A copy of the 4R experiment without sweeps (fast), with `edit` applied to its text.
+/// Replace the (possibly multi-line) `methods = [...]` list.
+fn with_methods(text: &str, methods: &[&str]) -> String {
+    let a = text.find("methods = [").unwrap();
+    let b = a + text[a..].find(']').unwrap() + 1;
+    let list = methods
+        .iter()
+        .map(|m| format!("\"{m}\""))
+        .collect::<Vec<_>>()
+        .join(", ");
+    format!("{}methods = [{list}]{}", &text[..a], &text[b..])
+}
+
+/// A copy of the 4R experiment without sweeps and with the paper's methods only (fast), `edit` applied.
 fn variant(dir: &Path, file: &str, edit: impl Fn(String) -> String) -> PathBuf {
     let text = std::fs::read_to_string(experiment("planar4r_hierarchy.toml")).unwrap();
+    let text = with_methods(&text, &["nominal", "ns", "ts_hd", "ts_hd_weighted"]);
     let cut = text.find("[[sweeps]]").unwrap_or(text.len());
     let p = dir.join(file);
     std::fs::write(&p, edit(text[..cut].to_string())).unwrap();

@@ -58,7 +58,7 @@ fn an_experiment_runs_the_laws_on_the_new_criterion() {
     };
     let file = std::env::temp_dir().join(format!("tsbench-extending-{}.toml", std::process::id()));
     std::fs::write(&file, text).unwrap();
-    let loaded = tsbench::study::load(&[file.clone()]).unwrap();
+    let loaded = tsbench::study::load(std::slice::from_ref(&file)).unwrap();
     let cases = tsbench::study::run_cases(&loaded, false).unwrap();
     assert_eq!(cases.len(), 2);
     for c in &cases {

@@ -29,8 +29,11 @@ pub trait Criterion: Send + Sync {
     ) -> Result<f64, NumericError>;
 }
 
+/// Builds a criterion.
+pub type Constructor = fn() -> Box<dyn Criterion>;
+
 /// Every criterion: (name, constructor). One line per criterion.
-pub const REGISTRY: &[(&str, fn() -> Box<dyn Criterion>)] = &[
+pub const REGISTRY: &[(&str, Constructor)] = &[
     ("reflected_mass", || Box::new(ReflectedMass)),
     ("joint_limits", || Box::new(JointLimits)),
 ];
