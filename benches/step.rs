@@ -7,8 +7,9 @@ use std::hint::black_box;
 use tsbench::control::{TaskSpace, TaskTerms};
 use tsbench::criteria::{Criterion as _, ReflectedMass};
 use tsbench::hd_search::{HdSearch, HdSettings};
+use tsbench::laws::LawInputs;
 use tsbench::redundancy::NullSpace;
-use tsbench::scaling::{alpha_command, sync_error, Law, ScalingParams};
+use tsbench::scaling::{sync_error, ScalingParams};
 use tsbench_baselines::qp_relax::{QpRelax, QpRelaxParams, SlackBasis};
 use tsbench_baselines::qp_scaling::{QpScaling, QpScalingParams};
 use tsbench_baselines::{QpSettings, Snapshot};
@@ -43,6 +44,7 @@ fn bench(c: &mut Criterion) {
     let mut grad = DVector::zeros(7);
     let mut h_n = DVector::zeros(1);
     let params = ScalingParams::default();
+    let law = tsbench::laws::by_name("ts_g").unwrap();
     c.bench_function(
         "TS_G step (terms + ∇m_u + Z + h_n + Ḣ split + law)",
         |b| {
@@ -54,13 +56,14 @@ fn bench(c: &mut Criterion) {
                 ns.update(&terms).unwrap();
                 ns.minimal_gradient(&grad, &mut h_n);
                 let (hx, hns) = ns.hdot_split(&terms, &grad, &qd);
-                black_box(alpha_command(
-                    Law::Gradient,
-                    &params,
-                    h_n.norm(),
-                    sync_error(hx, hns),
+                let x = LawInputs {
                     h,
-                ))
+                    h_d: f64::NAN,
+                    minimal_gradient_norm: h_n.norm(),
+                    e_hdot: sync_error(hx, hns),
+                    curvature: 0.0,
+                };
+                black_box(law.command(&params, &x))
             })
         },
     );

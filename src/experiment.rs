@@ -399,6 +399,9 @@ pub struct ScalingConfig {
     pub ts_g: LawGains,
     pub ts_gh: LawGains,
     pub ts_hd: LawGains,
+    /// gains of further registered laws (`crate::laws::REGISTRY`), by method name
+    #[serde(default)]
+    pub laws: BTreeMap<String, LawGains>,
 }
 fn default_hess_step() -> f64 {
     0.01
@@ -485,7 +488,10 @@ impl ExperimentFile {
                 key: key.clone(),
                 message,
             };
-            if !base.methods.contains(&sweep.method) && !METHODS.contains(&sweep.method.as_str()) {
+            if !base.methods.contains(&sweep.method)
+                && !METHODS.contains(&sweep.method.as_str())
+                && crate::laws::by_name(&sweep.method).is_none()
+            {
                 return Err(invalid(format!("unknown method `{}`", sweep.method)));
             }
             if sweep.axes.is_empty() || sweep.axes.values().any(|v| v.is_empty()) {
@@ -573,13 +579,28 @@ impl ExperimentFile {
             SINGLE_TASK_METHODS
         };
         for m in &self.methods {
-            if !allowed.contains(&m.as_str()) {
+            let registered_law = self.hierarchy.is_none() && crate::laws::by_name(m).is_some();
+            if !allowed.contains(&m.as_str()) && !registered_law {
+                let mut known: Vec<&str> = allowed.to_vec();
+                if self.hierarchy.is_none() {
+                    known.extend(
+                        crate::laws::names()
+                            .into_iter()
+                            .filter(|n| !allowed.contains(n)),
+                    );
+                }
                 return Err(bad(
                     "methods",
                     format!(
                         "unknown method `{m}` for this experiment; known: {}",
-                        allowed.join(", ")
+                        known.join(", ")
                     ),
+                ));
+            }
+            if registered_law && self.law_gains(m).is_none() {
+                return Err(bad(
+                    &format!("scaling.laws.{m}"),
+                    "missing: the gains k_h and k_hdot of this law".into(),
                 ));
             }
         }
@@ -785,6 +806,16 @@ impl ExperimentFile {
             k_h: c.k_h,
             limit_gain: c.limit_gain,
             ..Default::default()
+        }
+    }
+
+    /// The gains of a time-scaling law (the paper's three have their own tables).
+    pub fn law_gains(&self, method: &str) -> Option<&LawGains> {
+        match method {
+            "ts_g" => Some(&self.scaling.ts_g),
+            "ts_gh" => Some(&self.scaling.ts_gh),
+            "ts_hd" => Some(&self.scaling.ts_hd),
+            other => self.scaling.laws.get(other),
         }
     }
 

@@ -13,6 +13,7 @@ pub mod figures;
 pub mod hd_search;
 pub mod hierarchy;
 pub mod inspect;
+pub mod laws;
 pub mod methods;
 pub mod model;
 pub mod multitask;

@@ -153,6 +153,10 @@ fn list() -> Result<(), Failure> {
             Err(e) => println!("  {name:<12} (cannot load: {e})"),
         }
     }
+    println!(
+        "time-scaling laws (registry): {}",
+        tsbench::laws::names().join(", ")
+    );
     println!("criteria:");
     for c in tsbench::criteria::names() {
         println!("  {c}");
@@ -165,6 +169,13 @@ fn list() -> Result<(), Failure> {
         ("ts_gh", "TS_GH, α_min where h′_n < 0 (eq. 16)  [scaling.ts_gh.*, scaling.hess_step (0.01 rad)]"),
         ("ts_hd", "TS_Hd, e_H = H − H_d (eq. 17); with [hierarchy]: α = min α_i (eq. 23)  [scaling.ts_hd.*, hd_search.* (max_iter 20, tol 1e-4, initial_step 1e-3, max_step 0.02)]"),
         ("ts_hd_weighted", "hierarchy only: α = Σ w_i α_i (eq. 24)  [hierarchy.weights]"),
+        ("ts_sync", "ablation: e_H = 0, α from the synchronisation error only  [scaling.laws.ts_sync.*]"),
+        ("constant", "α ≡ c  [baselines.constant.c (0.7)]"),
+        ("constant_matched", "α ≡ c matched to a reference's cycle time  [baselines.constant_matched.reference (ts_hd), tol (1e-3 s)]"),
+        ("qp_scaling", "QP task scaling, clock by s*  [baselines.qp_scaling.* (epsilon 1e-3, w_s 10, w_xi 100, gamma 2, k_p 10, k_h 1, s_rate 10, limit_gain 10)]"),
+        ("qp_relax", "QP task relaxation, relaxed set-point  [baselines.qp_relax.* (epsilon 1e-3, w_delta 1e3, w_xi 100, gamma 2, k_p 10, k_h 1, limit_gain 10)]"),
+        ("priority_switch", "P/C lexicographic cascades blended by S(h)  [baselines.priority_switch.* (e_on 0.1, e_off 0.03, rate 4, …)]"),
+        ("priority_switch_projector", "criterion torque through (1 − S)Nᵀ + S·I  [baselines.priority_switch.e_on, e_off, rate]"),
     ] {
         println!("  {m:<16} {doc}");
     }

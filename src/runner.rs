@@ -6,13 +6,12 @@ use crate::control::{orientation_error, ImpedanceGains, TaskTerms};
 use crate::criteria::{criterion_by_name, Criterion};
 use crate::experiment::{ExperimentError, ExperimentFile};
 use crate::hd_search::{HdSearch, HdSettings, HdStatus};
+use crate::laws::LawInputs;
 use crate::methods::{Input, MethodState};
 use crate::model::Model;
 use crate::path::Path;
 use crate::redundancy::NullSpace;
-use crate::scaling::{
-    alpha_command, sync_error, AlphaFilter, Law, MinimalCurvature, ScalingParams,
-};
+use crate::scaling::{sync_error, AlphaFilter, MinimalCurvature, ScalingParams};
 use crate::sim::{SimSettings, Simulator};
 use crate::spatial::Se3;
 use nalgebra::{DVector, Rotation3, Vector3, Vector6};
@@ -77,24 +76,6 @@ pub(crate) fn percentiles(mut durations: Vec<f32>) -> [f64; 2] {
     durations.sort_by(|a, b| a.total_cmp(b));
     let at = |p: f64| durations[((durations.len() - 1) as f64 * p).round() as usize] as f64;
     [at(0.5), at(0.99)]
-}
-
-fn method_law(method: &str) -> (bool, Law) {
-    match method {
-        "nominal" => (false, Law::Nominal),
-        "ns" => (true, Law::Nominal),
-        "ts_g" => (true, Law::Gradient),
-        "ts_gh" => (true, Law::GradientHessian),
-        "ts_hd" => (true, Law::DesiredValue),
-        // the baselines keep the null-space controller and drive their own input (crate::methods)
-        "constant"
-        | "constant_matched"
-        | "qp_scaling"
-        | "qp_relax"
-        | "priority_switch"
-        | "priority_switch_projector" => (true, Law::Nominal),
-        other => unreachable!("method `{other}` is validated when the experiment is loaded"),
-    }
 }
 
 /// Build the path of an experiment.
@@ -326,14 +307,13 @@ fn run_case_with(
     } else {
         q0
     };
-    let (ns_on, law) = method_law(method);
+    // `nominal` is the only method without the criterion's null-space gradient; the laws come from the registry
+    let ns_on = method != "nominal";
+    let law = crate::laws::by_name(method);
+    let needs_curvature = law.as_ref().is_some_and(|l| l.needs_curvature());
     let gains: ImpedanceGains = exp.impedance_gains();
-    let law_gains = match method {
-        "ts_gh" => &exp.scaling.ts_gh,
-        "ts_hd" => &exp.scaling.ts_hd,
-        _ => &exp.scaling.ts_g,
-    };
-    let params: ScalingParams = exp.scaling_params(law_gains);
+    let params: ScalingParams =
+        exp.scaling_params(exp.law_gains(method).unwrap_or(&exp.scaling.ts_g));
     let settings = SimSettings {
         control_dt: exp.dt,
         substeps: exp.substeps,
@@ -403,7 +383,7 @@ fn run_case_with(
             HdStatus::Failed => hd_failures += 1.0,
         }
         let e_hdot = sync_error(hdot_x, hdot_ns);
-        let hess = if law == Law::GradientHessian {
+        let hess = if needs_curvature {
             curvature
                 .evaluate(
                     model,
@@ -422,15 +402,12 @@ fn run_case_with(
         if hess < 0.0 {
             concave_steps += 1.0;
         }
-        let e_h = match law {
-            Law::DesiredValue => {
-                if hd.value.is_finite() {
-                    (h - hd.value).max(0.0)
-                } else {
-                    0.0
-                }
-            }
-            _ => h_n.norm(),
+        let law_inputs = LawInputs {
+            h,
+            h_d: hd.value,
+            minimal_gradient_norm: h_n.norm(),
+            e_hdot,
+            curvature: hess,
         };
         let path_reference = |alpha: f64, alpha_dot: f64| {
             let r = path.reference(clock, alpha, alpha_dot);
@@ -483,15 +460,14 @@ fn run_case_with(
                 }
             }
             None => {
-                let (alpha, alpha_dot) = if law == Law::Nominal {
-                    (1.0, 0.0)
-                } else {
-                    filter.step(
-                        alpha_command(law, &params, e_h, e_hdot, hess),
+                let (alpha, alpha_dot) = match &law {
+                    None => (1.0, 0.0),
+                    Some(l) => filter.step(
+                        l.command(&params, &law_inputs),
                         exp.dt,
                         params.alpha_min,
                         1.0,
-                    )
+                    ),
                 };
                 (alpha, alpha_dot, path_reference(alpha, alpha_dot), 0.0)
             }
@@ -553,7 +529,7 @@ fn run_case_with(
     }
     let mut metrics = compute_metrics(&samples, &path, cycle_time, params.alpha_min);
     metrics.insert("hd_fail_count".into(), hd_failures);
-    if law == Law::GradientHessian {
+    if needs_curvature {
         metrics.insert("concave_time".into(), concave_steps * exp.dt);
     }
     let ms = method_state.as_ref();

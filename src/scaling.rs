@@ -3,10 +3,7 @@
 //! α = 1 − (K_H e_H + K_Ḣ e_Ḣ) (eq. 5), clipped to [α_min, 1], then a critically damped second-order filter
 //! (time constant `filter_time_constant`) so that α is continuous and α̇ exists.
 //! e_Ḣ (eq. 7) = Ḣ_x − Ḣ_ns if sign(Ḣ_x) ≠ sign(Ḣ_ns) and |Ḣ_x| > |Ḣ_ns|, else 0.
-//! * TS_G  (eq. 12): e_H = |h_n|.
-//! * TS_GH (eq. 13–16): as TS_G, but α = α_min when the second difference h′_n along ∓Zᵀh_n is negative
-//!   (a constrained local maximum).
-//! * TS_Hd (eq. 17): e_H = H − H_d, H_d the next constrained local minimum ([`crate::hd_search`]).
+//! The laws themselves (TS_G, TS_GH, TS_Hd, …) are in [`crate::laws`]; this module holds what they share.
 
 use crate::control::TaskTerms;
 use crate::criteria::Criterion;
@@ -14,19 +11,6 @@ use crate::error::NumericError;
 use crate::model::Model;
 use crate::redundancy::NullSpace;
 use nalgebra::{DVector, Vector3};
-
-/// Which error drives α.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Law {
-    /// α ≡ 1
-    Nominal,
-    /// e_H = |h_n| (eq. 12)
-    Gradient,
-    /// e_H = |h_n|, α = α_min at a constrained maximum (eq. 16)
-    GradientHessian,
-    /// e_H = H − H_d (eq. 17)
-    DesiredValue,
-}
 
 /// Parameters of the laws (experiment keys in brackets).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -83,15 +67,6 @@ pub fn sync_error(hdot_x: f64, hdot_ns: f64) -> f64 {
         hdot_x - hdot_ns
     } else {
         0.0
-    }
-}
-
-/// Unfiltered α command of eq. 5 / eq. 16, clipped to [α_min, 1]. `hess` is h′_n (TS_GH only).
-pub fn alpha_command(law: Law, p: &ScalingParams, e_h: f64, e_hdot: f64, hess: f64) -> f64 {
-    match law {
-        Law::Nominal => 1.0,
-        Law::GradientHessian if hess < 0.0 => p.alpha_min,
-        _ => (1.0 - (p.k_h * e_h + p.k_hdot * e_hdot)).clamp(p.alpha_min, 1.0),
     }
 }
 
@@ -197,25 +172,6 @@ mod tests {
         assert_eq!(sync_error(2.0, 1.0), 0.0, "same sign");
         assert_eq!(sync_error(-2.0, -1.0), 0.0, "both decrease H");
         assert_eq!(sync_error(0.0, -1.0), 0.0);
-    }
-
-    #[test]
-    fn alpha_is_clipped_and_maximum_commands_alpha_min() {
-        let p = ScalingParams {
-            alpha_min: 0.3,
-            k_h: 1.0,
-            k_hdot: 1.0,
-            ..Default::default()
-        };
-        assert_eq!(alpha_command(Law::Gradient, &p, 5.0, 0.0, 0.0), 0.3);
-        assert_eq!(alpha_command(Law::Gradient, &p, 0.25, 0.25, 0.0), 0.5);
-        assert_eq!(
-            alpha_command(Law::GradientHessian, &p, 0.0, 0.0, -1.0),
-            0.3,
-            "constrained maximum"
-        );
-        assert_eq!(alpha_command(Law::GradientHessian, &p, 0.0, 0.0, 1.0), 1.0);
-        assert_eq!(alpha_command(Law::Nominal, &p, 9.0, 9.0, -1.0), 1.0);
     }
 
     #[test]

@@ -89,9 +89,15 @@ pub fn run_cases(loaded: &[LoadedExperiment], progress: bool) -> Result<Vec<Case
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let results: Vec<Result<CaseResult, String>> = jobs
+    // Longest jobs first (constant_matched runs a search over whole runs), one job per task; results are put
+    // back in case order, so the output does not depend on the schedule.
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by_key(|&i| (jobs[i].1.method != "constant_matched", i));
+    let mut indexed: Vec<(usize, Result<CaseResult, String>)> = order
         .par_iter()
-        .map(|(l, case)| {
+        .with_max_len(1)
+        .map(|&i| {
+            let (l, case) = jobs[i];
             let r = crate::runner::run(&case.exp, &l.model, &case.method, &l.path)
                 .map(|mut r| {
                     r.id = case.id.clone();
@@ -99,9 +105,11 @@ pub fn run_cases(loaded: &[LoadedExperiment], progress: bool) -> Result<Vec<Case
                 })
                 .map_err(|e| format!("{}: {e}", case.id));
             bar.inc(1);
-            r
+            (i, r)
         })
         .collect();
+    indexed.sort_by_key(|(i, _)| *i);
+    let results: Vec<Result<CaseResult, String>> = indexed.into_iter().map(|(_, r)| r).collect();
     bar.finish_and_clear();
     results.into_iter().collect()
 }

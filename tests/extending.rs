@@ -1,6 +1,6 @@
-//! Extending tsbench: the joint-limit criterion was added as one file (`src/criteria/joint_limits.rs`) and one
-//! registry line; this test checks that it is found by name, that its gradient is right, and that an experiment
-//! runs the paper's methods on it unchanged.
+//! Extending tsbench: the joint-limit criterion (`src/criteria/joint_limits.rs`) and the synchronisation-only
+//! law (`src/laws/ts_sync.rs`) were each added as one file and one registry line; these tests check that they are
+//! found by name, that the criterion's gradient is right, and that experiments run them unchanged.
 
 mod common;
 use common::*;
@@ -72,4 +72,37 @@ fn an_experiment_runs_the_laws_on_the_new_criterion() {
         cases[1].metrics["hd_gap_mean_sigma"] <= cases[0].metrics["hd_gap_mean_sigma"],
         "TS_Hd keeps closer to H_d"
     );
+}
+
+#[test]
+fn a_registered_law_runs_as_a_method() {
+    assert!(tsbench::laws::names().contains(&"ts_sync"));
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/lwr_pick_place.toml");
+    let text = std::fs::read_to_string(&src).unwrap();
+    let text = text[..text.find("[[sweeps]]").unwrap()].to_string();
+    let a = text.find("methods = [").unwrap();
+    let b = a + text[a..].find(']').unwrap() + 1;
+    let with = format!(
+        "{}methods = [\"ns\", \"ts_sync\"]{}",
+        &text[..a],
+        &text[b..]
+    );
+    let file =
+        std::env::temp_dir().join(format!("tsbench-extending-law-{}.toml", std::process::id()));
+    std::fs::write(&file, &with).unwrap();
+    let loaded = tsbench::study::load(std::slice::from_ref(&file)).unwrap();
+    let cases = tsbench::study::run_cases(&loaded, false).unwrap();
+    let (ns, sync) = (&cases[0], &cases[1]);
+    assert!(
+        sync.metrics["cycle_time"] > ns.metrics["cycle_time"],
+        "the law slows the robot down"
+    );
+    assert!(sync.metrics["alpha_min"] >= 0.3 - 1e-12);
+    // without its gains table the experiment is rejected, naming the key
+    let without = with.replace("laws = { ts_sync = { k_h = 0.0, k_hdot = 0.5 } }", "");
+    std::fs::write(&file, &without).unwrap();
+    let err = tsbench::study::load(std::slice::from_ref(&file))
+        .err()
+        .unwrap();
+    assert!(err.contains("scaling.laws.ts_sync"), "{err}");
 }

@@ -8,8 +8,9 @@ use tsbench::control::{orientation_error, TaskSpace, TaskTerms};
 use tsbench::criteria::{Criterion, ReflectedMass};
 use tsbench::error::NumericError;
 use tsbench::hd_search::{HdSearch, HdSettings, HdStatus};
+use tsbench::laws::{by_name, LawInputs};
 use tsbench::redundancy::NullSpace;
-use tsbench::scaling::{alpha_command, Law, MinimalCurvature, ScalingParams};
+use tsbench::scaling::{MinimalCurvature, ScalingParams};
 use tsbench::spatial::Se3;
 use tsbench::Model;
 
@@ -187,12 +188,16 @@ fn gradient_hessian_law_commands_alpha_min_at_a_constrained_maximum() {
         .unwrap();
     assert!(hess < 0.0, "h'_n = {hess} at a maximum");
     let p = ScalingParams::default();
-    assert_eq!(
-        alpha_command(Law::GradientHessian, &p, h_n.norm(), 0.0, hess),
-        p.alpha_min
-    );
+    let x = LawInputs {
+        h,
+        h_d: f64::NAN,
+        minimal_gradient_norm: h_n.norm(),
+        e_hdot: 0.0,
+        curvature: hess,
+    };
+    assert_eq!(by_name("ts_gh").unwrap().command(&p, &x), p.alpha_min);
     // TS_G sees only a small gradient there and would not slow down much
-    assert!(alpha_command(Law::Gradient, &p, h_n.norm(), 0.0, hess) > 0.9);
+    assert!(by_name("ts_g").unwrap().command(&p, &x) > 0.9);
     // at the minimum the curvature is positive
     let mut search = HdSearch::new(
         &model,
