@@ -7,50 +7,18 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Method ids implemented by the runner.
-pub const METHODS: &[&str] = &[
-    "nominal",
-    "ns",
-    "ts_g",
-    "ts_gh",
-    "ts_hd",
-    "constant",
-    "constant_matched",
-    "qp_scaling",
-    "qp_relax",
-    "priority_switch",
-    "priority_switch_projector",
-    "ts_hd_weighted",
-];
-
-/// Methods of single-auxiliary-task experiments (everything but the hierarchy-only `ts_hd_weighted`).
-pub const SINGLE_TASK_METHODS: &[&str] = &[
-    "nominal",
-    "ns",
-    "ts_g",
-    "ts_gh",
-    "ts_hd",
-    "constant",
-    "constant_matched",
-    "qp_scaling",
-    "qp_relax",
-    "priority_switch",
-    "priority_switch_projector",
-];
-
-/// Methods available with a `[hierarchy]` table (multi-task scaling, paper Sec. V).
-pub const HIERARCHY_METHODS: &[&str] = &[
-    "nominal",
-    "ns",
-    "ts_hd",
-    "ts_hd_weighted",
-    "constant",
-    "constant_matched",
-    "qp_scaling",
-    "qp_relax",
-    "priority_switch",
-    "priority_switch_projector",
-];
+/// Every method an experiment may name: `nominal`, `ns`, the time-scaling laws (`crate::laws::REGISTRY`; with a
+/// `[hierarchy]`: `ts_hd` and `ts_hd_weighted`) and the baselines (`crate::methods::REGISTRY`).
+pub fn allowed_methods(hierarchy: bool) -> Vec<&'static str> {
+    let mut v = vec!["nominal", "ns"];
+    if hierarchy {
+        v.extend(["ts_hd", "ts_hd_weighted"]);
+    } else {
+        v.extend(crate::laws::names());
+    }
+    v.extend(crate::methods::names());
+    v
+}
 
 #[derive(Debug, thiserror::Error)]
 pub enum ExperimentError {
@@ -489,7 +457,7 @@ impl ExperimentFile {
                 message,
             };
             if !base.methods.contains(&sweep.method)
-                && !METHODS.contains(&sweep.method.as_str())
+                && !allowed_methods(base.hierarchy.is_some()).contains(&sweep.method.as_str())
                 && crate::laws::by_name(&sweep.method).is_none()
             {
                 return Err(invalid(format!("unknown method `{}`", sweep.method)));
@@ -573,31 +541,21 @@ impl ExperimentFile {
                 ),
             ));
         }
-        let allowed: &[&str] = if self.hierarchy.is_some() {
-            HIERARCHY_METHODS
-        } else {
-            SINGLE_TASK_METHODS
-        };
+        let allowed = allowed_methods(self.hierarchy.is_some());
         for m in &self.methods {
-            let registered_law = self.hierarchy.is_none() && crate::laws::by_name(m).is_some();
-            if !allowed.contains(&m.as_str()) && !registered_law {
-                let mut known: Vec<&str> = allowed.to_vec();
-                if self.hierarchy.is_none() {
-                    known.extend(
-                        crate::laws::names()
-                            .into_iter()
-                            .filter(|n| !allowed.contains(n)),
-                    );
-                }
+            if !allowed.contains(&m.as_str()) {
                 return Err(bad(
                     "methods",
                     format!(
                         "unknown method `{m}` for this experiment; known: {}",
-                        known.join(", ")
+                        allowed.join(", ")
                     ),
                 ));
             }
-            if registered_law && self.law_gains(m).is_none() {
+            if self.hierarchy.is_none()
+                && crate::laws::by_name(m).is_some()
+                && self.law_gains(m).is_none()
+            {
                 return Err(bad(
                     &format!("scaling.laws.{m}"),
                     "missing: the gains k_h and k_hdot of this law".into(),

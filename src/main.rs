@@ -176,6 +176,7 @@ fn list() -> Result<(), Failure> {
         ("qp_relax", "QP task relaxation, relaxed set-point  [baselines.qp_relax.* (epsilon 1e-3, w_delta 1e3, w_xi 100, gamma 2, k_p 10, k_h 1, limit_gain 10)]"),
         ("priority_switch", "P/C lexicographic cascades blended by S(h)  [baselines.priority_switch.* (e_on 0.1, e_off 0.03, rate 4, …)]"),
         ("priority_switch_projector", "criterion torque through (1 − S)Nᵀ + S·I  [baselines.priority_switch.e_on, e_off, rate]"),
+        ("switch_slowdown", "the priority-switching activation drives the clock: α = 1 − S(h)(1 − α_min)  [baselines.priority_switch.e_on, e_off, rate]"),
     ] {
         println!("  {m:<16} {doc}");
     }

@@ -438,12 +438,7 @@ pub fn run_hierarchy_case(
         "ts_hd" => (true, Combine::Min),
         "ts_hd_weighted" => (true, Combine::Weighted),
         // baselines: the hierarchy's auxiliary control stays on, the method drives its own input
-        "constant"
-        | "constant_matched"
-        | "qp_scaling"
-        | "qp_relax"
-        | "priority_switch"
-        | "priority_switch_projector" => (true, Combine::None),
+        other if crate::methods::names().contains(&other) => (true, Combine::None),
         other => {
             return Err(invalid(
                 "methods",
@@ -703,16 +698,19 @@ pub fn run_hierarchy_case(
     metrics.insert("hd_fail_count".into(), hd_failures);
     metrics.insert("hd_not_converged_count".into(), hd_not_converged);
     let ms = method_state.as_ref();
-    metrics.insert("qp_fail_count".into(), ms.map(|m| m.qp_fail).unwrap_or(0.0));
+    metrics.insert(
+        "qp_fail_count".into(),
+        ms.map(|m| m.stats.fail).unwrap_or(0.0),
+    );
     metrics.insert(
         "qp_fallback_count".into(),
-        ms.map(|m| m.qp_fallback).unwrap_or(0.0),
+        ms.map(|m| m.stats.fallback).unwrap_or(0.0),
     );
     metrics.insert(
         "qp_iters_mean".into(),
         ms.map(|m| {
-            if m.qp_solves > 0.0 {
-                m.qp_iterations / m.qp_solves
+            if m.stats.solves > 0.0 {
+                m.stats.iterations / m.stats.solves
             } else {
                 0.0
             }

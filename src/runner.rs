@@ -533,16 +533,19 @@ fn run_case_with(
         metrics.insert("concave_time".into(), concave_steps * exp.dt);
     }
     let ms = method_state.as_ref();
-    metrics.insert("qp_fail_count".into(), ms.map(|m| m.qp_fail).unwrap_or(0.0));
+    metrics.insert(
+        "qp_fail_count".into(),
+        ms.map(|m| m.stats.fail).unwrap_or(0.0),
+    );
     metrics.insert(
         "qp_fallback_count".into(),
-        ms.map(|m| m.qp_fallback).unwrap_or(0.0),
+        ms.map(|m| m.stats.fallback).unwrap_or(0.0),
     );
     metrics.insert(
         "qp_iters_mean".into(),
         ms.map(|m| {
-            if m.qp_solves > 0.0 {
-                m.qp_iterations / m.qp_solves
+            if m.stats.solves > 0.0 {
+                m.stats.iterations / m.stats.solves
             } else {
                 0.0
             }

@@ -1,5 +1,6 @@
-//! Extending tsbench: the joint-limit criterion (`src/criteria/joint_limits.rs`) and the synchronisation-only
-//! law (`src/laws/ts_sync.rs`) were each added as one file and one registry line; these tests check that they are
+//! Extending tsbench: the joint-limit criterion (`src/criteria/joint_limits.rs`), the synchronisation-only law
+//! (`src/laws/ts_sync.rs`) and the switch-triggered slowdown baseline (`src/methods/switch_slowdown.rs`) were each
+//! added as one file and one registry line; these tests check that they are
 //! found by name, that the criterion's gradient is right, and that experiments run them unchanged.
 
 mod common;
@@ -105,4 +106,35 @@ fn a_registered_law_runs_as_a_method() {
         .err()
         .unwrap();
     assert!(err.contains("scaling.laws.ts_sync"), "{err}");
+}
+
+#[test]
+fn a_registered_baseline_runs_as_a_method() {
+    assert!(tsbench::methods::names().contains(&"switch_slowdown"));
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/lwr_pick_place.toml");
+    let text = std::fs::read_to_string(&src).unwrap();
+    let text = text[..text.find("[[sweeps]]").unwrap()].to_string();
+    let a = text.find("methods = [").unwrap();
+    let b = a + text[a..].find(']').unwrap() + 1;
+    let with = format!(
+        "{}methods = [\"ns\", \"switch_slowdown\"]{}",
+        &text[..a],
+        &text[b..]
+    );
+    let file = std::env::temp_dir().join(format!(
+        "tsbench-extending-baseline-{}.toml",
+        std::process::id()
+    ));
+    std::fs::write(&file, &with).unwrap();
+    let loaded = tsbench::study::load(std::slice::from_ref(&file)).unwrap();
+    let cases = tsbench::study::run_cases(&loaded, false).unwrap();
+    let (ns, slow) = (&cases[0], &cases[1]);
+    assert!(slow.metrics["cycle_time"] > ns.metrics["cycle_time"]);
+    assert!(slow.metrics["alpha_min"] >= 0.3 - 1e-12);
+    let jump = slow
+        .samples
+        .windows(2)
+        .map(|w| (w[1].alpha - w[0].alpha).abs())
+        .fold(0.0, f64::max);
+    assert!(jump < 0.05, "smooth activation: {jump}");
 }
