@@ -697,29 +697,7 @@ pub fn run_hierarchy_case(
         compute_metrics(&samples, &path, cycle_time, alpha_min);
     metrics.insert("hd_fail_count".into(), hd_failures);
     metrics.insert("hd_not_converged_count".into(), hd_not_converged);
-    let ms = method_state.as_ref();
-    metrics.insert(
-        "qp_fail_count".into(),
-        ms.map(|m| m.stats.fail).unwrap_or(0.0),
-    );
-    metrics.insert(
-        "qp_fallback_count".into(),
-        ms.map(|m| m.stats.fallback).unwrap_or(0.0),
-    );
-    metrics.insert(
-        "qp_iters_mean".into(),
-        ms.map(|m| {
-            if m.stats.solves > 0.0 {
-                m.stats.iterations / m.stats.solves
-            } else {
-                0.0
-            }
-        })
-        .unwrap_or(0.0),
-    );
-    if let Some(c) = constant {
-        metrics.insert("constant_c".into(), c);
-    }
+    crate::methods::insert_metrics(&mut metrics, method_state.as_ref(), constant);
     for l in 1..=last {
         let name = l + 1; // paper numbering: the primary task is level 1
         let (_, values, _) = level_log.last().expect("at least one step");

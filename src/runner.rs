@@ -532,29 +532,7 @@ fn run_case_with(
     if needs_curvature {
         metrics.insert("concave_time".into(), concave_steps * exp.dt);
     }
-    let ms = method_state.as_ref();
-    metrics.insert(
-        "qp_fail_count".into(),
-        ms.map(|m| m.stats.fail).unwrap_or(0.0),
-    );
-    metrics.insert(
-        "qp_fallback_count".into(),
-        ms.map(|m| m.stats.fallback).unwrap_or(0.0),
-    );
-    metrics.insert(
-        "qp_iters_mean".into(),
-        ms.map(|m| {
-            if m.stats.solves > 0.0 {
-                m.stats.iterations / m.stats.solves
-            } else {
-                0.0
-            }
-        })
-        .unwrap_or(0.0),
-    );
-    if let Some(c) = constant {
-        metrics.insert("constant_c".into(), c);
-    }
+    crate::methods::insert_metrics(&mut metrics, method_state.as_ref(), constant);
     metrics.insert("hd_not_converged_count".into(), hd_not_converged);
     Ok(CaseResult {
         id: format!("{}/{}", exp.name, method),

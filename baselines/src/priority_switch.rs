@@ -18,7 +18,7 @@
 use crate::qp::{ConeBlock, CscBuilder, QpOutcome, QpSettings, ReusableQp};
 use crate::qp_relax::QpRelaxParams;
 use crate::qp_scaling::BIG;
-use crate::snapshot::Snapshot;
+use crate::snapshot::{rows, Snapshot};
 use nalgebra::{DMatrix, DVector};
 
 /// Relative and absolute tolerance with which ordering C freezes its optimal criterion slack: stage 2 allows
@@ -137,18 +137,10 @@ impl Stage {
         let (n, m) = (self.n, self.m);
         let k = if self.slack { m } else { 0 };
         self.p.fill(0.0);
-        for r in 0..n {
-            for c in 0..n {
-                self.p[(r, c)] = pr.epsilon * snap.mass[(r, c)];
-            }
-        }
+        self.q.iter_mut().for_each(|x| *x = 0.0);
+        rows::regulariser(&mut self.p, &mut self.q, snap, pr.epsilon, qd_ns);
         for j in 0..k {
             self.p[(n + j, n + j)] = w_delta;
-        }
-        let m_qns = &snap.mass * qd_ns;
-        self.q.iter_mut().for_each(|x| *x = 0.0);
-        for i in 0..n {
-            self.q[i] = -pr.epsilon * m_qns[i];
         }
         self.q[n + k] = w_xi;
         self.a.fill(0.0);
@@ -163,13 +155,7 @@ impl Stage {
                 + pr.k_p * snap.task_error[r]
                 + rhs_shift.map(|s| s[r]).unwrap_or(0.0);
         }
-        for i in 0..n {
-            let (lo, hi) = snap.velocity_box(pr.limit_gain, i);
-            self.a[(m + i, i)] = 1.0;
-            self.b[m + i] = hi.min(BIG);
-            self.a[(m + n + i, i)] = -1.0;
-            self.b[m + n + i] = (-lo).min(BIG);
-        }
+        rows::velocity_box(&mut self.a, &mut self.b, m, snap, pr.limit_gain);
         let r1 = m + 2 * n;
         // without the criterion (stage P1) the row degenerates to −ξ ≤ 0 and ξ = 0 at the optimum
         for i in 0..n {

@@ -15,7 +15,7 @@
 
 use crate::qp::{ConeBlock, CscBuilder, QpOutcome, QpSettings, ReusableQp};
 use crate::qp_scaling::BIG;
-use crate::snapshot::Snapshot;
+use crate::snapshot::{rows, Snapshot};
 use nalgebra::DMatrix;
 
 /// Which slack directions the primary task may use.
@@ -167,18 +167,10 @@ impl QpRelax {
         assert_eq!(snap.dims(), (n, m), "snapshot size");
         let qd_ns = snap.null_space_velocity(pr.k_h);
         self.p.fill(0.0);
-        for r in 0..n {
-            for c in 0..n {
-                self.p[(r, c)] = pr.epsilon * snap.mass[(r, c)];
-            }
-        }
+        self.q.iter_mut().for_each(|x| *x = 0.0);
+        rows::regulariser(&mut self.p, &mut self.q, snap, pr.epsilon, &qd_ns);
         for j in 0..k {
             self.p[(n + j, n + j)] = pr.w_delta;
-        }
-        let m_qns = &snap.mass * &qd_ns;
-        self.q.iter_mut().for_each(|x| *x = 0.0);
-        for i in 0..n {
-            self.q[i] = -pr.epsilon * m_qns[i];
         }
         self.q[n + k] = pr.w_xi;
         self.a.fill(0.0);
@@ -192,13 +184,7 @@ impl QpRelax {
             }
             self.b[r] = snap.task_velocity[r] + pr.k_p * snap.task_error[r];
         }
-        for i in 0..n {
-            let (lo, hi) = snap.velocity_box(pr.limit_gain, i);
-            self.a[(m + i, i)] = 1.0;
-            self.b[m + i] = hi.min(BIG);
-            self.a[(m + n + i, i)] = -1.0;
-            self.b[m + n + i] = (-lo).min(BIG);
-        }
+        rows::velocity_box(&mut self.a, &mut self.b, m, snap, pr.limit_gain);
         let r0 = m + 2 * n;
         let kb = if self.bounded { k } else { 0 };
         for j in 0..kb {
@@ -208,13 +194,7 @@ impl QpRelax {
             self.b[r0 + k + j] = (-pr.d_lo).min(BIG);
         }
         let r1 = r0 + 2 * kb;
-        for i in 0..n {
-            self.a[(r1, i)] = snap.grad_h[i];
-        }
-        self.a[(r1, n + k)] = -1.0;
-        self.b[r1] = -pr.gamma * (snap.h - snap.h_d);
-        self.a[(r1 + 1, n + k)] = -1.0;
-        self.b[r1 + 1] = 0.0;
+        rows::criterion(&mut self.a, &mut self.b, r1, n + k, snap, pr.gamma);
         self.qp.solve(&self.p, &self.q, &self.a, &self.b)
     }
 

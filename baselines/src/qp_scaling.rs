@@ -14,7 +14,7 @@
 //! not applied: the shared impedance and null-space controllers act on the scaled reference.
 
 use crate::qp::{ConeBlock, CscBuilder, QpOutcome, QpSettings, ReusableQp};
-use crate::snapshot::Snapshot;
+use crate::snapshot::{rows, Snapshot};
 use nalgebra::DMatrix;
 
 /// Finite stand-in for an infinite bound.
@@ -153,16 +153,8 @@ impl QpScaling {
         let qd_ns = snap.null_space_velocity(pr.k_h);
         // objective
         self.p.fill(0.0);
-        for r in 0..n {
-            for c in 0..n {
-                self.p[(r, c)] = pr.epsilon * snap.mass[(r, c)];
-            }
-        }
+        rows::regulariser(&mut self.p, &mut self.q, snap, pr.epsilon, &qd_ns);
         self.p[(n, n)] = pr.w_s;
-        let m_qns = &snap.mass * &qd_ns;
-        for i in 0..n {
-            self.q[i] = -pr.epsilon * m_qns[i];
-        }
         self.q[n] = -pr.w_s;
         self.q[n + 1] = pr.w_xi;
         // constraints
@@ -174,26 +166,14 @@ impl QpScaling {
             self.a[(r, n)] = -snap.path_tangent[r];
             self.b[r] = pr.k_p * snap.task_error[r];
         }
-        for i in 0..n {
-            let (lo, hi) = snap.velocity_box(pr.limit_gain, i);
-            self.a[(m + i, i)] = 1.0;
-            self.b[m + i] = hi.min(BIG);
-            self.a[(m + n + i, i)] = -1.0;
-            self.b[m + n + i] = (-lo).min(BIG);
-        }
+        rows::velocity_box(&mut self.a, &mut self.b, m, snap, pr.limit_gain);
         let r0 = m + 2 * n;
         let step = pr.s_rate * snap.dt;
         self.a[(r0, n)] = 1.0;
         self.b[r0] = 1.0f64.min(snap.previous_scale + step);
         self.a[(r0 + 1, n)] = -1.0;
         self.b[r0 + 1] = -(pr.alpha_min.max(snap.previous_scale - step));
-        for i in 0..n {
-            self.a[(r0 + 2, i)] = snap.grad_h[i];
-        }
-        self.a[(r0 + 2, n + 1)] = -1.0;
-        self.b[r0 + 2] = -pr.gamma * (snap.h - snap.h_d);
-        self.a[(r0 + 3, n + 1)] = -1.0;
-        self.b[r0 + 3] = 0.0;
+        rows::criterion(&mut self.a, &mut self.b, r0 + 2, n + 1, snap, pr.gamma);
         let outcome = self.qp.solve(&self.p, &self.q, &self.a, &self.b);
         let x = self.qp.x();
         let ok = outcome.status.is_solved();

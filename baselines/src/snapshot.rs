@@ -79,3 +79,66 @@ impl Snapshot {
         l * (-k_h)
     }
 }
+
+/// Row builders shared by every QP over x = [q̇ (n); …]: the same regulariser, velocity box and criterion row in
+/// every baseline, written once.
+pub mod rows {
+    use super::Snapshot;
+    use crate::qp_scaling::BIG;
+    use nalgebra::{DMatrix, DVector};
+
+    /// P[0..n, 0..n] = εM and q[0..n] = −εM q̇_ns: the term ½(q̇ − q̇_ns)ᵀ(εM)(q̇ − q̇_ns).
+    pub fn regulariser(
+        p: &mut DMatrix<f64>,
+        q: &mut [f64],
+        snap: &Snapshot,
+        epsilon: f64,
+        qd_ns: &DVector<f64>,
+    ) {
+        let n = snap.q.len();
+        for r in 0..n {
+            for c in 0..n {
+                p[(r, c)] = epsilon * snap.mass[(r, c)];
+            }
+        }
+        for i in 0..n {
+            q[i] = -epsilon * (0..n).map(|k| snap.mass[(i, k)] * qd_ns[k]).sum::<f64>();
+        }
+    }
+
+    /// Rows row0 … row0 + 2n: q̇ ≤ q̇_hi and −q̇ ≤ −q̇_lo, the box shaped by the position limits.
+    pub fn velocity_box(
+        a: &mut DMatrix<f64>,
+        b: &mut [f64],
+        row0: usize,
+        snap: &Snapshot,
+        limit_gain: f64,
+    ) {
+        let n = snap.q.len();
+        for i in 0..n {
+            let (lo, hi) = snap.velocity_box(limit_gain, i);
+            a[(row0 + i, i)] = 1.0;
+            b[row0 + i] = hi.min(BIG);
+            a[(row0 + n + i, i)] = -1.0;
+            b[row0 + n + i] = (-lo).min(BIG);
+        }
+    }
+
+    /// Rows `row`, `row + 1`: ∇H q̇ − ξ ≤ −γ(H − H_d) and −ξ ≤ 0, with ξ in column `xi`.
+    pub fn criterion(
+        a: &mut DMatrix<f64>,
+        b: &mut [f64],
+        row: usize,
+        xi: usize,
+        snap: &Snapshot,
+        gamma: f64,
+    ) {
+        for i in 0..snap.q.len() {
+            a[(row, i)] = snap.grad_h[i];
+        }
+        a[(row, xi)] = -1.0;
+        b[row] = -gamma * (snap.h - snap.h_d);
+        a[(row + 1, xi)] = -1.0;
+        b[row + 1] = 0.0;
+    }
+}

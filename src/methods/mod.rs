@@ -253,3 +253,26 @@ impl MethodState {
         self.baseline.activation()
     }
 }
+
+/// The QP bookkeeping metrics of a run (zeros for methods without a baseline), and the constant of
+/// `constant_matched` runs.
+pub fn insert_metrics(
+    metrics: &mut std::collections::BTreeMap<String, f64>,
+    state: Option<&MethodState>,
+    constant: Option<f64>,
+) {
+    let stats = state.map(|m| m.stats).unwrap_or_default();
+    metrics.insert("qp_fail_count".into(), stats.fail);
+    metrics.insert("qp_fallback_count".into(), stats.fallback);
+    metrics.insert(
+        "qp_iters_mean".into(),
+        if stats.solves > 0.0 {
+            stats.iterations / stats.solves
+        } else {
+            0.0
+        },
+    );
+    if let Some(c) = constant {
+        metrics.insert("constant_c".into(), c);
+    }
+}
