@@ -126,10 +126,6 @@ pub struct Context<'a> {
 /// A baseline: one decision per step.
 pub trait BaselineMethod: Send {
     fn decide(&mut self, ctx: &mut Context) -> Input;
-    /// switching activation h for logging (NaN if none)
-    fn activation(&self) -> f64 {
-        f64::NAN
-    }
 }
 
 /// Builds a baseline: (experiment, n, m, constant override of `constant_matched`).
@@ -247,10 +243,6 @@ impl MethodState {
             self.previous_scale = alpha;
         }
         input
-    }
-
-    pub fn activation(&self) -> f64 {
-        self.baseline.activation()
     }
 }
 

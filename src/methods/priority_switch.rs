@@ -35,8 +35,4 @@ impl BaselineMethod for PrioritySwitchMethod {
         }
         ctx.setpoint.advance(ctx.terms, ctx.snap.dt)
     }
-
-    fn activation(&self) -> f64 {
-        self.0.activation.h
-    }
 }

@@ -21,8 +21,4 @@ impl BaselineMethod for Projector {
     fn decide(&mut self, ctx: &mut Context) -> Input {
         Input::NullSpaceBlend(self.0.update(ctx.snap.h - ctx.snap.h_d, ctx.snap.dt))
     }
-
-    fn activation(&self) -> f64 {
-        self.0.h
-    }
 }

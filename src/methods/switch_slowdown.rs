@@ -36,8 +36,4 @@ impl BaselineMethod for SwitchSlowdown {
         self.previous = alpha;
         Input::Clock { alpha, alpha_dot }
     }
-
-    fn activation(&self) -> f64 {
-        self.activation.h
-    }
 }
