@@ -3,22 +3,34 @@
 mod common;
 use nalgebra::{DVector, Vector3, Vector6};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 use tsbench::algorithms;
 use tsbench::control::impedance::TaskReference;
 use tsbench::control::{ImpedanceGains, TaskSpace, TaskTerms};
+use tsbench::criteria::{Criterion, ReflectedMass};
+use tsbench::hd_search::{HdSearch, HdSettings};
+use tsbench::laws::{by_name, LawInputs};
+use tsbench::redundancy::NullSpace;
+use tsbench::scaling::{sync_error, AlphaFilter, MinimalCurvature, ScalingParams};
 use tsbench::sim::{SimSettings, Simulator};
 
 struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // per thread, so that tests running in parallel do not count each other's allocations
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
 }
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -50,7 +62,7 @@ fn control_step_and_physics_step_do_not_allocate() {
         acceleration: Vector6::zeros(),
     };
     let mut sink = 0.0;
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     for _ in 0..100 {
         terms.update(&model, &sim.state.q, &sim.state.qd).unwrap();
         sink += algorithms::reflected_mass_gradient(
@@ -67,12 +79,71 @@ fn control_step_and_physics_step_do_not_allocate() {
         gains.torque(&terms, &goal, &mut tau_ns, &mut tau);
         sim.step(&tau).unwrap();
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert!(sink.is_finite());
     assert_eq!(
         after - before,
         0,
         "{} heap allocations in 100 control steps",
+        after - before
+    );
+}
+
+#[test]
+fn the_paper_laws_step_does_not_allocate() {
+    // everything a TS_* step computes: terms, ∇m_u, Z, h_n, Ḣ split, warm H_d search, h′_n, law, α filter
+    let mut model = common::robot("lwr4");
+    model.armature = vec![0.01; 7];
+    let frame = common::ee(&model);
+    let mut q = common::deg(&[-25.0, -30.0, 10.0, 75.0, 5.0, -75.0, 3.0]);
+    let qd = DVector::from_element(7, 0.1);
+    let mut terms = TaskTerms::new(&model, frame, TaskSpace::Pose);
+    let mut ns = NullSpace::new(7, 6);
+    let (mut grad, mut h_n) = (DVector::zeros(7), DVector::zeros(1));
+    terms.update(&model, &q, &qd).unwrap();
+    let mut search = HdSearch::new(&model, &terms, HdSettings::default());
+    let mut curvature = MinimalCurvature::new(&model, &terms);
+    let mut filter = AlphaFilter::new(0.02);
+    let params = ScalingParams::default();
+    let laws = [
+        by_name("ts_g").unwrap(),
+        by_name("ts_gh").unwrap(),
+        by_name("ts_hd").unwrap(),
+    ];
+    let u = Vector3::y();
+    let mut sink = 0.0;
+    let before = allocations();
+    for k in 0..50 {
+        q[0] += 1e-4;
+        terms.update(&model, &q, &qd).unwrap();
+        let h = ReflectedMass
+            .evaluate(&model, &mut terms, &u, &mut grad)
+            .unwrap();
+        ns.update(&terms).unwrap();
+        ns.minimal_gradient(&grad, &mut h_n);
+        let (hx, hns) = ns.hdot_split(&terms, &grad, &qd);
+        let pose = terms.pose;
+        let hd = search.find(&model, &ReflectedMass, &q, &pose, &u);
+        let c = curvature
+            .evaluate(&model, &ReflectedMass, &ns, &h_n, &q, h, 0.01, &u)
+            .unwrap();
+        let x = LawInputs {
+            h,
+            h_d: hd.value,
+            minimal_gradient_norm: h_n.norm(),
+            e_hdot: sync_error(hx, hns),
+            curvature: c,
+        };
+        sink += filter
+            .step(laws[k % 3].command(&params, &x), 1e-3, 0.3, 1.0)
+            .0;
+    }
+    let after = allocations();
+    assert!(sink.is_finite());
+    assert_eq!(
+        after - before,
+        0,
+        "{} heap allocations in 50 TS steps",
         after - before
     );
 }
