@@ -4,18 +4,18 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{DVector, Vector3};
 use std::hint::black_box;
+use tsbench::control::criteria::{Criterion as _, ReflectedMass};
+use tsbench::control::redundancy::NullSpace;
 use tsbench::control::{TaskSpace, TaskTerms};
-use tsbench::criteria::{Criterion as _, ReflectedMass};
-use tsbench::hd_search::{HdSearch, HdSettings};
-use tsbench::laws::LawInputs;
-use tsbench::redundancy::NullSpace;
+use tsbench::scaling::laws::LawInputs;
+use tsbench::scaling::search::{HdSearch, HdSettings};
 use tsbench::scaling::{sync_error, ScalingParams};
 use tsbench_baselines::qp_relax::{QpRelax, QpRelaxParams, SlackBasis};
 use tsbench_baselines::qp_scaling::{QpScaling, QpScalingParams};
 use tsbench_baselines::{QpSettings, Snapshot};
 
 fn lwr() -> tsbench::Model {
-    let mut m = tsbench::urdf::load_robot("lwr4").unwrap();
+    let mut m = tsbench::robot::urdf::load_robot("lwr4").unwrap();
     m.armature = vec![0.01; 7];
     m
 }
@@ -44,7 +44,7 @@ fn bench(c: &mut Criterion) {
     let mut grad = DVector::zeros(7);
     let mut h_n = DVector::zeros(1);
     let params = ScalingParams::default();
-    let law = tsbench::laws::by_name("ts_g").unwrap();
+    let law = tsbench::scaling::laws::by_name("ts_g").unwrap();
     c.bench_function(
         "TS_G step (terms + ∇m_u + Z + h_n + Ḣ split + law)",
         |b| {

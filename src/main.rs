@@ -3,7 +3,7 @@
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use tsbench::{study, urdf};
+use tsbench::{robot::urdf, study};
 
 #[derive(Parser)]
 #[command(
@@ -155,10 +155,10 @@ fn list() -> Result<(), Failure> {
     }
     println!(
         "time-scaling laws (registry): {}",
-        tsbench::laws::names().join(", ")
+        tsbench::scaling::laws::names().join(", ")
     );
     println!("criteria:");
-    for c in tsbench::criteria::names() {
+    for c in tsbench::control::criteria::names() {
         println!("  {c}");
     }
     println!("methods (parameters in the experiment file; defaults in brackets):");
@@ -183,7 +183,7 @@ fn list() -> Result<(), Failure> {
     println!("experiments (experiments/*.toml):");
     let files = study::experiment_files(&root().join("experiments"))?;
     for f in files {
-        match tsbench::experiment::ExperimentFile::load_cases(&f) {
+        match tsbench::study::experiment::ExperimentFile::load_cases(&f) {
             Ok((base, cases)) => println!(
                 "  {:<22} {} cases  ({})",
                 base.name,
@@ -275,7 +275,7 @@ fn run_model(a: &ModelArgs) -> Result<(), String> {
         }
         None => nalgebra::Vector3::x(),
     };
-    let report = tsbench::inspect::inspect(&model, frame, &q, &qd, dir)
+    let report = tsbench::robot::inspect::inspect(&model, frame, &q, &qd, dir)
         .map_err(|e| format!("{}: {e}", a.robot))?;
     if a.json {
         println!(
@@ -283,7 +283,7 @@ fn run_model(a: &ModelArgs) -> Result<(), String> {
             serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
         );
     } else {
-        print!("{}", tsbench::inspect::render_text(&report));
+        print!("{}", tsbench::robot::inspect::render_text(&report));
     }
     Ok(())
 }

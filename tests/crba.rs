@@ -3,7 +3,8 @@
 mod common;
 use common::*;
 use nalgebra::{DMatrix, DVector};
-use tsbench::{algorithms, Data};
+use tsbench::robot::algorithms;
+use tsbench::Data;
 
 #[test]
 fn crba_equals_rnea_columns_on_every_robot() {

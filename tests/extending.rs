@@ -7,8 +7,8 @@ mod common;
 use common::*;
 use nalgebra::{DVector, Vector3};
 use std::path::Path;
+use tsbench::control::criteria::{criterion_by_name, names};
 use tsbench::control::{TaskSpace, TaskTerms};
-use tsbench::criteria::{criterion_by_name, names};
 
 #[test]
 fn joint_limit_criterion_is_registered_with_a_correct_gradient() {
@@ -77,7 +77,7 @@ fn an_experiment_runs_the_laws_on_the_new_criterion() {
 
 #[test]
 fn a_registered_law_runs_as_a_method() {
-    assert!(tsbench::laws::names().contains(&"ts_sync"));
+    assert!(tsbench::scaling::laws::names().contains(&"ts_sync"));
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/lwr_pick_place.toml");
     let text = std::fs::read_to_string(&src).unwrap();
     let text = text[..text.find("[[sweeps]]").unwrap()].to_string();

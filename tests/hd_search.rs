@@ -4,14 +4,14 @@
 mod common;
 use common::*;
 use nalgebra::{DVector, Vector3};
+use tsbench::control::criteria::{Criterion, ReflectedMass};
+use tsbench::control::redundancy::NullSpace;
 use tsbench::control::{orientation_error, TaskSpace, TaskTerms};
-use tsbench::criteria::{Criterion, ReflectedMass};
 use tsbench::error::NumericError;
-use tsbench::hd_search::{HdSearch, HdSettings, HdStatus};
-use tsbench::laws::{by_name, LawInputs};
-use tsbench::redundancy::NullSpace;
+use tsbench::robot::spatial::Se3;
+use tsbench::scaling::laws::{by_name, LawInputs};
+use tsbench::scaling::search::{HdSearch, HdSettings, HdStatus};
 use tsbench::scaling::{MinimalCurvature, ScalingParams};
-use tsbench::spatial::Se3;
 use tsbench::Model;
 
 /// −H: turns minima into maxima.

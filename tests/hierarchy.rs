@@ -4,8 +4,8 @@
 mod common;
 use common::*;
 use nalgebra::{DMatrix, DVector};
-use tsbench::algorithms;
-use tsbench::hierarchy::Hierarchy;
+use tsbench::control::hierarchy::Hierarchy;
+use tsbench::robot::algorithms;
 use tsbench::{Data, Model};
 
 fn build(model: &Model, q: &DVector<f64>, levels: &[(&str, &[usize])]) -> Hierarchy {

@@ -4,7 +4,8 @@
 mod common;
 use common::*;
 use nalgebra::{DMatrix, DVector, Vector3};
-use tsbench::{algorithms, Data};
+use tsbench::robot::algorithms;
+use tsbench::Data;
 
 #[test]
 fn jacobian_matches_finite_differences_of_pose() {

@@ -4,13 +4,13 @@ mod common;
 use nalgebra::{DVector, Vector3, Vector6};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use tsbench::algorithms;
+use tsbench::control::criteria::{Criterion, ReflectedMass};
 use tsbench::control::impedance::TaskReference;
+use tsbench::control::redundancy::NullSpace;
 use tsbench::control::{ImpedanceGains, TaskSpace, TaskTerms};
-use tsbench::criteria::{Criterion, ReflectedMass};
-use tsbench::hd_search::{HdSearch, HdSettings};
-use tsbench::laws::{by_name, LawInputs};
-use tsbench::redundancy::NullSpace;
+use tsbench::robot::algorithms;
+use tsbench::scaling::laws::{by_name, LawInputs};
+use tsbench::scaling::search::{HdSearch, HdSettings};
 use tsbench::scaling::{sync_error, AlphaFilter, MinimalCurvature, ScalingParams};
 use tsbench::sim::{SimSettings, Simulator};
 

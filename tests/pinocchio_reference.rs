@@ -4,7 +4,7 @@
 mod common;
 use nalgebra::{DMatrix, DVector};
 use serde_json::Value;
-use tsbench::algorithms::{self, frame_jacobian, frame_jdot_qdot, frame_placement};
+use tsbench::robot::algorithms::{self, frame_jacobian, frame_jdot_qdot, frame_placement};
 use tsbench::Data;
 
 fn vecf(v: &Value) -> Vec<f64> {

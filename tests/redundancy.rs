@@ -3,9 +3,9 @@
 mod common;
 use common::*;
 use nalgebra::{DVector, Vector3};
+use tsbench::control::criteria::{Criterion, ReflectedMass};
+use tsbench::control::redundancy::NullSpace;
 use tsbench::control::{TaskSpace, TaskTerms};
-use tsbench::criteria::{Criterion, ReflectedMass};
-use tsbench::redundancy::NullSpace;
 
 #[test]
 fn decomposition_reconstructs_qdot_and_laws_do_not_depend_on_the_sign_of_z() {

@@ -4,7 +4,8 @@
 mod common;
 use common::*;
 use nalgebra::{DMatrix, DVector, Vector3};
-use tsbench::{algorithms, Data, Model};
+use tsbench::robot::algorithms;
+use tsbench::{Data, Model};
 
 fn reflected(model: &Model, q: &DVector<f64>, u: &Vector3<f64>) -> f64 {
     let mut data = Data::new(model);

@@ -4,7 +4,8 @@
 mod common;
 use common::*;
 use nalgebra::{DMatrix, DVector};
-use tsbench::{algorithms, Data};
+use tsbench::robot::algorithms;
+use tsbench::Data;
 
 #[test]
 fn lwr4_gravity_reference_values() {

@@ -1,13 +1,13 @@
 //! End-to-end runs of the LWR experiment: determinism, α bounds, geometry preserved by time scaling.
 
 use std::path::Path;
-use tsbench::experiment::ExperimentFile;
-use tsbench::runner::run_case;
+use tsbench::run::run_case;
+use tsbench::study::experiment::ExperimentFile;
 
 fn setup() -> (ExperimentFile, tsbench::Model, std::path::PathBuf) {
     let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/lwr_pick_place.toml");
     let exp = ExperimentFile::load(&file).unwrap();
-    let mut model = tsbench::urdf::load_robot(&exp.robot).unwrap();
+    let mut model = tsbench::robot::urdf::load_robot(&exp.robot).unwrap();
     model.armature = exp.armature.clone().unwrap();
     (exp, model, file)
 }
@@ -59,10 +59,10 @@ fn time_scaling_runs_are_deterministic_bounded_and_keep_the_geometry() {
 fn planar4r_hierarchy_both_levels_converge_and_time_scaling_keeps_them_closer() {
     let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/planar4r_hierarchy.toml");
     let exp = ExperimentFile::load(&file).unwrap();
-    let model = tsbench::urdf::load_robot(&exp.robot).unwrap();
-    let ns = tsbench::runner::run(&exp, &model, "ns", &file).unwrap();
-    let ts = tsbench::runner::run(&exp, &model, "ts_hd", &file).unwrap();
-    let again = tsbench::runner::run(&exp, &model, "ts_hd", &file).unwrap();
+    let model = tsbench::robot::urdf::load_robot(&exp.robot).unwrap();
+    let ns = tsbench::run::run(&exp, &model, "ns", &file).unwrap();
+    let ts = tsbench::run::run(&exp, &model, "ts_hd", &file).unwrap();
+    let again = tsbench::run::run(&exp, &model, "ts_hd", &file).unwrap();
     for (k, v) in &ts.metrics {
         assert_eq!(
             v.to_bits(),

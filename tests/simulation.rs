@@ -4,9 +4,9 @@
 mod common;
 use common::*;
 use nalgebra::{DVector, Vector6};
-use tsbench::algorithms::{self, energy};
 use tsbench::control::impedance::TaskReference;
 use tsbench::control::{ImpedanceGains, TaskSpace, TaskTerms};
+use tsbench::robot::algorithms::{self, energy};
 use tsbench::sim::{SimSettings, Simulator};
 use tsbench::{Data, Model};
 

@@ -3,7 +3,7 @@
 mod common;
 use std::path::Path;
 use tsbench::error::ModelError;
-use tsbench::urdf::{load_robot, load_urdf_str};
+use tsbench::robot::urdf::{load_robot, load_urdf_str};
 
 #[test]
 fn shipped_robots_have_the_spec_structure() {

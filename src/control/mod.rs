@@ -1,6 +1,11 @@
-//! Controllers shared by every method: per-step task terms, Cartesian impedance, null-space projection.
+//! Controllers shared by every method: per-step task terms, Cartesian impedance, null-space basis and
+//! projection, the priority hierarchy, the criteria H(q) and the path with its trajectory clock.
 
+pub mod criteria;
+pub mod hierarchy;
 pub mod impedance;
+pub mod path;
+pub mod redundancy;
 pub mod terms;
 
 pub use impedance::{orientation_error, ImpedanceGains};

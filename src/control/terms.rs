@@ -2,11 +2,11 @@
 //! M and its Cholesky factor, C q̇ + g, the task Jacobian J (m×n, selected rows of the frame Jacobian),
 //! M⁻¹Jᵀ, Λ = (J M⁻¹ Jᵀ)⁻¹, the frame pose, twist and J̇q̇. Allocation-free after construction.
 
-use crate::algorithms::{self, frame_jacobian, frame_jdot_qdot, frame_placement};
-use crate::data::Data;
 use crate::error::NumericError;
-use crate::model::Model;
-use crate::spatial::Se3;
+use crate::robot::algorithms::{self, frame_jacobian, frame_jdot_qdot, frame_placement};
+use crate::robot::data::Data;
+use crate::robot::model::Model;
+use crate::robot::spatial::Se3;
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 
 /// Which rows of the frame's 6-D twist [v; ω] form the primary task.

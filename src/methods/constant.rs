@@ -1,8 +1,8 @@
 //! `constant` / `constant_matched`: α ≡ c (clock). `constant_matched` gets its c from the search in
-//! [`crate::runner::match_constant`].
+//! [`crate::run::match_constant`].
 
 use super::{BaselineMethod, Context, Input};
-use crate::experiment::ExperimentFile;
+use crate::study::experiment::ExperimentFile;
 
 pub struct Constant(pub f64);
 

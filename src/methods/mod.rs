@@ -17,10 +17,10 @@ mod qp_relax;
 mod qp_scaling;
 mod switch_slowdown;
 
+use crate::control::path::Path;
 use crate::control::{orientation_error, TaskTerms};
-use crate::experiment::ExperimentFile;
-use crate::model::Model;
-use crate::path::Path;
+use crate::robot::model::Model;
+use crate::study::experiment::ExperimentFile;
 use nalgebra::{DVector, Matrix3, Rotation3, Vector3, Vector6};
 use tsbench_baselines::{QpOutcome, Snapshot};
 

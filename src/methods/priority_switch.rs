@@ -2,7 +2,7 @@
 //! set-point like `qp_relax`; if any stage does not solve, the previous q̇* is held.
 
 use super::{BaselineMethod, Context, Input};
-use crate::experiment::ExperimentFile;
+use crate::study::experiment::ExperimentFile;
 use tsbench_baselines::priority_switch::{Activation, PrioritySwitch};
 use tsbench_baselines::QpSettings;
 

@@ -2,7 +2,7 @@
 //! N_H = (1 − S(h)) Nᵀ + S(h) I, h from the same activation as `priority_switch`.
 
 use super::{BaselineMethod, Context, Input};
-use crate::experiment::ExperimentFile;
+use crate::study::experiment::ExperimentFile;
 use tsbench_baselines::priority_switch::Activation;
 
 pub struct Projector(Activation);

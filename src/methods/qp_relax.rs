@@ -2,7 +2,7 @@
 //! non-solved QP the previous q̇* is held.
 
 use super::{BaselineMethod, Context, Input};
-use crate::experiment::ExperimentFile;
+use crate::study::experiment::ExperimentFile;
 use tsbench_baselines::qp_relax::{QpRelax, SlackBasis};
 use tsbench_baselines::QpSettings;
 

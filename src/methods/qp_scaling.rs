@@ -3,7 +3,7 @@
 
 use super::{rows_of, BaselineMethod, Context, Input};
 use crate::control::orientation_error;
-use crate::experiment::ExperimentFile;
+use crate::study::experiment::ExperimentFile;
 use nalgebra::Vector6;
 use tsbench_baselines::qp_scaling::QpScaling;
 use tsbench_baselines::QpSettings;

@@ -3,7 +3,7 @@
 //! set-point, α = 1 − S(h)(1 − α_min). Same trigger, other input: it isolates "what is changed" from "when".
 
 use super::{BaselineMethod, Context, Input};
-use crate::experiment::ExperimentFile;
+use crate::study::experiment::ExperimentFile;
 use tsbench_baselines::priority_switch::Activation;
 
 pub struct SwitchSlowdown {

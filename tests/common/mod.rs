@@ -2,11 +2,11 @@
 #![allow(dead_code)]
 
 use nalgebra::{DMatrix, DVector, Rotation3, Vector3};
-use tsbench::algorithms::{self, frame_jacobian, frame_placement};
+use tsbench::robot::algorithms::{self, frame_jacobian, frame_placement};
 use tsbench::{Data, Model};
 
 pub fn robot(name: &str) -> Model {
-    tsbench::urdf::load_robot(name).unwrap_or_else(|e| panic!("{e}"))
+    tsbench::robot::urdf::load_robot(name).unwrap_or_else(|e| panic!("{e}"))
 }
 
 pub fn fixture_robot(file: &str) -> Model {
@@ -14,7 +14,7 @@ pub fn fixture_robot(file: &str) -> Model {
         .join("tests")
         .join("fixtures")
         .join(file);
-    tsbench::urdf::load_urdf_file(&p).unwrap_or_else(|e| panic!("{e}"))
+    tsbench::robot::urdf::load_urdf_file(&p).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// All robots the dynamics tests run on.

@@ -1,0 +1,249 @@
+//! Hierarchy-consistent Jacobians for r priority levels (Dietrich, Ott, Albu-Schäffer 2013; paper Sec. V).
+//!
+//! Task levels i = 1..L have Jacobians J_i (m_i×n). With the augmented J^A_i = [J_1; …; J_i] and
+//! N_i = I − (J^A_i)^{M+} J^A_i (N_0 = I):   J̄_i = J_i N_{i−1},  Λ̄_i = (J̄_i M⁻¹ J̄_iᵀ)⁻¹,  J̄_i^{M+} = M⁻¹J̄_iᵀΛ̄_i,
+//! and N_i = N_{i−1} − J̄_i^{M+} J̄_i. The last level (a configuration-space criterion) uses the minimal form
+//! J̄_r = (Z M Zᵀ)⁻¹ Z M with Z spanning null(J^A_L), for which Λ̄_r = Z M Zᵀ and J̄_r^{M+} = Zᵀ.
+//! Properties (tested): J̄ = [J̄_1; …; J̄_r] is square and invertible, J̄ M⁻¹ J̄ᵀ is block diagonal, and
+//! q̇ = Σ J̄_i^{M+} v_i with v_i = J̄_i q̇.
+//!
+//! Per level with configuration-space gradient g_i = (∂H_i/∂x_i) J_i (1×n):
+//! minimal gradient h_{n,i} = J̄_i M⁻¹ g_iᵀ (eq. 22), descent velocity q̇_{n,i} = J̄_i^{M+} h_{n,i},
+//! rates Ḣ_{i,1} = g_i J̄_1^{M+} ẋ_1 and Ḣ_{i,i} = g_i J̄_i^{M+} v_i (eq. 20).
+
+use crate::control::redundancy::NullSpace;
+use crate::error::NumericError;
+use crate::robot::algorithms::cholesky::{cholesky_into, cholesky_solve_in_place};
+use nalgebra::{DMatrix, DVector};
+
+/// Workspace and results for one configuration; allocation-free after construction.
+#[derive(Clone, Debug)]
+pub struct Hierarchy {
+    /// m_i of every level; the last is n − Σ task dims
+    pub dims: Vec<usize>,
+    /// M⁻¹
+    pub minv: DMatrix<f64>,
+    /// J_i of the task levels (filled by the caller before [`Hierarchy::update`])
+    pub jac: Vec<DMatrix<f64>>,
+    /// J̄_i, m_i×n
+    pub jbar: Vec<DMatrix<f64>>,
+    /// Λ̄_i, m_i×m_i
+    pub lambda_bar: Vec<DMatrix<f64>>,
+    /// J̄_i^{M+}, n×m_i
+    pub jbar_pinv: Vec<DMatrix<f64>>,
+    /// N_i after level i, n×n (N of the last level is zero)
+    pub null_proj: Vec<DMatrix<f64>>,
+    /// null-space basis of the last level
+    pub ns: NullSpace,
+    stacked: DMatrix<f64>,
+    jbar_minv: Vec<DMatrix<f64>>,
+    lambda_inv: Vec<DMatrix<f64>>,
+    factor: Vec<DMatrix<f64>>,
+    col: DVector<f64>,
+    col_m: Vec<DVector<f64>>,
+}
+
+fn mul(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    a.mul_to(b, out);
+}
+
+impl Hierarchy {
+    /// `task_dims`: m_1, …, m_L of the task levels; a last, configuration-space level takes the rest.
+    pub fn new(n: usize, task_dims: &[usize]) -> Self {
+        let total: usize = task_dims.iter().sum();
+        assert!(
+            total < n,
+            "the task levels leave no redundancy for the last level"
+        );
+        let mut dims = task_dims.to_vec();
+        dims.push(n - total);
+        let z = |r: usize, c: usize| DMatrix::zeros(r, c);
+        Self {
+            minv: z(n, n),
+            jac: task_dims.iter().map(|&m| z(m, n)).collect(),
+            jbar: dims.iter().map(|&m| z(m, n)).collect(),
+            lambda_bar: dims.iter().map(|&m| z(m, m)).collect(),
+            jbar_pinv: dims.iter().map(|&m| z(n, m)).collect(),
+            null_proj: dims.iter().map(|_| z(n, n)).collect(),
+            ns: NullSpace::new(n, total),
+            stacked: z(total, n),
+            jbar_minv: dims.iter().map(|&m| z(m, n)).collect(),
+            lambda_inv: dims.iter().map(|&m| z(m, m)).collect(),
+            factor: dims.iter().map(|&m| z(m, m)).collect(),
+            col: DVector::zeros(n),
+            col_m: dims.iter().map(|&m| DVector::zeros(m)).collect(),
+            dims,
+        }
+    }
+
+    pub fn levels(&self) -> usize {
+        self.dims.len()
+    }
+
+    /// Compute every level from M (and its Cholesky factor L) and the task Jacobians in `self.jac`.
+    pub fn update(
+        &mut self,
+        mass: &DMatrix<f64>,
+        mass_factor: &DMatrix<f64>,
+    ) -> Result<(), NumericError> {
+        let n = mass.nrows();
+        for c in 0..n {
+            self.col.fill(0.0);
+            self.col[c] = 1.0;
+            cholesky_solve_in_place(mass_factor, &mut self.col);
+            self.minv.set_column(c, &self.col);
+        }
+        let task_levels = self.jac.len();
+        let mut row0 = 0;
+        for i in 0..task_levels {
+            let m = self.dims[i];
+            if i == 0 {
+                self.jbar[0].copy_from(&self.jac[0]);
+            } else {
+                mul(&self.jac[i], &self.null_proj[i - 1], &mut self.jbar[i]);
+            }
+            mul(&self.jbar[i], &self.minv, &mut self.jbar_minv[i]);
+            for a in 0..m {
+                for b in 0..m {
+                    self.lambda_inv[i][(a, b)] = (0..n)
+                        .map(|k| self.jbar_minv[i][(a, k)] * self.jbar[i][(b, k)])
+                        .sum();
+                }
+            }
+            cholesky_into(&self.lambda_inv[i], &mut self.factor[i]).map_err(|_| {
+                NumericError::Singular {
+                    what: "J̄ M⁻¹ J̄ᵀ of a task level",
+                    value: 0.0,
+                }
+            })?;
+            for c in 0..m {
+                self.col_m[i].fill(0.0);
+                self.col_m[i][c] = 1.0;
+                cholesky_solve_in_place(&self.factor[i], &mut self.col_m[i]);
+                self.lambda_bar[i].set_column(c, &self.col_m[i]);
+            }
+            // J̄^{M+} = (J̄ M⁻¹)ᵀ Λ̄ (M⁻¹ symmetric)
+            for k in 0..n {
+                for a in 0..m {
+                    self.jbar_pinv[i][(k, a)] = (0..m)
+                        .map(|b| self.jbar_minv[i][(b, k)] * self.lambda_bar[i][(b, a)])
+                        .sum();
+                }
+            }
+            for r in 0..n {
+                for c in 0..n {
+                    let prev = if i == 0 {
+                        if r == c {
+                            1.0
+                        } else {
+                            0.0
+                        }
+                    } else {
+                        self.null_proj[i - 1][(r, c)]
+                    };
+                    let p: f64 = (0..m)
+                        .map(|a| self.jbar_pinv[i][(r, a)] * self.jbar[i][(a, c)])
+                        .sum();
+                    self.null_proj[i][(r, c)] = prev - p;
+                }
+            }
+            for a in 0..m {
+                for k in 0..n {
+                    self.stacked[(row0 + a, k)] = self.jac[i][(a, k)];
+                }
+            }
+            row0 += m;
+        }
+        // last level: minimal form
+        let last = task_levels;
+        self.ns.update_basis(&self.stacked, mass)?;
+        let r = self.dims[last];
+        for c in 0..n {
+            for k in 0..n {
+                self.col[k] = mass[(k, c)];
+            }
+            self.ns
+                .minimal_coordinates(&self.col, &mut self.col_m[last]);
+            for a in 0..r {
+                self.jbar[last][(a, c)] = self.col_m[last][a];
+            }
+        }
+        mul(&self.jbar[last], &self.minv, &mut self.jbar_minv[last]);
+        for a in 0..r {
+            for b in 0..r {
+                self.lambda_bar[last][(a, b)] = (0..n)
+                    .map(|i| {
+                        self.ns.z[(a, i)]
+                            * (0..n)
+                                .map(|k| mass[(i, k)] * self.ns.z[(b, k)])
+                                .sum::<f64>()
+                    })
+                    .sum();
+            }
+            for k in 0..n {
+                self.jbar_pinv[last][(k, a)] = self.ns.z[(a, k)];
+            }
+        }
+        for rr in 0..n {
+            for c in 0..n {
+                let p: f64 = (0..r)
+                    .map(|a| self.jbar_pinv[last][(rr, a)] * self.jbar[last][(a, c)])
+                    .sum();
+                self.null_proj[last][(rr, c)] = self.null_proj[last - 1][(rr, c)] - p;
+            }
+        }
+        Ok(())
+    }
+
+    /// v_i = J̄_i q̇ into `out` (length m_i).
+    pub fn level_velocity(&self, level: usize, qd: &DVector<f64>, out: &mut DVector<f64>) {
+        self.jbar[level].mul_to(qd, out);
+    }
+
+    /// h_{n,i} = J̄_i M⁻¹ g_iᵀ (eq. 22) into `out` (length m_i).
+    pub fn minimal_gradient(&self, level: usize, g: &DVector<f64>, out: &mut DVector<f64>) {
+        self.jbar_minv[level].mul_to(g, out);
+    }
+
+    /// out = J̄_i^{M+} v (length n).
+    pub fn lift(&self, level: usize, v: &DVector<f64>, out: &mut DVector<f64>) {
+        self.jbar_pinv[level].mul_to(v, out);
+    }
+
+    /// g · J̄_i^{M+} v: the rate of H_i caused by local velocity v of level `level`.
+    pub fn rate(&self, level: usize, g: &DVector<f64>, v: &DVector<f64>) -> f64 {
+        let pinv = &self.jbar_pinv[level];
+        (0..pinv.nrows())
+            .map(|k| g[k] * (0..v.len()).map(|a| pinv[(k, a)] * v[a]).sum::<f64>())
+            .sum()
+    }
+
+    /// τ += J̄_iᵀ F_i with F_i = −k (J̄_i^{M+})ᵀ gᵀ − d Λ̄_i v_i: gradient descent of H_i in the level's own
+    /// coordinates, damped in its Λ̄ metric. `scratch` has length m_i.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_level_torque(
+        &self,
+        level: usize,
+        k: f64,
+        d: f64,
+        g: &DVector<f64>,
+        v: &DVector<f64>,
+        scratch: &mut DVector<f64>,
+        tau: &mut DVector<f64>,
+    ) {
+        let m = self.dims[level];
+        let n = tau.len();
+        for a in 0..m {
+            let grad_part: f64 = (0..n)
+                .map(|kk| self.jbar_pinv[level][(kk, a)] * g[kk])
+                .sum();
+            let damp_part: f64 = (0..m).map(|b| self.lambda_bar[level][(a, b)] * v[b]).sum();
+            scratch[a] = -k * grad_part - d * damp_part;
+        }
+        for j in 0..n {
+            tau[j] += (0..m)
+                .map(|a| self.jbar[level][(a, j)] * scratch[a])
+                .sum::<f64>();
+        }
+    }
+}

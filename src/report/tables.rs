@@ -1,0 +1,246 @@
+//! The generated `reports/` directory: README.md (what ran, definitions, tables, claims, limitations),
+//! metrics.csv, timings.json (machine dependent, never gated) and trade-off fronts.
+
+use crate::report::claims;
+use crate::run::CaseResult;
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+/// Every metric with formula and unit (also the reference for the repository README).
+pub const METRIC_DEFINITIONS: &str = "\
+| metric | definition | unit |
+|---|---|---|
+| `cycle_time` | time at which the trajectory clock τ reaches the end of the path | s |
+| `extra_time_pct` | 100 · (cycle_time / nominal duration − 1), nominal = Σ (rest + T) of the segments | % |
+| `h_mean_sigma` | mean of H over the path parameter: ∫ H dσ per segment (trapezoid over the moving samples), the run value weighted by segment length | kg |
+| `hd_gap_mean_sigma` | the same for H − H_d (H_d: next constrained local minimum, computed identically for every method) | kg |
+| `h_max`, `h_final` | largest H while moving; H at the last simulated step | kg |
+| `hdot_pos_frac` | fraction of moving steps with Ḣ = ∇H q̇ > 0 | – |
+| `path_dev_max` | largest distance of the end-effector from the geometric segment (not from the timed reference) | m |
+| `orient_dev_max` | largest |log(R_d Rᵀ)| (pose tasks only) | rad |
+| `track_err_max` | largest |x_d(τ) − x| to the method's own reference | m |
+| `alpha_min`, `time_at_alpha_min` | smallest α; time with α ≤ α_min + 1e-3 | –, s |
+| `duration@segK` | time the reference of segment K is moving | s |
+| `concave_time` | TS_GH only: time during which h′_n < 0 (the law commands α_min) | s |
+| `hd_fail_count`, `hd_not_converged_count` | steps whose H_d search failed numerically / spent its iteration budget (the best value so far is used) | – |
+| `h{i}_mean_sigma`, `h{i}_gap_mean_sigma` | hierarchy level i (2 = first auxiliary level): mean over σ of H_i and of H_i − H_{i,d} | level units |
+| `h{i}_mean_time` | mean of H_i over the moving steps (time average) | level units |
+| `h{i}_final` | H_i at the last step | level units |
+| `h{i}_converge_time`, `h{i}_converge_sigma` | first time after which H_i − H_{i,d} stays within the level's ε for the rest of the run, and σ at that time (1 = after the motion) | s, – |
+
+Suffix `@segK`: the metric over segment K only (K = 1… in path order). Means over σ, not over time, are the fair
+criterion average across methods with different timing.
+";
+
+const KNOWN_LIMITATIONS: &str = "\
+- Simulation only: rigid bodies, no joint friction, no sensor noise, no torque ripple. The LWR carries a documented
+  armature of 0.01 kg·m² per joint (see the repository README), which is a modelling choice, not an identified value.
+- H_d is a local quantity: the next constrained minimum from the current configuration, found by a bounded,
+  warm-started descent; steps that spend the iteration budget are counted in `hd_not_converged_count`.
+- TS_GH probes the second difference at a fixed distance along Zᵀh_n/|Zᵀh_n| (the paper's Δt·|h_n| vanishes at an
+  extremum). Its verdict \"concave\" fires on the whole concave flank of H, not only near a maximum.
+- Gains are the ones in the experiment files; the comparison is only as fair as the shared controller allows.
+- Timings (`timings.json`) depend on the machine and are never gated.
+";
+
+fn fmt(v: f64) -> String {
+    if !v.is_finite() {
+        return "–".into();
+    }
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e4).contains(&a) {
+        format!("{v:.3e}")
+    } else if a >= 100.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+/// Markdown table: rows = cases of one experiment (sorted by id), columns = metrics.
+pub fn table(cases: &[&CaseResult], columns: &[(String, String)]) -> String {
+    let mut s = String::from("| case |");
+    for (_, title) in columns {
+        let _ = write!(s, " {title} |");
+    }
+    s.push_str("\n|---|");
+    s.push_str(&"---|".repeat(columns.len()));
+    s.push('\n');
+    let mut sorted: Vec<&&CaseResult> = cases.iter().collect();
+    sorted.sort_by(|a, b| a.id.cmp(&b.id));
+    for c in sorted {
+        let _ = write!(s, "| `{}` |", c.id);
+        for (key, _) in columns {
+            let _ = write!(
+                s,
+                " {} |",
+                fmt(c.metrics.get(key).copied().unwrap_or(f64::NAN))
+            );
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Columns of the per-experiment tables.
+pub fn columns_for(first: &CaseResult, hierarchy: bool) -> Vec<(String, String)> {
+    let c = |k: &str, t: &str| (k.to_string(), t.to_string());
+    if hierarchy {
+        return vec![
+            c("cycle_time", "cycle [s]"),
+            c("extra_time_pct", "extra [%]"),
+            c("h2_mean_sigma", "H2 mean σ [m²]"),
+            c("h2_gap_mean_sigma", "H2 − H2d mean σ"),
+            c("h3_mean_sigma", "m_u mean σ [kg]"),
+            c("h3_gap_mean_sigma", "m_u − m_u,d mean σ"),
+            c("h2_converge_time", "H2 conv. [s]"),
+            c("h3_converge_time", "m_u conv. [s]"),
+            c("h2_final", "H2 final"),
+            c("h3_final", "m_u final"),
+            c("path_dev_max", "path dev. [m]"),
+            c("alpha_min", "α min"),
+        ];
+    }
+    let mut cols = vec![
+        c("cycle_time", "cycle [s]"),
+        c("extra_time_pct", "extra [%]"),
+        c("h_mean_sigma", "m_u mean σ [kg]"),
+        c("hd_gap_mean_sigma", "gap to H_d [kg]"),
+    ];
+    for label in ["1→2", "1→3", "3→4"] {
+        if let Some(k) = first.segment_labels.iter().position(|l| l == label) {
+            cols.push((format!("h_mean_sigma@seg{}", k + 1), format!("m_u {label}")));
+        }
+    }
+    cols.extend([
+        c("hdot_pos_frac", "Ḣ>0 frac"),
+        c("path_dev_max", "path dev. [m]"),
+        c("orient_dev_max", "orient. dev. [rad]"),
+        c("track_err_max", "track err. [m]"),
+        c("alpha_min", "α min"),
+        c("time_at_alpha_min", "t at α_min [s]"),
+        c("hd_not_converged_count", "H_d budget hit"),
+    ]);
+    cols
+}
+
+/// `case,metric,value` sorted by case then metric.
+pub fn metrics_csv(cases: &[CaseResult]) -> String {
+    let mut rows: BTreeMap<(&str, &str), f64> = BTreeMap::new();
+    for c in cases {
+        for (k, v) in &c.metrics {
+            rows.insert((&c.id, k), *v);
+        }
+    }
+    let mut s = String::from("case,metric,value\n");
+    for ((c, k), v) in rows {
+        let val = if v.is_finite() {
+            format!("{v:?}")
+        } else {
+            String::new()
+        };
+        let _ = writeln!(s, "{c},{k},{val}");
+    }
+    s
+}
+
+/// Per-step controller cost per case (machine dependent).
+pub fn timings_json(cases: &[CaseResult]) -> String {
+    let map: BTreeMap<&str, BTreeMap<&str, f64>> = cases
+        .iter()
+        .map(|c| {
+            (
+                c.id.as_str(),
+                BTreeMap::from([
+                    ("step_p50_us", c.step_cost_us[0]),
+                    ("step_p99_us", c.step_cost_us[1]),
+                ]),
+            )
+        })
+        .collect();
+    serde_json::to_string_pretty(&map).unwrap_or_default() + "\n"
+}
+
+/// Indices of the Pareto-optimal points (minimise both coordinates).
+pub fn pareto(points: &[(f64, f64)]) -> Vec<usize> {
+    (0..points.len())
+        .filter(|&i| {
+            let (xi, yi) = points[i];
+            xi.is_finite()
+                && yi.is_finite()
+                && !points
+                    .iter()
+                    .enumerate()
+                    .any(|(j, &(xj, yj))| j != i && xj <= xi && yj <= yi && (xj < xi || yj < yi))
+        })
+        .collect()
+}
+
+/// What `reports/README.md` needs besides the cases.
+pub struct ReportContext<'a> {
+    pub command: &'a str,
+    pub revision: String,
+    /// (experiment name, file, has hierarchy)
+    pub experiments: Vec<(String, String, bool)>,
+}
+
+pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# tsbench reports\n");
+    let _ = writeln!(
+        s,
+        "Generated by `{}` at git revision `{}`. Do not edit: rerun the command.\n",
+        ctx.command, ctx.revision
+    );
+    let _ = writeln!(s, "Experiments:");
+    for (name, file, _) in &ctx.experiments {
+        let n = cases
+            .iter()
+            .filter(|c| c.id.starts_with(&format!("{name}/")))
+            .count();
+        let _ = writeln!(s, "- `{name}` ({file}): {n} cases");
+    }
+    let _ = writeln!(s, "\nFiles: `metrics.json` (deterministic metrics, gated by `tsbench check`), `metrics.csv` (the same, flat), `timings.json` (per-step controller cost, machine dependent, never gated), `traces/` (per-case CSV, not committed), figures below.\n");
+    let _ = writeln!(s, "## The paper's claims\n");
+    s.push_str(&claims::markdown(&claims::evaluate(cases)));
+    for (name, _, hierarchy) in &ctx.experiments {
+        let mine: Vec<&CaseResult> = cases
+            .iter()
+            .filter(|c| c.id.starts_with(&format!("{name}/")))
+            .collect();
+        let Some(first) = mine.first() else { continue };
+        let _ = writeln!(s, "\n## `{name}`\n");
+        s.push_str(&table(&mine, &columns_for(first, *hierarchy)));
+        if *hierarchy {
+            let _ = writeln!(s, "\n![Fig. 4](fig4_{name}.svg)\n");
+        } else {
+            let _ = writeln!(s, "\n![Fig. 3](fig3_{name}.svg)\n");
+        }
+        let _ = writeln!(
+            s,
+            "Trade-off fronts (Pareto-optimal points ringed):\n\n![fronts](fronts_{name}.svg)\n"
+        );
+    }
+    let _ = writeln!(s, "\n## Metrics\n\n{METRIC_DEFINITIONS}");
+    let _ = writeln!(s, "## Known limitations\n\n{KNOWN_LIMITATIONS}");
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pareto_marks_the_non_dominated_points() {
+        let pts = [
+            (1.0, 5.0),
+            (2.0, 3.0),
+            (3.0, 4.0),
+            (4.0, 1.0),
+            (f64::NAN, 0.0),
+        ];
+        assert_eq!(pareto(&pts), vec![0, 1, 3]);
+    }
+}

@@ -1,0 +1,57 @@
+//! Per-run workspace (Pinocchio's `Data`): every buffer an algorithm writes is allocated here once,
+//! so that the per-step functions in [`crate::robot::algorithms`] never touch the heap.
+
+use crate::robot::model::Model;
+use crate::robot::spatial::{Force, Inertia, Motion, Se3};
+use nalgebra::{DMatrix, DVector};
+
+#[derive(Clone, Debug)]
+pub struct Data {
+    /// placement of joint frame i in its parent body frame at the current q (`liMi`)
+    pub joint_local: Vec<Se3>,
+    /// placement of joint frame i in the world frame (`oMi`)
+    pub joint_world: Vec<Se3>,
+    /// body twists in body frames
+    pub velocity: Vec<Motion>,
+    /// body spatial accelerations in body frames
+    pub acceleration: Vec<Motion>,
+    /// body forces (RNEA) or subtree momenta (gradients) in body frames
+    pub force: Vec<Force>,
+    /// composite rigid-body inertias (CRBA)
+    pub composite: Vec<Inertia>,
+    /// joint-space inertia matrix M(q) [kg·m²], full symmetric, armature included
+    pub mass_matrix: DMatrix<f64>,
+    /// lower Cholesky factor L of M (M = L Lᵀ), valid after [`crate::robot::algorithms::cholesky::factor_mass_matrix`]
+    pub mass_factor: DMatrix<f64>,
+    /// output of RNEA: τ [N·m]
+    pub tau: DVector<f64>,
+    /// nonlinear effects C(q,q̇)q̇ + g(q) [N·m]
+    pub nle: DVector<f64>,
+    /// gravity torque g(q) [N·m]
+    pub gravity: DVector<f64>,
+    /// joint acceleration from forward dynamics [rad/s²]
+    pub ddq: DVector<f64>,
+    /// scratch vector of length n
+    pub scratch: DVector<f64>,
+}
+
+impl Data {
+    pub fn new(model: &Model) -> Self {
+        let n = model.nv;
+        Self {
+            joint_local: vec![Se3::identity(); n],
+            joint_world: vec![Se3::identity(); n],
+            velocity: vec![Motion::zero(); n],
+            acceleration: vec![Motion::zero(); n],
+            force: vec![Force::zero(); n],
+            composite: vec![Inertia::zero(); n],
+            mass_matrix: DMatrix::zeros(n, n),
+            mass_factor: DMatrix::zeros(n, n),
+            tau: DVector::zeros(n),
+            nle: DVector::zeros(n),
+            gravity: DVector::zeros(n),
+            ddq: DVector::zeros(n),
+            scratch: DVector::zeros(n),
+        }
+    }
+}

@@ -1,0 +1,12 @@
+//! The robot: spatial algebra, the constant [`Model`], the per-run [`Data`] workspace, the URDF loader and the
+//! rigid-body algorithms (one per file).
+
+pub mod algorithms;
+pub mod data;
+pub mod inspect;
+pub mod model;
+pub mod spatial;
+pub mod urdf;
+
+pub use data::Data;
+pub use model::Model;

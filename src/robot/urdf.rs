@@ -1,0 +1,357 @@
+//! URDF → [`Model`], with `urdf-rs` doing the parsing.
+//!
+//! Supported: revolute and continuous joints (one DOF each) and fixed joints (the child link is lumped into
+//! its moving ancestor), arbitrary joint origins (xyz + rpy), arbitrary axes, inertial origins with rpy.
+//! tsbench extension: an optional `<gravity xyz="gx gy gz"/>` element directly under `<robot>` sets the
+//! gravitational acceleration [m/s²] (default 0 0 −9.81). Other URDF tools ignore unknown elements.
+//! Robot names resolve to `experiments/robots/<name>.urdf`.
+
+use crate::error::ModelError;
+use crate::robot::model::{Frame, Model};
+use crate::robot::spatial::{Inertia, Se3};
+use nalgebra::{Matrix3, SymmetricEigen, Unit, Vector3};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// Default gravitational acceleration [m/s²].
+pub const STANDARD_GRAVITY: f64 = 9.81;
+
+/// Directory holding the named robots, relative to the crate root.
+pub fn robots_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("experiments")
+        .join("robots")
+}
+
+/// Names of the robots in [`robots_dir`], sorted.
+pub fn known_robots() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(robots_dir())
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .filter_map(|e| {
+                    let p = e.path();
+                    (p.extension().and_then(|x| x.to_str()) == Some("urdf"))
+                        .then(|| p.file_stem().and_then(|s| s.to_str()).map(str::to_owned))
+                        .flatten()
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+/// Resolve a robot given as a name (`lwr4`) or as a path to a URDF file.
+pub fn resolve_robot(name_or_path: &str) -> Result<PathBuf, ModelError> {
+    let as_path = Path::new(name_or_path);
+    if name_or_path.ends_with(".urdf") || name_or_path.contains('/') {
+        return Ok(as_path.to_path_buf());
+    }
+    let p = robots_dir().join(format!("{name_or_path}.urdf"));
+    if p.is_file() {
+        Ok(p)
+    } else {
+        Err(ModelError::UnknownRobot {
+            name: name_or_path.to_owned(),
+            known: known_robots().join(", "),
+        })
+    }
+}
+
+/// Load a robot by name or path.
+pub fn load_robot(name_or_path: &str) -> Result<Model, ModelError> {
+    let path = resolve_robot(name_or_path)?;
+    load_urdf_file(&path)
+}
+
+/// Load a URDF file.
+pub fn load_urdf_file(path: &Path) -> Result<Model, ModelError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ModelError::Read {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    load_urdf_str(&text, path)
+}
+
+fn pose(p: &urdf_rs::Pose) -> Se3 {
+    Se3::from_xyz_rpy(p.xyz.0, p.rpy.0)
+}
+
+fn finite3(v: &[f64; 3]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// Parse URDF text; `path` is used in error messages only.
+pub fn load_urdf_str(text: &str, path: &Path) -> Result<Model, ModelError> {
+    let err_path = || path.to_path_buf();
+    let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Read {
+        path: err_path(),
+        message: e.to_string(),
+    })?;
+    let gravity = parse_gravity(text, path)?;
+
+    let link_index: HashMap<&str, usize> = robot
+        .links
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (l.name.as_str(), i))
+        .collect();
+    let mut child_of: HashMap<&str, usize> = HashMap::new();
+    let mut children: HashMap<&str, Vec<usize>> = HashMap::new();
+    for (j, joint) in robot.joints.iter().enumerate() {
+        for l in [&joint.parent.link, &joint.child.link] {
+            if !link_index.contains_key(l.as_str()) {
+                return Err(ModelError::Structure {
+                    path: err_path(),
+                    message: format!("joint `{}` refers to unknown link `{l}`", joint.name),
+                });
+            }
+        }
+        if child_of.insert(joint.child.link.as_str(), j).is_some() {
+            return Err(ModelError::Structure {
+                path: err_path(),
+                message: format!(
+                    "link `{}` is the child of more than one joint",
+                    joint.child.link
+                ),
+            });
+        }
+        children
+            .entry(joint.parent.link.as_str())
+            .or_default()
+            .push(j);
+        if !finite3(&joint.origin.xyz.0) || !finite3(&joint.origin.rpy.0) {
+            return Err(ModelError::NonFinite {
+                path: err_path(),
+                key: format!("joint `{}` origin", joint.name),
+            });
+        }
+    }
+    let roots: Vec<&str> = robot
+        .links
+        .iter()
+        .map(|l| l.name.as_str())
+        .filter(|n| !child_of.contains_key(n))
+        .collect();
+    if roots.len() != 1 {
+        return Err(ModelError::Structure {
+            path: err_path(),
+            message: format!(
+                "expected exactly one root link, found {}: [{}]",
+                roots.len(),
+                roots.join(", ")
+            ),
+        });
+    }
+
+    let mut model = Model {
+        name: robot.name.clone(),
+        nv: 0,
+        joint_names: vec![],
+        parents: vec![],
+        joint_placements: vec![],
+        axes: vec![],
+        inertias: vec![],
+        armature: vec![],
+        lower_limits: vec![],
+        upper_limits: vec![],
+        velocity_limits: vec![],
+        effort_limits: vec![],
+        gravity,
+        frames: vec![],
+        support: vec![],
+    };
+
+    // Depth-first from the root, so that parents[i] < i. A stack entry is a link to visit, the joint that leads
+    // to it (None for the root) and its placement in the frame of the moving body it belongs to.
+    let mut stack: Vec<(&str, Option<usize>, Option<usize>, Se3)> =
+        vec![(roots[0], None, None, Se3::identity())];
+    while let Some((link_name, via_joint, parent_body, placement)) = stack.pop() {
+        let (body, placement) = match via_joint {
+            Some(j) if robot.joints[j].joint_type != urdf_rs::JointType::Fixed => {
+                let joint = &robot.joints[j];
+                let axis = Vector3::from(joint.axis.xyz.0);
+                if !finite3(&joint.axis.xyz.0) || axis.norm() < 1e-12 {
+                    return Err(ModelError::BadAxis {
+                        path: err_path(),
+                        joint: joint.name.clone(),
+                    });
+                }
+                let continuous = match joint.joint_type {
+                    urdf_rs::JointType::Revolute => false,
+                    urdf_rs::JointType::Continuous => true,
+                    ref other => {
+                        return Err(ModelError::UnsupportedJoint {
+                            path: err_path(),
+                            joint: joint.name.clone(),
+                            kind: format!("{other:?}").to_lowercase(),
+                        })
+                    }
+                };
+                let idx = model.nv;
+                model.nv += 1;
+                model.joint_names.push(joint.name.clone());
+                model.parents.push(parent_body);
+                model.joint_placements.push(placement);
+                model.axes.push(Unit::new_normalize(axis));
+                model.inertias.push(Inertia::zero());
+                model.armature.push(0.0);
+                let lim = &joint.limit;
+                model.lower_limits.push(if continuous {
+                    f64::NEG_INFINITY
+                } else {
+                    lim.lower
+                });
+                model
+                    .upper_limits
+                    .push(if continuous { f64::INFINITY } else { lim.upper });
+                model.velocity_limits.push(if lim.velocity > 0.0 {
+                    lim.velocity
+                } else {
+                    f64::INFINITY
+                });
+                model.effort_limits.push(if lim.effort > 0.0 {
+                    lim.effort
+                } else {
+                    f64::INFINITY
+                });
+                (Some(idx), Se3::identity())
+            }
+            _ => (parent_body, placement),
+        };
+        let link = &robot.links[link_index[link_name]];
+        model.frames.push(Frame {
+            name: link.name.clone(),
+            parent: body,
+            placement,
+        });
+        if let Some(b) = body {
+            let y = link_inertia(link, path)?;
+            model.inertias[b] = model.inertias[b].add(&placement.act_inertia(&y));
+        }
+        // push children in reverse so they are visited in file order
+        for &j in children
+            .get(link_name)
+            .map(|v| v.as_slice())
+            .unwrap_or(&[])
+            .iter()
+            .rev()
+        {
+            let joint = &robot.joints[j];
+            stack.push((
+                joint.child.link.as_str(),
+                Some(j),
+                body,
+                placement.compose(&pose(&joint.origin)),
+            ));
+        }
+    }
+    if model.nv == 0 {
+        return Err(ModelError::NoJoints { robot: model.name });
+    }
+    model.rebuild_support();
+    Ok(model)
+}
+
+/// Inertia of a URDF link in its link frame, validated (positive definite, triangle inequality).
+fn link_inertia(link: &urdf_rs::Link, path: &Path) -> Result<Inertia, ModelError> {
+    let inl = &link.inertial;
+    let i = &inl.inertia;
+    let vals = [inl.mass.value, i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz];
+    if vals.iter().any(|v| !v.is_finite())
+        || !finite3(&inl.origin.xyz.0)
+        || !finite3(&inl.origin.rpy.0)
+    {
+        return Err(ModelError::NonFinite {
+            path: path.to_path_buf(),
+            key: format!("link `{}` inertial", link.name),
+        });
+    }
+    let bad = |reason: String| ModelError::BadInertia {
+        path: path.to_path_buf(),
+        link: link.name.clone(),
+        reason,
+    };
+    if inl.mass.value < 0.0 {
+        return Err(bad(format!("negative mass {}", inl.mass.value)));
+    }
+    let ic = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
+    let eig = SymmetricEigen::new(ic).eigenvalues;
+    let scale = eig.iter().fold(0.0f64, |a, &b| a.max(b.abs())).max(1e-300);
+    if eig.iter().any(|&e| e < -1e-9 * scale) {
+        return Err(bad(format!(
+            "rotational inertia has a negative eigenvalue ({eig:?})"
+        )));
+    }
+    let (a, b, c) = (eig[0], eig[1], eig[2]);
+    let tol = 1e-9 * scale;
+    if a + b < c - tol || a + c < b - tol || b + c < a - tol {
+        return Err(bad(format!(
+            "principal moments {eig:?} violate the triangle inequality"
+        )));
+    }
+    let frame = pose(&inl.origin);
+    Ok(Inertia {
+        mass: inl.mass.value,
+        com: frame.translation,
+        inertia_com: frame.rotation * ic * frame.rotation.transpose(),
+    })
+}
+
+/// Read the optional tsbench `<gravity xyz="…"/>` element under `<robot>`.
+fn parse_gravity(text: &str, path: &Path) -> Result<Vector3<f64>, ModelError> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(text);
+    let mut depth = 0usize;
+    loop {
+        match reader.read_event() {
+            Ok(Event::Start(e)) => {
+                if depth == 1 && e.name().as_ref() == b"gravity" {
+                    return gravity_attr(&e, path);
+                }
+                depth += 1;
+            }
+            Ok(Event::Empty(e)) => {
+                if depth == 1 && e.name().as_ref() == b"gravity" {
+                    return gravity_attr(&e, path);
+                }
+            }
+            Ok(Event::End(_)) => depth = depth.saturating_sub(1),
+            Ok(Event::Eof) => break,
+            Ok(_) => {}
+            Err(e) => {
+                return Err(ModelError::Read {
+                    path: path.to_path_buf(),
+                    message: e.to_string(),
+                })
+            }
+        }
+    }
+    Ok(Vector3::new(0.0, 0.0, -STANDARD_GRAVITY))
+}
+
+fn gravity_attr(
+    e: &quick_xml::events::BytesStart,
+    path: &Path,
+) -> Result<Vector3<f64>, ModelError> {
+    let bad = || ModelError::Structure {
+        path: path.to_path_buf(),
+        message: "<gravity> needs xyz=\"gx gy gz\" with three finite numbers [m/s²]".into(),
+    };
+    let attr = e
+        .try_get_attribute("xyz")
+        .map_err(|_| bad())?
+        .ok_or_else(bad)?;
+    let s = String::from_utf8_lossy(&attr.value).into_owned();
+    let v: Vec<f64> = s
+        .split_whitespace()
+        .map(|t| t.parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad())?;
+    if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+        return Err(bad());
+    }
+    Ok(Vector3::new(v[0], v[1], v[2]))
+}
