@@ -8,6 +8,7 @@ use tsbench::control::criteria::{Criterion as _, ReflectedMass};
 use tsbench::control::redundancy::NullSpace;
 use tsbench::control::{TaskSpace, TaskTerms};
 use tsbench::scaling::laws::LawInputs;
+use tsbench::scaling::laws::TimeScalingLaw;
 use tsbench::scaling::search::{HdSearch, HdSettings};
 use tsbench::scaling::{sync_error, ScalingParams};
 use tsbench_baselines::qp_relax::{QpRelax, QpRelaxParams, SlackBasis};
@@ -44,7 +45,7 @@ fn bench(c: &mut Criterion) {
     let mut grad = DVector::zeros(7);
     let mut h_n = DVector::zeros(1);
     let params = ScalingParams::default();
-    let law = tsbench::scaling::laws::by_name("ts_g").unwrap();
+    let law = tsbench::scaling::laws::ts_g::Gradient;
     c.bench_function(
         "TS_G step (terms + ∇m_u + Z + h_n + Ḣ split + law)",
         |b| {

@@ -38,6 +38,9 @@ struct RunArgs {
     /// output directory
     #[arg(long, default_value = "reports")]
     out: PathBuf,
+    /// override a key of every experiment file: dotted.key=value (TOML value), repeatable
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<study::Override>,
     /// no progress bar
     #[arg(long)]
     quiet: bool,
@@ -48,6 +51,9 @@ struct AllArgs {
     /// output directory
     #[arg(long, default_value_os_t = root().join("reports"))]
     out: PathBuf,
+    /// override a key of every experiment file: dotted.key=value (TOML value), repeatable
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<study::Override>,
     /// no progress bar
     #[arg(long)]
     quiet: bool,
@@ -60,6 +66,9 @@ struct CheckArgs {
     golden: PathBuf,
     /// experiment files (default: every file in experiments/)
     experiments: Vec<PathBuf>,
+    /// override a key of every experiment file: dotted.key=value (TOML value), repeatable
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<study::Override>,
     /// no progress bar
     #[arg(long)]
     quiet: bool,
@@ -83,11 +92,12 @@ impl From<String> for Failure {
 
 fn run_and_report(
     files: &[PathBuf],
+    overrides: &[study::Override],
     out: &std::path::Path,
     quiet: bool,
     command: &str,
 ) -> Result<(), Failure> {
-    let loaded = study::load(files)?;
+    let loaded = study::load_with(files, &Default::default(), overrides)?;
     let started = std::time::Instant::now();
     let cases = study::run_cases(&loaded, !quiet)?;
     study::write_reports(out, &loaded, &cases, command)
@@ -110,12 +120,12 @@ fn check(a: &CheckArgs) -> Result<(), Failure> {
     } else {
         a.experiments.clone()
     };
-    let loaded = study::load(&files)?;
+    let loaded = study::load_with(&files, &Default::default(), &a.set)?;
     let cases = study::run_cases(&loaded, !a.quiet)?;
     let tolerance = |case: &str, metric: &str| {
         loaded
             .iter()
-            .find(|l| case.starts_with(&format!("{}/", l.base.name)))
+            .find(|l| l.cases.iter().any(|c| c.id() == case))
             .map(|l| l.base.tolerance(metric))
             .unwrap_or_default()
     };
@@ -153,41 +163,31 @@ fn list() -> Result<(), Failure> {
             Err(e) => println!("  {name:<12} (cannot load: {e})"),
         }
     }
-    println!(
-        "time-scaling laws (registry): {}",
-        tsbench::scaling::laws::names().join(", ")
-    );
     println!("criteria:");
     for c in tsbench::control::criteria::names() {
         println!("  {c}");
     }
-    println!("methods (parameters in the experiment file; defaults in brackets):");
-    for (m, doc) in [
-        ("nominal", "no null-space control (damping only), α = 1"),
-        ("ns", "null-space control, α = 1  [nullspace.k_ns, nullspace.d_ns]"),
-        ("ts_g", "TS_G, e_H = |h_n| (eq. 12)  [scaling.ts_g.k_h, .k_hdot; scaling.alpha_min, filter_time_constant]"),
-        ("ts_gh", "TS_GH, α_min where h′_n < 0 (eq. 16)  [scaling.ts_gh.*, scaling.hess_step (0.01 rad)]"),
-        ("ts_hd", "TS_Hd, e_H = H − H_d (eq. 17); with [hierarchy]: α = min α_i (eq. 23)  [scaling.ts_hd.*, hd_search.* (max_iter 20, tol 1e-4, initial_step 1e-3, max_step 0.02)]"),
-        ("ts_hd_weighted", "hierarchy only: α = Σ w_i α_i (eq. 24)  [hierarchy.weights]"),
-        ("ts_sync", "ablation: e_H = 0, α from the synchronisation error only  [scaling.laws.ts_sync.*]"),
-        ("constant", "α ≡ c  [baselines.constant.c (0.7)]"),
-        ("constant_matched", "α ≡ c matched to a reference's cycle time  [baselines.constant_matched.reference (ts_hd), tol (1e-3 s)]"),
-        ("qp_scaling", "QP task scaling, clock by s*  [baselines.qp_scaling.* (epsilon 1e-3, w_s 10, w_xi 100, gamma 2, k_p 10, k_h 1, s_rate 10, limit_gain 10)]"),
-        ("qp_relax", "QP task relaxation, relaxed set-point  [baselines.qp_relax.* (epsilon 1e-3, w_delta 1e3, w_xi 100, gamma 2, k_p 10, k_h 1, limit_gain 10)]"),
-        ("priority_switch", "P/C lexicographic cascades blended by S(h)  [baselines.priority_switch.* (e_on 0.1, e_off 0.03, rate 4, …)]"),
-        ("priority_switch_projector", "criterion torque through (1 − S)Nᵀ + S·I  [baselines.priority_switch.e_on, e_off, rate]"),
-        ("switch_slowdown", "the priority-switching activation drives the clock: α = 1 − S(h)(1 − α_min)  [baselines.priority_switch.e_on, e_off, rate]"),
-    ] {
-        println!("  {m:<16} {doc}");
+    println!("methods (family; parameter table and its defaults):");
+    let table = tsbench::methods::table::builtin();
+    for m in table.entries() {
+        let runs = match m.runs {
+            tsbench::methods::table::Runs::Everywhere => "",
+            tsbench::methods::table::Runs::SingleTaskOnly(_) => " (single auxiliary task only)",
+            tsbench::methods::table::Runs::HierarchyOnly(_) => " (hierarchy only)",
+        };
+        println!("  {:<26} {}{runs}: {}", m.name, m.family.describe(), m.doc);
+        if let Some(key) = m.params_key {
+            println!("  {:<26} [{key}] {}", "", (m.defaults)());
+        }
     }
     println!("experiments (experiments/*.toml):");
     let files = study::experiment_files(&root().join("experiments"))?;
     for f in files {
-        match tsbench::study::experiment::ExperimentFile::load_cases(&f) {
-            Ok((base, cases)) => println!(
+        match study::load_experiment(&f) {
+            Ok(l) => println!(
                 "  {:<22} {} cases  ({})",
-                base.name,
-                cases.len(),
+                l.base.name,
+                l.cases.len(),
                 f.display()
             ),
             Err(e) => println!("  {} (invalid: {e})", f.display()),
@@ -291,11 +291,17 @@ fn run_model(a: &ModelArgs) -> Result<(), String> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), Failure> = match &cli.command {
-        Command::Run(a) => run_and_report(&a.experiments, &a.out, a.quiet, "tsbench run"),
+        Command::Run(a) => run_and_report(&a.experiments, &a.set, &a.out, a.quiet, "tsbench run"),
         Command::All(a) => study::experiment_files(&root().join("experiments"))
             .map_err(Failure::from)
             .and_then(|files| {
-                run_and_report(&files, &a.out, a.quiet, "cargo run --release -- all")
+                run_and_report(
+                    &files,
+                    &a.set,
+                    &a.out,
+                    a.quiet,
+                    "cargo run --release -- all",
+                )
             }),
         Command::Check(a) => check(a),
         Command::List => list(),

@@ -9,7 +9,7 @@ use tsbench::control::redundancy::NullSpace;
 use tsbench::control::{orientation_error, TaskSpace, TaskTerms};
 use tsbench::error::NumericError;
 use tsbench::robot::spatial::Se3;
-use tsbench::scaling::laws::{by_name, LawInputs};
+use tsbench::scaling::laws::{ts_g, ts_gh, LawInputs, TimeScalingLaw};
 use tsbench::scaling::search::{HdSearch, HdSettings, HdStatus};
 use tsbench::scaling::{MinimalCurvature, ScalingParams};
 use tsbench::Model;
@@ -195,9 +195,9 @@ fn gradient_hessian_law_commands_alpha_min_at_a_constrained_maximum() {
         e_hdot: 0.0,
         curvature: hess,
     };
-    assert_eq!(by_name("ts_gh").unwrap().command(&p, &x), p.alpha_min);
+    assert_eq!(ts_gh::GradientHessian.command(&p, &x), p.alpha_min);
     // TS_G sees only a small gradient there and would not slow down much
-    assert!(by_name("ts_g").unwrap().command(&p, &x) > 0.9);
+    assert!(ts_g::Gradient.command(&p, &x) > 0.9);
     // at the minimum the curvature is positive
     let mut search = HdSearch::new(
         &model,

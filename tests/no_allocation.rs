@@ -9,7 +9,7 @@ use tsbench::control::impedance::TaskReference;
 use tsbench::control::redundancy::NullSpace;
 use tsbench::control::{ImpedanceGains, TaskSpace, TaskTerms};
 use tsbench::robot::algorithms;
-use tsbench::scaling::laws::{by_name, LawInputs};
+use tsbench::scaling::laws::{ts_g, ts_gh, ts_hd, LawInputs, TimeScalingLaw};
 use tsbench::scaling::search::{HdSearch, HdSettings};
 use tsbench::scaling::{sync_error, AlphaFilter, MinimalCurvature, ScalingParams};
 use tsbench::sim::{SimSettings, Simulator};
@@ -105,10 +105,10 @@ fn the_paper_laws_step_does_not_allocate() {
     let mut curvature = MinimalCurvature::new(&model, &terms);
     let mut filter = AlphaFilter::new(0.02);
     let params = ScalingParams::default();
-    let laws = [
-        by_name("ts_g").unwrap(),
-        by_name("ts_gh").unwrap(),
-        by_name("ts_hd").unwrap(),
+    let laws: [Box<dyn TimeScalingLaw>; 3] = [
+        Box::new(ts_g::Gradient),
+        Box::new(ts_gh::GradientHessian),
+        Box::new(ts_hd::DesiredValue),
     ];
     let u = Vector3::y();
     let mut sink = 0.0;

@@ -1,23 +1,30 @@
 //! End-to-end runs of the LWR experiment: determinism, α bounds, geometry preserved by time scaling.
 
 use std::path::Path;
-use tsbench::run::run_case;
-use tsbench::study::experiment::ExperimentFile;
+use tsbench::run::{run, CaseResult};
+use tsbench::study::{load_experiment, LoadedExperiment};
 
-fn setup() -> (ExperimentFile, tsbench::Model, std::path::PathBuf) {
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/lwr_pick_place.toml");
-    let exp = ExperimentFile::load(&file).unwrap();
-    let mut model = tsbench::robot::urdf::load_robot(&exp.robot).unwrap();
-    model.armature = exp.armature.clone().unwrap();
-    (exp, model, file)
+fn load(name: &str) -> LoadedExperiment {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("experiments/{name}.toml"));
+    load_experiment(&file).unwrap()
+}
+
+/// Run the case of `method` at the file's own parameters.
+fn run_method(l: &LoadedExperiment, method: &str) -> CaseResult {
+    let case = l
+        .cases
+        .iter()
+        .find(|c| c.key.method == method && c.key.sweep.is_empty())
+        .unwrap();
+    run(&l.model, case).unwrap()
 }
 
 #[test]
 fn time_scaling_runs_are_deterministic_bounded_and_keep_the_geometry() {
-    let (exp, model, file) = setup();
-    let ns = run_case(&exp, &model, "ns", &file).unwrap();
-    let a = run_case(&exp, &model, "ts_hd", &file).unwrap();
-    let b = run_case(&exp, &model, "ts_hd", &file).unwrap();
+    let l = load("lwr_pick_place");
+    let ns = run_method(&l, "ns");
+    let a = run_method(&l, "ts_hd");
+    let b = run_method(&l, "ts_hd");
     assert_eq!(a.metrics.len(), b.metrics.len());
     for (k, v) in &a.metrics {
         assert_eq!(
@@ -27,11 +34,11 @@ fn time_scaling_runs_are_deterministic_bounded_and_keep_the_geometry() {
         );
     }
     let am = &a.metrics;
-    assert!(am["alpha_min"] >= exp.scaling.alpha_min - 1e-12);
+    assert!(am["alpha_min"] >= l.settings.scaling.alpha_min - 1e-12);
     assert!(a
         .samples
         .iter()
-        .all(|s| s.alpha <= 1.0 && s.alpha >= exp.scaling.alpha_min));
+        .all(|s| s.alpha <= 1.0 && s.alpha >= l.settings.scaling.alpha_min));
     // α continuous: per-step change bounded by the filter
     let max_jump = a
         .samples
@@ -57,12 +64,10 @@ fn time_scaling_runs_are_deterministic_bounded_and_keep_the_geometry() {
 
 #[test]
 fn planar4r_hierarchy_both_levels_converge_and_time_scaling_keeps_them_closer() {
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/planar4r_hierarchy.toml");
-    let exp = ExperimentFile::load(&file).unwrap();
-    let model = tsbench::robot::urdf::load_robot(&exp.robot).unwrap();
-    let ns = tsbench::run::run(&exp, &model, "ns", &file).unwrap();
-    let ts = tsbench::run::run(&exp, &model, "ts_hd", &file).unwrap();
-    let again = tsbench::run::run(&exp, &model, "ts_hd", &file).unwrap();
+    let l = load("planar4r_hierarchy");
+    let ns = run_method(&l, "ns");
+    let ts = run_method(&l, "ts_hd");
+    let again = run_method(&l, "ts_hd");
     for (k, v) in &ts.metrics {
         assert_eq!(
             v.to_bits(),
@@ -87,6 +92,31 @@ fn planar4r_hierarchy_both_levels_converge_and_time_scaling_keeps_them_closer() 
     assert!(ts
         .samples
         .iter()
-        .all(|s| (exp.scaling.alpha_min..=1.0).contains(&s.alpha)));
+        .all(|s| (l.settings.scaling.alpha_min..=1.0).contains(&s.alpha)));
     assert!(ts.metrics["path_dev_max"] < 1e-4);
+}
+
+#[test]
+fn every_metric_in_the_golden_file_is_defined() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/metrics.json");
+    let golden = tsbench::study::read_golden(&file).unwrap();
+    let mut undefined = std::collections::BTreeSet::new();
+    for metrics in golden.values() {
+        for k in metrics.keys() {
+            if tsbench::run::metrics::definition_of(k).is_none() {
+                undefined.insert(k.clone());
+            }
+        }
+    }
+    assert!(
+        undefined.is_empty(),
+        "metrics without a definition: {undefined:?}"
+    );
+    for d in tsbench::run::metrics::DEFINITIONS {
+        assert!(
+            !d.definition.contains('|'),
+            "{}: a pipe breaks the table",
+            d.key
+        );
+    }
 }

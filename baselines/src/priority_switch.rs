@@ -17,7 +17,7 @@
 
 use crate::qp::{ConeBlock, CscBuilder, QpOutcome, QpSettings, ReusableQp};
 use crate::qp_relax::QpRelaxParams;
-use crate::qp_scaling::BIG;
+use crate::snapshot::BIG;
 use crate::snapshot::{rows, Snapshot};
 use nalgebra::{DMatrix, DVector};
 

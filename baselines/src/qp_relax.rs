@@ -14,7 +14,7 @@
 //! s = 1 + d (tested): relaxation along the tangent with an advancing clock is time scaling.
 
 use crate::qp::{ConeBlock, CscBuilder, QpOutcome, QpSettings, ReusableQp};
-use crate::qp_scaling::BIG;
+use crate::snapshot::BIG;
 use crate::snapshot::{rows, Snapshot};
 use nalgebra::DMatrix;
 
@@ -27,8 +27,13 @@ pub enum SlackBasis {
     Tangent,
 }
 
-/// Parameters (experiment table `[methods.qp_relax]`).
+/// Parameters (experiment table `[baselines.qp_relax]`; the slack bounds are not keys of the table).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct QpRelaxParams {
     /// joint-velocity regulariser ε (default 1e-3)
     pub epsilon: f64,
@@ -45,7 +50,9 @@ pub struct QpRelaxParams {
     /// position-limit approach gain of the velocity box [1/s] (default 10)
     pub limit_gain: f64,
     /// bounds of every slack coordinate d (default unbounded)
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub d_lo: f64,
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub d_hi: f64,
 }
 

@@ -17,11 +17,15 @@ use crate::qp::{ConeBlock, CscBuilder, QpOutcome, QpSettings, ReusableQp};
 use crate::snapshot::{rows, Snapshot};
 use nalgebra::DMatrix;
 
-/// Finite stand-in for an infinite bound.
-pub const BIG: f64 = 1e6;
+pub use crate::snapshot::BIG;
 
-/// Parameters (experiment table `[methods.qp_scaling]`).
+/// Parameters (experiment table `[baselines.qp_scaling]`; α_min comes from `scaling.alpha_min`).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct QpScalingParams {
     /// weight ε of the joint-velocity regulariser [-] (default 1e-3)
     pub epsilon: f64,
@@ -35,7 +39,8 @@ pub struct QpScalingParams {
     pub k_p: f64,
     /// criterion velocity gain k_H of q̇_ns (default 1)
     pub k_h: f64,
-    /// lower bound α_min of s (default 0.3)
+    /// lower bound α_min of s (default 0.3; not a key of the table)
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub alpha_min: f64,
     /// rate limit |ṡ| [1/s] (default 10)
     pub s_rate: f64,

@@ -80,11 +80,14 @@ impl Snapshot {
     }
 }
 
+/// Finite stand-in for an infinite bound.
+pub const BIG: f64 = 1e6;
+
 /// Row builders shared by every QP over x = [q̇ (n); …]: the same regulariser, velocity box and criterion row in
 /// every baseline, written once.
 pub mod rows {
     use super::Snapshot;
-    use crate::qp_scaling::BIG;
+    use super::BIG;
     use nalgebra::{DMatrix, DVector};
 
     /// P[0..n, 0..n] = εM and q[0..n] = −εM q̇_ns: the term ½(q̇ − q̇_ns)ᵀ(εM)(q̇ − q̇_ns).

@@ -4,6 +4,7 @@
 pub mod criteria;
 pub mod hierarchy;
 pub mod impedance;
+pub mod levels;
 pub mod path;
 pub mod redundancy;
 pub mod terms;

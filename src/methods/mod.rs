@@ -1,26 +1,28 @@
-//! How each baseline changes the shared controller (the fairness rule, SPEC §8): every method sees the same
-//! per-step state, and changes exactly one input — the clock α ([`Input::Clock`]), the impedance set-point
+//! The methods and how each changes the shared controller (the fairness rule, SPEC §8): every method sees the
+//! same per-step state, and changes exactly one input — the clock α ([`Input::Clock`]), the impedance set-point
 //! ([`Input::SetPoint`]) or the null-space activation ([`Input::NullSpaceBlend`]).
 //!
-//! The QP baselines are pure math in `tsbench-baselines`; this module builds their [`Snapshot`] in one place
-//! ([`MethodState::fill_snapshot`]) and applies the one shared fallback policy: when a QP does not return
-//! `Solved`, the method holds its previous decision (the last s, the last q̇*) for that step, and the step is
-//! counted in `qp_fail_count` (each non-solved QP) and `qp_fallback_count` (each step that held).
+//! [`table`] describes every method once (name, family, label, colour, doc, parameter table, where it runs, how
+//! its parameters resolve). The QP baselines are pure math in `tsbench-baselines`; this module builds their
+//! [`Snapshot`] in one place ([`MethodState::fill_snapshot`]) and applies the one shared fallback policy: when a
+//! QP does not return `Solved`, the method holds its previous decision (the last s, the last q̇*) for that step,
+//! and the step is counted in `qp_fail_count` (each non-solved QP) and `qp_fallback_count` (each step that held).
 //!
-//! Registry: [`REGISTRY`]. To add a baseline, implement [`BaselineMethod`] in one file of this directory and add
-//! one line to [`REGISTRY`]; its parameters come from the experiment (`[baselines.<name>]` for the built-in ones).
+//! To add a baseline, implement [`BaselineMethod`] in one file of this directory with its parameter struct and
+//! add one line to [`table::builtin`] (or to a [`table::MethodTable`] of your own).
 
-mod constant;
-mod priority_switch;
-mod projector;
-mod qp_relax;
-mod qp_scaling;
-mod switch_slowdown;
+pub mod constant;
+pub mod priority_switch;
+pub mod projector;
+pub mod qp_relax;
+pub mod qp_scaling;
+pub mod spec;
+pub mod switch_slowdown;
+pub mod table;
 
 use crate::control::path::Path;
 use crate::control::{orientation_error, TaskTerms};
 use crate::robot::model::Model;
-use crate::study::experiment::ExperimentFile;
 use nalgebra::{DVector, Matrix3, Rotation3, Vector3, Vector6};
 use tsbench_baselines::{QpOutcome, Snapshot};
 
@@ -126,39 +128,6 @@ pub struct Context<'a> {
 /// A baseline: one decision per step.
 pub trait BaselineMethod: Send {
     fn decide(&mut self, ctx: &mut Context) -> Input;
-}
-
-/// Builds a baseline: (experiment, n, m, constant override of `constant_matched`).
-pub type Constructor = fn(&ExperimentFile, usize, usize, Option<f64>) -> Box<dyn BaselineMethod>;
-
-/// Every baseline: (method name, constructor). One line per baseline.
-pub const REGISTRY: &[(&str, Constructor)] = &[
-    ("constant", constant::build),
-    ("constant_matched", constant::build),
-    ("qp_scaling", qp_scaling::build),
-    ("qp_relax", qp_relax::build),
-    ("priority_switch", priority_switch::build),
-    ("priority_switch_projector", projector::build),
-    ("switch_slowdown", switch_slowdown::build),
-];
-
-/// Names of the registered baselines.
-pub fn names() -> Vec<&'static str> {
-    REGISTRY.iter().map(|(n, _)| *n).collect()
-}
-
-/// Build the baseline of `method` (None for the paper's methods).
-pub fn baseline_for(
-    exp: &ExperimentFile,
-    method: &str,
-    n: usize,
-    m: usize,
-    c: Option<f64>,
-) -> Option<Box<dyn BaselineMethod>> {
-    REGISTRY
-        .iter()
-        .find(|(name, _)| *name == method)
-        .map(|(_, build)| build(exp, n, m, c))
 }
 
 /// Task-row selection of a full 6-vector.

@@ -1,20 +1,20 @@
 //! `priority_switch_projector` (null-space activation, no QP): the criterion torque goes through
-//! N_H = (1 − S(h)) Nᵀ + S(h) I, h from the same activation as `priority_switch`.
+//! N_H = (1 − S(h)) Nᵀ + S(h) I, h from the activation of `[baselines.priority_switch]`.
 
+use super::priority_switch::parse_params;
+use super::spec::{to_json, Driver, ResolveInput, Resolved};
 use super::{BaselineMethod, Context, Input};
-use crate::study::experiment::ExperimentFile;
+use std::sync::Arc;
 use tsbench_baselines::priority_switch::Activation;
 
 pub struct Projector(Activation);
 
-pub fn build(
-    exp: &ExperimentFile,
-    _n: usize,
-    _m: usize,
-    _c: Option<f64>,
-) -> Box<dyn BaselineMethod> {
-    let ps = &exp.baselines.priority_switch;
-    Box::new(Projector(Activation::new(ps.e_on, ps.e_off, ps.rate)))
+pub fn resolve(r: &ResolveInput) -> Result<Resolved, String> {
+    let p = parse_params(r)?;
+    Ok(Resolved {
+        driver: Driver::Baseline(Arc::new(move |_, _| Box::new(Projector(p.activation())))),
+        params: to_json(&p),
+    })
 }
 
 impl BaselineMethod for Projector {

@@ -1,21 +1,33 @@
-//! `qp_relax` (set-point): the relaxed set-point x_r moves with J q̇* of [`tsbench_baselines::qp_relax`]; on a
-//! non-solved QP the previous q̇* is held.
+//! `qp_relax` (set-point): the relaxed set-point x_r moves with J q̇* of [`tsbench_baselines::qp_relax`] (full
+//! slack); on a non-solved QP the previous q̇* is held. Parameters: [`QpRelaxParams`] (`[baselines.qp_relax]`).
 
+use super::spec::{parse, to_json, Driver, ResolveInput, Resolved};
 use super::{BaselineMethod, Context, Input};
-use crate::study::experiment::ExperimentFile;
-use tsbench_baselines::qp_relax::{QpRelax, SlackBasis};
+use std::sync::Arc;
+use tsbench_baselines::qp_relax::{QpRelax, QpRelaxParams, SlackBasis};
 use tsbench_baselines::QpSettings;
 
 pub struct QpRelaxMethod(QpRelax);
 
-pub fn build(exp: &ExperimentFile, n: usize, m: usize, _c: Option<f64>) -> Box<dyn BaselineMethod> {
-    Box::new(QpRelaxMethod(QpRelax::new(
-        n,
-        m,
-        SlackBasis::Full,
-        exp.qp_relax_params(),
-        &QpSettings::default(),
-    )))
+pub fn resolve(r: &ResolveInput) -> Result<Resolved, String> {
+    let p: QpRelaxParams = parse(r.table)?;
+    p.validate()?;
+    Ok(Resolved {
+        driver: Driver::Baseline(Arc::new(move |n, m| {
+            Box::new(QpRelaxMethod(QpRelax::new(
+                n,
+                m,
+                SlackBasis::Full,
+                p,
+                &QpSettings::default(),
+            )))
+        })),
+        params: to_json(&p),
+    })
+}
+
+pub fn defaults() -> String {
+    to_json(&QpRelaxParams::default()).to_string()
 }
 
 impl BaselineMethod for QpRelaxMethod {

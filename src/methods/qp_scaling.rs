@@ -1,22 +1,36 @@
 //! `qp_scaling` (clock): the clock advances by the optimal s of [`tsbench_baselines::qp_scaling`]; on a
-//! non-solved QP the previous s is held.
+//! non-solved QP the previous s is held. Parameters: [`QpScalingParams`] (`[baselines.qp_scaling]`; α_min is
+//! `scaling.alpha_min`).
 
+use super::spec::{parse, to_json, Driver, ResolveInput, Resolved};
 use super::{rows_of, BaselineMethod, Context, Input};
 use crate::control::orientation_error;
-use crate::study::experiment::ExperimentFile;
 use nalgebra::Vector6;
-use tsbench_baselines::qp_scaling::QpScaling;
+use std::sync::Arc;
+use tsbench_baselines::qp_scaling::{QpScaling, QpScalingParams};
 use tsbench_baselines::QpSettings;
 
 pub struct QpScalingMethod(QpScaling);
 
-pub fn build(exp: &ExperimentFile, n: usize, m: usize, _c: Option<f64>) -> Box<dyn BaselineMethod> {
-    Box::new(QpScalingMethod(QpScaling::new(
-        n,
-        m,
-        exp.qp_scaling_params(),
-        &QpSettings::default(),
-    )))
+pub fn resolve(r: &ResolveInput) -> Result<Resolved, String> {
+    let mut p: QpScalingParams = parse(r.table)?;
+    p.alpha_min = r.alpha_min;
+    p.validate()?;
+    Ok(Resolved {
+        driver: Driver::Baseline(Arc::new(move |n, m| {
+            Box::new(QpScalingMethod(QpScaling::new(
+                n,
+                m,
+                p,
+                &QpSettings::default(),
+            )))
+        })),
+        params: to_json(&p),
+    })
+}
+
+pub fn defaults() -> String {
+    to_json(&QpScalingParams::default()).to_string()
 }
 
 impl BaselineMethod for QpScalingMethod {

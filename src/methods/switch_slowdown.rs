@@ -1,9 +1,11 @@
-//! `switch_slowdown` (clock; added through the registry as an extension example): the priority-switching
-//! activation of `priority_switch` (e_H hysteresis, rate limit, smoothstep) drives the clock instead of the
+//! `switch_slowdown` (clock; an extension example): the priority-switching activation of
+//! `[baselines.priority_switch]` (e_H hysteresis, rate limit, smoothstep) drives the clock instead of the
 //! set-point, α = 1 − S(h)(1 − α_min). Same trigger, other input: it isolates "what is changed" from "when".
 
+use super::priority_switch::parse_params;
+use super::spec::{to_json, Driver, ResolveInput, Resolved};
 use super::{BaselineMethod, Context, Input};
-use crate::study::experiment::ExperimentFile;
+use std::sync::Arc;
 use tsbench_baselines::priority_switch::Activation;
 
 pub struct SwitchSlowdown {
@@ -12,17 +14,18 @@ pub struct SwitchSlowdown {
     previous: f64,
 }
 
-pub fn build(
-    exp: &ExperimentFile,
-    _n: usize,
-    _m: usize,
-    _c: Option<f64>,
-) -> Box<dyn BaselineMethod> {
-    let ps = &exp.baselines.priority_switch;
-    Box::new(SwitchSlowdown {
-        activation: Activation::new(ps.e_on, ps.e_off, ps.rate),
-        alpha_min: exp.scaling.alpha_min,
-        previous: 1.0,
+pub fn resolve(r: &ResolveInput) -> Result<Resolved, String> {
+    let p = parse_params(r)?;
+    let alpha_min = r.alpha_min;
+    Ok(Resolved {
+        driver: Driver::Baseline(Arc::new(move |_, _| {
+            Box::new(SwitchSlowdown {
+                activation: p.activation(),
+                alpha_min,
+                previous: 1.0,
+            })
+        })),
+        params: to_json(&p),
     })
 }
 

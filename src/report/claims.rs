@@ -17,7 +17,9 @@ const R4: &str = "planar4r_hierarchy";
 const TS: [&str; 3] = ["ts_g", "ts_gh", "ts_hd"];
 
 fn find<'a>(cases: &'a [CaseResult], exp: &str, method: &str) -> Option<&'a CaseResult> {
-    cases.iter().find(|c| c.id == format!("{exp}/{method}"))
+    cases
+        .iter()
+        .find(|c| c.key.experiment == exp && c.key.method == method && c.is_base())
 }
 
 fn metric(c: &CaseResult, key: &str) -> f64 {
@@ -147,7 +149,10 @@ pub fn evaluate(cases: &[CaseResult]) -> Vec<Claim> {
     }
 
     let c5 = "(5) α stays in [α_min, 1] and is continuous (largest per-step change < 0.05)";
-    let all_ts: Vec<&CaseResult> = cases.iter().filter(|c| c.id.contains("/ts_")).collect();
+    let all_ts: Vec<&CaseResult> = cases
+        .iter()
+        .filter(|c| c.key.method.starts_with("ts_"))
+        .collect();
     if all_ts.is_empty() {
         out.push(missing(c5));
     } else {

@@ -8,30 +8,17 @@ use nalgebra::DVector;
 use plotters::prelude::*;
 use std::path::Path;
 
-/// The paper's colours: w/o NS black, NS gray, TS_G blue, TS_GH red, TS_Hd yellow, H_d green.
-pub fn method_style(method: &str) -> (RGBColor, &'static str) {
-    match method {
-        "nominal" => (RGBColor(0, 0, 0), "w/o NS, w/o TS"),
-        "ns" => (RGBColor(150, 150, 150), "NS, w/o TS"),
-        "ts_g" => (RGBColor(31, 90, 200), "NS, TS_G"),
-        "ts_gh" => (RGBColor(210, 40, 40), "NS, TS_GH"),
-        "ts_hd" => (RGBColor(230, 180, 0), "NS, TS_Hd"),
-        "ts_hd_weighted" => (RGBColor(150, 80, 200), "NS, TS_Hd weighted"),
-        "constant" => (RGBColor(140, 90, 40), "constant α"),
-        "constant_matched" => (RGBColor(90, 50, 10), "constant α, matched"),
-        "qp_scaling" => (RGBColor(0, 150, 150), "QP scaling"),
-        "qp_relax" => (RGBColor(200, 0, 150), "QP relaxation"),
-        "priority_switch" => (RGBColor(100, 100, 255), "priority switching"),
-        "priority_switch_projector" => (RGBColor(255, 120, 180), "priority switching (projector)"),
-        _ => (RGBColor(90, 90, 90), "other"),
-    }
+/// Colour and label of a case's method, from the method table (the paper's colours for its five variants).
+pub fn method_style(c: &CaseResult) -> (RGBColor, &'static str) {
+    let (r, g, b) = c.method.colour;
+    (RGBColor(r, g, b), c.method.label)
 }
 const GREEN: RGBColor = RGBColor(30, 160, 60);
 
 type Res = Result<(), Box<dyn std::error::Error>>;
 
 fn method_of(c: &CaseResult) -> &str {
-    c.id.rsplit('/').next().unwrap_or("")
+    &c.key.method
 }
 
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -94,7 +81,7 @@ pub fn fig3(path: &Path, cases: &[CaseResult], segments: &[usize]) -> Res {
             .y_desc("m_u [kg]")
             .draw()?;
         for (c, w) in &windows {
-            let (color, name) = method_style(method_of(c));
+            let (color, name) = method_style(c);
             chart
                 .draw_series(LineSeries::new(
                     moving(w).iter().map(|s| (s.sigma, s.h)),
@@ -137,7 +124,7 @@ pub fn fig3(path: &Path, cases: &[CaseResult], segments: &[usize]) -> Res {
             .build_cartesian_2d(0.0..t_max, 0.0..1.05)?;
         chart.configure_mesh().x_desc("t [s]").y_desc("α").draw()?;
         for (c, w) in &windows {
-            let (color, _) = method_style(method_of(c));
+            let (color, _) = method_style(c);
             chart.draw_series(LineSeries::new(
                 w.iter().map(|s| (s.t, s.alpha)),
                 color.stroke_width(2),
@@ -155,7 +142,7 @@ pub fn fig3(path: &Path, cases: &[CaseResult], segments: &[usize]) -> Res {
             .build_cartesian_2d(0.0..t_max, -0.02..1.05)?;
         chart.configure_mesh().x_desc("t [s]").y_desc("σ").draw()?;
         for (c, w) in &windows {
-            let (color, _) = method_style(method_of(c));
+            let (color, _) = method_style(c);
             chart.draw_series(LineSeries::new(
                 w.iter().map(|s| (s.t, s.sigma)),
                 color.stroke_width(2),
@@ -208,7 +195,7 @@ pub fn fig4(path: &Path, model: &Model, ee: usize, cases: &[CaseResult], plane_y
         chart.draw_series(start.iter().map(|&p| Circle::new(p, 3, BLACK.filled())))?;
     }
     for c in cases {
-        let (color, _) = method_style(method_of(c));
+        let (color, _) = method_style(c);
         let end = planar_chain(model, &c.q_end, ee);
         chart.draw_series(LineSeries::new(end.clone(), color.stroke_width(3)))?;
         chart.draw_series(end.iter().map(|&p| Circle::new(p, 3, color.filled())))?;
@@ -236,7 +223,7 @@ pub fn fig4(path: &Path, model: &Model, ee: usize, cases: &[CaseResult], plane_y
         .y_desc("p3,y [m]")
         .draw()?;
     for c in cases {
-        let (color, name) = method_style(method_of(c));
+        let (color, name) = method_style(c);
         chart
             .draw_series(LineSeries::new(
                 c.samples.iter().map(|s| (s.t, s.x2)),
@@ -278,7 +265,7 @@ pub fn fig4(path: &Path, model: &Model, ee: usize, cases: &[CaseResult], plane_y
         .y_desc("m_u [kg]")
         .draw()?;
     for c in cases {
-        let (color, _) = method_style(method_of(c));
+        let (color, _) = method_style(c);
         chart.draw_series(LineSeries::new(
             c.samples.iter().map(|s| (s.t, s.h)),
             color.stroke_width(2),
@@ -300,7 +287,7 @@ pub fn fig4(path: &Path, model: &Model, ee: usize, cases: &[CaseResult], plane_y
         .build_cartesian_2d(0.0..t_max, 0.0..1.05)?;
     chart.configure_mesh().x_desc("t [s]").y_desc("α").draw()?;
     for c in cases {
-        let (color, _) = method_style(method_of(c));
+        let (color, _) = method_style(c);
         chart.draw_series(LineSeries::new(
             c.samples.iter().map(|s| (s.t, s.alpha)),
             color.stroke_width(2),
@@ -314,21 +301,22 @@ pub fn fig4(path: &Path, model: &Model, ee: usize, cases: &[CaseResult], plane_y
 /// 3→4 if present, else the first three), Fig. 4 for hierarchy experiments.
 pub fn experiment_figures(
     dir: &Path,
-    exp: &crate::study::experiment::ExperimentFile,
+    name: &str,
+    settings: &crate::run::case::CaseSettings,
     model: &Model,
     cases: &[&CaseResult],
 ) -> Res {
     // Fig. 3 / Fig. 4 show the methods at the file's own parameters, not the sweep points
     let owned: Vec<CaseResult> = cases
         .iter()
-        .filter(|c| c.id.split('/').count() == 2)
+        .filter(|c| c.is_base())
         .map(|c| (*c).clone())
         .collect();
-    if let Some(h) = &exp.hierarchy {
-        let ee = model.frame_id(&exp.ee).ok_or("end-effector frame")?;
+    if let Some(h) = &settings.hierarchy {
+        let ee = settings.frame;
         let plane = h.levels.first().map(|l| l.target).unwrap_or(0.0);
         fig4(
-            &dir.join(format!("fig4_{}.svg", exp.name)),
+            &dir.join(format!("fig4_{name}.svg")),
             model,
             ee,
             &owned,
@@ -343,20 +331,14 @@ pub fn experiment_figures(
         if segs.len() < wanted.len() {
             segs = (0..first.segment_labels.len().min(3)).collect();
         }
-        fig3(&dir.join(format!("fig3_{}.svg", exp.name)), &owned, &segs)?;
+        fig3(&dir.join(format!("fig3_{name}.svg")), &owned, &segs)?;
     }
-    let key = if exp.hierarchy.is_some() {
-        format!(
-            "h{}_mean_sigma",
-            exp.hierarchy
-                .as_ref()
-                .map(|h| h.levels.len() + 2)
-                .unwrap_or(2)
-        )
+    let key = if let Some(h) = &settings.hierarchy {
+        format!("h{}_mean_sigma", h.levels.len() + 2)
     } else {
         "h_mean_sigma".to_string()
     };
-    fronts(&dir.join(format!("fronts_{}.svg", exp.name)), cases, &key)?;
+    fronts(&dir.join(format!("fronts_{name}.svg")), cases, &key)?;
     Ok(())
 }
 
@@ -397,8 +379,8 @@ pub fn fronts(path: &Path, cases: &[&CaseResult], criterion_key: &str) -> Res {
             .draw()?;
         let mut seen = std::collections::BTreeSet::new();
         for (c, p) in cases.iter().zip(&pts) {
-            let method = c.id.split('/').nth(1).unwrap_or("");
-            let (color, name) = method_style(method);
+            let method = c.key.method.as_str();
+            let (color, name) = method_style(c);
             let series = chart.draw_series(std::iter::once(Circle::new(*p, 4, color.filled())))?;
             if seen.insert(method.to_string()) {
                 series

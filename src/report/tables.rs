@@ -6,31 +6,24 @@ use crate::run::CaseResult;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
-/// Every metric with formula and unit (also the reference for the repository README).
-pub const METRIC_DEFINITIONS: &str = "\
-| metric | definition | unit |
-|---|---|---|
-| `cycle_time` | time at which the trajectory clock τ reaches the end of the path | s |
-| `extra_time_pct` | 100 · (cycle_time / nominal duration − 1), nominal = Σ (rest + T) of the segments | % |
-| `h_mean_sigma` | mean of H over the path parameter: ∫ H dσ per segment (trapezoid over the moving samples), the run value weighted by segment length | kg |
-| `hd_gap_mean_sigma` | the same for H − H_d (H_d: next constrained local minimum, computed identically for every method) | kg |
-| `h_max`, `h_final` | largest H while moving; H at the last simulated step | kg |
-| `hdot_pos_frac` | fraction of moving steps with Ḣ = ∇H q̇ > 0 | – |
-| `path_dev_max` | largest distance of the end-effector from the geometric segment (not from the timed reference) | m |
-| `orient_dev_max` | largest |log(R_d Rᵀ)| (pose tasks only) | rad |
-| `track_err_max` | largest |x_d(τ) − x| to the method's own reference | m |
-| `alpha_min`, `time_at_alpha_min` | smallest α; time with α ≤ α_min + 1e-3 | –, s |
-| `duration@segK` | time the reference of segment K is moving | s |
-| `concave_time` | TS_GH only: time during which h′_n < 0 (the law commands α_min) | s |
-| `hd_fail_count`, `hd_not_converged_count` | steps whose H_d search failed numerically / spent its iteration budget (the best value so far is used) | – |
-| `h{i}_mean_sigma`, `h{i}_gap_mean_sigma` | hierarchy level i (2 = first auxiliary level): mean over σ of H_i and of H_i − H_{i,d} | level units |
-| `h{i}_mean_time` | mean of H_i over the moving steps (time average) | level units |
-| `h{i}_final` | H_i at the last step | level units |
-| `h{i}_converge_time`, `h{i}_converge_sigma` | first time after which H_i − H_{i,d} stays within the level's ε for the rest of the run, and σ at that time (1 = after the motion) | s, – |
-
-Suffix `@segK`: the metric over segment K only (K = 1… in path order). Means over σ, not over time, are the fair
-criterion average across methods with different timing.
-";
+/// The metric-definitions table, generated from [`crate::run::metrics::DEFINITIONS`].
+pub fn metric_definitions() -> String {
+    let mut s = String::from("| metric | definition | unit |\n|---|---|---|\n");
+    for d in crate::run::metrics::DEFINITIONS {
+        let key = if d.per_segment {
+            format!("`{}`, `{}@segK`", d.key, d.key)
+        } else {
+            format!("`{}`", d.key)
+        };
+        let _ = writeln!(s, "| {key} | {} | {} |", d.definition, d.unit);
+    }
+    s.push_str(
+        "\nSuffix `@segK`: the metric over segment K only (K = 1… in path order). `{i}`: hierarchy level i, the \
+         primary task being level 1. Means over σ, not over time, are the fair criterion average across methods \
+         with different timing.\n",
+    );
+    s
+}
 
 const KNOWN_LIMITATIONS: &str = "\
 - Simulation only: rigid bodies, no joint friction, no sensor noise, no torque ripple. The LWR carries a documented
@@ -196,20 +189,14 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
     );
     let _ = writeln!(s, "Experiments:");
     for (name, file, _) in &ctx.experiments {
-        let n = cases
-            .iter()
-            .filter(|c| c.id.starts_with(&format!("{name}/")))
-            .count();
+        let n = cases.iter().filter(|c| &c.key.experiment == name).count();
         let _ = writeln!(s, "- `{name}` ({file}): {n} cases");
     }
     let _ = writeln!(s, "\nFiles: `metrics.json` (deterministic metrics, gated by `tsbench check`), `metrics.csv` (the same, flat), `timings.json` (per-step controller cost, machine dependent, never gated), `traces/` (per-case CSV, not committed), figures below.\n");
     let _ = writeln!(s, "## The paper's claims\n");
     s.push_str(&claims::markdown(&claims::evaluate(cases)));
     for (name, _, hierarchy) in &ctx.experiments {
-        let mine: Vec<&CaseResult> = cases
-            .iter()
-            .filter(|c| c.id.starts_with(&format!("{name}/")))
-            .collect();
+        let mine: Vec<&CaseResult> = cases.iter().filter(|c| &c.key.experiment == name).collect();
         let Some(first) = mine.first() else { continue };
         let _ = writeln!(s, "\n## `{name}`\n");
         s.push_str(&table(&mine, &columns_for(first, *hierarchy)));
@@ -223,7 +210,7 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
             "Trade-off fronts (Pareto-optimal points ringed):\n\n![fronts](fronts_{name}.svg)\n"
         );
     }
-    let _ = writeln!(s, "\n## Metrics\n\n{METRIC_DEFINITIONS}");
+    let _ = writeln!(s, "\n## Metrics\n\n{}", metric_definitions());
     let _ = writeln!(s, "## Known limitations\n\n{KNOWN_LIMITATIONS}");
     s
 }

@@ -1,10 +1,15 @@
-//! H_d: the next constrained local minimum of H on the self-motion manifold of the current task pose, in the
-//! direction of −h_n (paper Sec. III-D.3).
+//! H_d: the next constrained local minimum of a criterion on the self-motion manifold that keeps the higher
+//! priority levels' task values fixed, in the direction of the level's descent (paper Sec. III-D.3 and eq. 22).
 //!
-//! Descent q ← q − δ Zᵀh_n (the M-metric null-space gradient), each trial followed by a task-space correction
-//! q ← q + J^{M+} e (Newton steps back onto the pose), step δ adapted (×1.5 on success, ×0.5 on failure).
-//! Warm start: the previous minimiser, projected onto the current pose, is used when it is not worse than the
-//! current configuration. Bounded iterations; the outcome is a status, never a silent failure.
+//! One search, [`ManifoldSearch`], with one step control for every level: descent q ← q + δ d (d the level's
+//! descent direction), each trial followed by [`project_to_task`] back onto the fixed task values, step δ
+//! doubled on an accepted trial and halved on a rejected one, the joint displacement of a trial capped by
+//! `max_step`. Warm start: the previous minimiser, projected onto the current task values, is used when it is not
+//! worse than the current configuration. Bounded iterations; the outcome is a status, never a silent failure.
+//!
+//! What differs between levels is the [`Probe`]: [`PoseProbe`] for a single auxiliary criterion (d = −Zᵀh_n on
+//! the null space of the primary task, stationarity |Z∇Hᵀ| with orthonormal Z) and
+//! [`crate::control::levels::LevelProbe`] for one level of a hierarchy (d = −J̄_i^{M+}h_{n,i}, stationarity |d|).
 
 use crate::control::criteria::Criterion;
 use crate::control::redundancy::NullSpace;
@@ -13,18 +18,19 @@ use crate::error::NumericError;
 use crate::robot::model::Model;
 use crate::robot::spatial::Se3;
 use nalgebra::{DVector, Vector3, Vector6};
+use serde::{Deserialize, Serialize};
 
-/// Settings (experiment table `[hd_search]`).
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Settings (experiment table `[hd_search]`), validated by [`HdSettings::validate`].
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct HdSettings {
     /// descent iterations per control step (default 20)
     pub max_iter: usize,
-    /// convergence when the null-space gradient |Z ∇Hᵀ| (orthonormal Z) falls below this [units of H per rad]
-    /// (default 1e-4)
+    /// convergence when the level's stationarity measure falls below this [units of H per rad] (default 1e-4)
     pub tol: f64,
     /// initial step δ (default 1e-3)
     pub initial_step: f64,
-    /// largest joint displacement |δ Zᵀh_n| of one trial [rad] (default 0.02)
+    /// largest joint displacement of one trial [rad] (default 0.02)
     pub max_step: f64,
 }
 
@@ -36,6 +42,25 @@ impl Default for HdSettings {
             initial_step: 1e-3,
             max_step: 0.02,
         }
+    }
+}
+
+impl HdSettings {
+    /// Every value must make the search terminate and move: `max_iter` ≥ 1, the others finite and > 0.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.max_iter == 0 {
+            return Err("max_iter = 0: allowed: an integer ≥ 1".into());
+        }
+        for (k, v) in [
+            ("tol", self.tol),
+            ("initial_step", self.initial_step),
+            ("max_step", self.max_step),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{k} = {v}: allowed: a finite number > 0"));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -57,45 +82,210 @@ pub struct HdResult {
     pub iterations: usize,
 }
 
-/// Warm-started search workspace.
-pub struct HdSearch {
+/// The level-specific part of the search.
+pub trait Probe {
+    /// H at `q`; leaves the descent direction and the stationarity measure at `q`.
+    fn eval(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        q: &DVector<f64>,
+        u: &Vector3<f64>,
+    ) -> Result<f64, NumericError>;
+    /// Descent direction at the last evaluated point.
+    fn direction(&self) -> &DVector<f64>;
+    /// Stationarity measure at the last evaluated point (compared with `tol`).
+    fn stationarity(&self) -> f64;
+    /// Fix the task values to keep (the primary pose `target`; a hierarchy probe also records its higher
+    /// auxiliary levels at the last evaluated point).
+    fn fix_task(&mut self, target: &Se3);
+    /// Move `q` back onto the fixed task values.
+    fn project(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        u: &Vector3<f64>,
+        q: &mut DVector<f64>,
+    ) -> Result<(), NumericError>;
+}
+
+/// Warm-started search workspace around one probe.
+pub struct ManifoldSearch<P: Probe> {
     pub settings: HdSettings,
-    probe: TaskTerms,
-    ns: NullSpace,
+    pub probe: P,
     q: DVector<f64>,
     q_trial: DVector<f64>,
     q_min: DVector<f64>,
     have_min: bool,
-    grad: DVector<f64>,
-    h: DVector<f64>,
-    dq: DVector<f64>,
     step: f64,
-    stationarity: f64,
 }
+
+/// The search of a single auxiliary criterion on the null space of the primary task.
+pub type HdSearch = ManifoldSearch<PoseProbe>;
 
 impl HdSearch {
     pub fn new(model: &Model, terms: &TaskTerms, settings: HdSettings) -> Self {
+        ManifoldSearch::with_probe(model, PoseProbe::new(model, terms), settings)
+    }
+}
+
+impl<P: Probe> ManifoldSearch<P> {
+    pub fn with_probe(model: &Model, probe: P, settings: HdSettings) -> Self {
         let n = model.nv;
-        let probe = TaskTerms::new(model, terms.frame, terms.task);
-        let ns = NullSpace::new(n, terms.task.dim());
-        let r = ns.dim();
         Self {
             settings,
             probe,
-            ns,
             q: DVector::zeros(n),
             q_trial: DVector::zeros(n),
             q_min: DVector::zeros(n),
             have_min: false,
-            grad: DVector::zeros(n),
-            h: DVector::zeros(r),
-            dq: DVector::zeros(n),
             step: settings.initial_step,
-            stationarity: f64::INFINITY,
         }
     }
 
-    /// H at `q`; leaves ∇H, h_n and the descent direction dq = −Zᵀh_n.
+    /// Configuration of the last minimum found (valid after a successful [`ManifoldSearch::find`]).
+    pub fn minimiser(&self) -> &DVector<f64> {
+        &self.q_min
+    }
+
+    /// Forget the warm start (e.g. when the criterion direction changes).
+    pub fn reset(&mut self) {
+        self.have_min = false;
+    }
+
+    /// Search from `q_now` on the manifold of the primary pose `target` (and, for a hierarchy level, the
+    /// higher levels' values at `q_now`), for direction `u`.
+    pub fn find(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        q_now: &DVector<f64>,
+        target: &Se3,
+        u: &Vector3<f64>,
+    ) -> HdResult {
+        match self.find_inner(model, crit, q_now, target, u) {
+            Ok(r) => r,
+            Err(_) => {
+                self.have_min = false;
+                HdResult {
+                    value: f64::NAN,
+                    status: HdStatus::Failed,
+                    iterations: 0,
+                }
+            }
+        }
+    }
+
+    /// H at the stored current point (`trial = false`) or trial point.
+    fn eval_stored(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        u: &Vector3<f64>,
+        trial: bool,
+    ) -> Result<f64, NumericError> {
+        let q = if trial { &self.q_trial } else { &self.q };
+        self.probe.eval(model, crit, q, u)
+    }
+
+    fn find_inner(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        q_now: &DVector<f64>,
+        target: &Se3,
+        u: &Vector3<f64>,
+    ) -> Result<HdResult, NumericError> {
+        self.q.copy_from(q_now);
+        let mut h_cur = self.eval_stored(model, crit, u, false)?;
+        self.probe.fix_task(target);
+        if self.have_min {
+            self.q_trial.copy_from(&self.q_min);
+            self.probe.project(model, crit, u, &mut self.q_trial)?;
+            let inside = within_limits(model, &self.q_trial);
+            match self.eval_stored(model, crit, u, true) {
+                Ok(hw) if hw <= h_cur && inside => {
+                    self.q.copy_from(&self.q_trial);
+                    h_cur = hw;
+                }
+                _ => h_cur = self.eval_stored(model, crit, u, false)?,
+            }
+        }
+        let mut iterations = 0;
+        let status = loop {
+            if self.probe.stationarity() < self.settings.tol {
+                break HdStatus::Converged;
+            }
+            if iterations == self.settings.max_iter {
+                break HdStatus::MaxIterations;
+            }
+            iterations += 1;
+            // cap the joint displacement so that a trial cannot jump over a ridge into another valley
+            let dq_norm = self.probe.direction().norm();
+            self.step = self
+                .step
+                .min(self.settings.max_step / dq_norm.max(f64::MIN_POSITIVE));
+            self.q_trial.copy_from(&self.q);
+            self.q_trial.axpy(self.step, self.probe.direction(), 1.0);
+            self.probe.project(model, crit, u, &mut self.q_trial)?;
+            let inside = within_limits(model, &self.q_trial);
+            match self.eval_stored(model, crit, u, true) {
+                Ok(hn) if hn < h_cur && inside => {
+                    // accepted; the direction and stationarity now belong to the new point
+                    self.q.copy_from(&self.q_trial);
+                    h_cur = hn;
+                    self.step *= 2.0;
+                }
+                _ => {
+                    // rejected: restore the direction at the current point and shrink the step
+                    self.eval_stored(model, crit, u, false)?;
+                    self.step *= 0.5;
+                    if self.step * self.probe.direction().norm() < 1e-12 {
+                        // no decrease possible at machine precision: stationary
+                        break HdStatus::Converged;
+                    }
+                }
+            }
+        };
+        self.q_min.copy_from(&self.q);
+        self.have_min = true;
+        Ok(HdResult {
+            value: h_cur,
+            status,
+            iterations,
+        })
+    }
+}
+
+/// Probe of a single auxiliary criterion: descent −Zᵀh_n on null(J) of the primary task.
+pub struct PoseProbe {
+    terms: TaskTerms,
+    ns: NullSpace,
+    grad: DVector<f64>,
+    h: DVector<f64>,
+    dq: DVector<f64>,
+    stationarity: f64,
+    target: Se3,
+}
+
+impl PoseProbe {
+    pub fn new(model: &Model, terms: &TaskTerms) -> Self {
+        let n = model.nv;
+        let ns = NullSpace::new(n, terms.task.dim());
+        let r = ns.dim();
+        Self {
+            terms: TaskTerms::new(model, terms.frame, terms.task),
+            ns,
+            grad: DVector::zeros(n),
+            h: DVector::zeros(r),
+            dq: DVector::zeros(n),
+            stationarity: f64::INFINITY,
+            target: Se3::identity(),
+        }
+    }
+}
+
+impl Probe for PoseProbe {
     fn eval(
         &mut self,
         model: &Model,
@@ -103,9 +293,9 @@ impl HdSearch {
         q: &DVector<f64>,
         u: &Vector3<f64>,
     ) -> Result<f64, NumericError> {
-        self.probe.update_configuration(model, q)?;
-        let hv = crit.evaluate(model, &mut self.probe, u, &mut self.grad)?;
-        self.ns.update(&self.probe)?;
+        self.terms.update_configuration(model, q)?;
+        let hv = crit.evaluate(model, &mut self.terms, u, &mut self.grad)?;
+        self.ns.update(&self.terms)?;
         self.ns.minimal_gradient(&self.grad, &mut self.h);
         self.ns.lift(&self.h, &mut self.dq);
         self.dq *= -1.0;
@@ -129,151 +319,103 @@ impl HdSearch {
         Ok(hv)
     }
 
-    /// H at `self.q` (or `self.q_trial` if `trial`), leaving the direction there.
-    fn eval_stored(
-        &mut self,
-        model: &Model,
-        crit: &dyn Criterion,
-        u: &Vector3<f64>,
-        trial: bool,
-    ) -> Result<f64, NumericError> {
-        let q = std::mem::take(if trial {
-            &mut self.q_trial
-        } else {
-            &mut self.q
-        });
-        let r = self.eval(model, crit, &q, u);
-        *(if trial {
-            &mut self.q_trial
-        } else {
-            &mut self.q
-        }) = q;
-        r
+    fn direction(&self) -> &DVector<f64> {
+        &self.dq
     }
 
-    /// Newton steps q_trial ← q_trial + J^{M+} e onto the task pose `target`.
-    fn project(&mut self, model: &Model, target: &Se3) -> Result<(), NumericError> {
-        for _ in 0..4 {
-            self.probe.update_configuration(model, &self.q_trial)?;
-            let ep = target.translation - self.probe.pose.translation;
-            let eo = orientation_error(&target.rotation, &self.probe.pose.rotation);
-            let e_full = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
-            let rows = self.probe.task.rows();
-            let mut e = Vector6::zeros();
-            for (a, &r) in rows.iter().enumerate() {
-                e[a] = e_full[r];
-            }
-            if e.norm() < 1e-12 {
-                break;
-            }
-            let f = self.probe.lambda * e;
-            for i in 0..self.q_trial.len() {
-                self.q_trial[i] += (0..rows.len())
-                    .map(|a| self.probe.minv_jt[(i, a)] * f[a])
+    fn stationarity(&self) -> f64 {
+        self.stationarity
+    }
+
+    fn fix_task(&mut self, target: &Se3) {
+        self.target = *target;
+    }
+
+    fn project(
+        &mut self,
+        model: &Model,
+        _crit: &dyn Criterion,
+        _u: &Vector3<f64>,
+        q: &mut DVector<f64>,
+    ) -> Result<(), NumericError> {
+        let mut pose = PoseTarget {
+            terms: &mut self.terms,
+            target: &self.target,
+            e: Vector6::zeros(),
+        };
+        project_to_task(model, &mut pose, q, 4, f64::INFINITY).map(|_| ())
+    }
+}
+
+/// Task error and Newton correction of one projection problem (see [`project_to_task`]).
+pub trait TaskProjection {
+    /// Evaluate at `q`; return |e| of the stacked task error.
+    fn error(&mut self, model: &Model, q: &DVector<f64>) -> Result<f64, NumericError>;
+    /// q ← q + scale · M⁻¹Jᵀ(JM⁻¹Jᵀ)⁻¹ e at the last evaluated point.
+    fn correct(&mut self, q: &mut DVector<f64>, scale: f64) -> Result<(), NumericError>;
+}
+
+/// The primary task pose as a projection target: e = (position error, orientation error) in the task rows.
+pub struct PoseTarget<'a> {
+    pub terms: &'a mut TaskTerms,
+    pub target: &'a Se3,
+    e: Vector6<f64>,
+}
+
+impl<'a> PoseTarget<'a> {
+    pub fn new(terms: &'a mut TaskTerms, target: &'a Se3) -> Self {
+        Self {
+            terms,
+            target,
+            e: Vector6::zeros(),
+        }
+    }
+}
+
+impl TaskProjection for PoseTarget<'_> {
+    fn error(&mut self, model: &Model, q: &DVector<f64>) -> Result<f64, NumericError> {
+        self.terms.update_configuration(model, q)?;
+        let ep = self.target.translation - self.terms.pose.translation;
+        let eo = orientation_error(&self.target.rotation, &self.terms.pose.rotation);
+        let full = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
+        self.e = Vector6::zeros();
+        for (a, &r) in self.terms.task.rows().iter().enumerate() {
+            self.e[a] = full[r];
+        }
+        Ok(self.e.norm())
+    }
+
+    fn correct(&mut self, q: &mut DVector<f64>, scale: f64) -> Result<(), NumericError> {
+        let f = self.terms.lambda * self.e;
+        let m = self.terms.task.dim();
+        for i in 0..q.len() {
+            q[i] += scale
+                * (0..m)
+                    .map(|a| self.terms.minv_jt[(i, a)] * f[a])
                     .sum::<f64>();
-            }
         }
         Ok(())
     }
+}
 
-    /// Configuration of the last minimum found (valid after a successful [`HdSearch::find`]).
-    pub fn minimiser(&self) -> &DVector<f64> {
-        &self.q_min
-    }
-
-    /// Forget the warm start (e.g. when the criterion direction changes).
-    pub fn reset(&mut self) {
-        self.have_min = false;
-    }
-
-    /// Search from `q_now` on the manifold of the task pose `target`, for direction `u`.
-    pub fn find(
-        &mut self,
-        model: &Model,
-        crit: &dyn Criterion,
-        q_now: &DVector<f64>,
-        target: &Se3,
-        u: &Vector3<f64>,
-    ) -> HdResult {
-        match self.find_inner(model, crit, q_now, target, u) {
-            Ok(r) => r,
-            Err(_) => {
-                self.have_min = false;
-                HdResult {
-                    value: f64::NAN,
-                    status: HdStatus::Failed,
-                    iterations: 0,
-                }
-            }
+/// Newton steps q ← q + s·M⁻¹Jᵀ(JM⁻¹Jᵀ)⁻¹e onto a task target, at most `iterations`, with s = min(1,
+/// `max_error`/|e|) (pass ∞ for full steps). Shared by the initial inverse kinematics, every H_d search and the
+/// level searches. Returns whether |e| < 1e-12 was reached.
+pub fn project_to_task(
+    model: &Model,
+    target: &mut impl TaskProjection,
+    q: &mut DVector<f64>,
+    iterations: usize,
+    max_error: f64,
+) -> Result<bool, NumericError> {
+    for _ in 0..iterations {
+        let norm = target.error(model, q)?;
+        if norm < 1e-12 {
+            return Ok(true);
         }
+        target.correct(q, (max_error / norm).min(1.0))?;
     }
-
-    fn find_inner(
-        &mut self,
-        model: &Model,
-        crit: &dyn Criterion,
-        q_now: &DVector<f64>,
-        target: &Se3,
-        u: &Vector3<f64>,
-    ) -> Result<HdResult, NumericError> {
-        self.q.copy_from(q_now);
-        let mut h_cur = self.eval(model, crit, q_now, u)?;
-        if self.have_min {
-            self.q_trial.copy_from(&self.q_min);
-            self.project(model, target)?;
-            let inside = within_limits(model, &self.q_trial);
-            match self.eval_stored(model, crit, u, true) {
-                Ok(hw) if hw <= h_cur && inside => {
-                    self.q.copy_from(&self.q_trial);
-                    h_cur = hw;
-                }
-                _ => h_cur = self.eval_stored(model, crit, u, false)?,
-            }
-        }
-        let mut iterations = 0;
-        let status = loop {
-            if self.stationarity < self.settings.tol {
-                break HdStatus::Converged;
-            }
-            if iterations == self.settings.max_iter {
-                break HdStatus::MaxIterations;
-            }
-            iterations += 1;
-            // cap the joint displacement so that a trial cannot jump over a ridge into another valley
-            let dq_norm = self.dq.norm();
-            self.step = self
-                .step
-                .min(self.settings.max_step / dq_norm.max(f64::MIN_POSITIVE));
-            self.q_trial.copy_from(&self.q);
-            self.q_trial.axpy(self.step, &self.dq, 1.0);
-            self.project(model, target)?;
-            let inside = within_limits(model, &self.q_trial);
-            match self.eval_stored(model, crit, u, true) {
-                Ok(hn) if hn < h_cur && inside => {
-                    // accepted; the direction and stationarity now belong to the new point
-                    self.q.copy_from(&self.q_trial);
-                    h_cur = hn;
-                    self.step *= 2.0;
-                }
-                _ => {
-                    // rejected: restore the direction at the current point and shrink the step
-                    self.eval_stored(model, crit, u, false)?;
-                    self.step *= 0.5;
-                    if self.step * self.dq.norm() < 1e-12 {
-                        // no decrease possible at machine precision: stationary
-                        break HdStatus::Converged;
-                    }
-                }
-            }
-        };
-        self.q_min.copy_from(&self.q);
-        self.have_min = true;
-        Ok(HdResult {
-            value: h_cur,
-            status,
-            iterations,
-        })
-    }
+    Ok(false)
 }
 
 /// Margin kept from the joint position limits by the searches [rad].

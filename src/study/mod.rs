@@ -1,20 +1,32 @@
-//! The study pipeline behind `run`, `all` and `check`: load and validate every experiment before simulating,
-//! run the cases in parallel (rayon over cases, sequential inside a case; results in case order, so any
-//! thread count gives the same output), write the reports, compare with the golden metrics.
+//! The study pipeline behind `run`, `all` and `check`: read every experiment file (with command-line
+//! overrides), validate it and resolve its cases before simulating anything, run the cases in parallel (rayon
+//! over cases, sequential inside a case; results in case order, so any thread count gives the same output),
+//! write the reports, compare with the golden metrics.
 
 pub mod experiment;
+pub mod golden;
+pub mod resolve;
+pub mod validate;
 
+use crate::methods::table::{Driver, MethodTable};
 use crate::robot::model::Model;
+use crate::run::case::{Case, CaseSettings};
 use crate::run::CaseResult;
-use crate::study::experiment::{Case, ExperimentError, ExperimentFile, Tolerance};
+use experiment::{ExperimentError, ExperimentFile};
 use rayon::prelude::*;
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// One experiment file, its robot and its expanded cases.
+pub use golden::{compare, read_golden, violation_table, Violation};
+
+/// Largest experiment file read [bytes].
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
+
+/// One experiment file, its robot and its resolved cases.
 pub struct LoadedExperiment {
     pub path: PathBuf,
     pub base: ExperimentFile,
+    /// the settings of the file's own parameters (not a sweep point)
+    pub settings: CaseSettings,
     pub cases: Vec<Case>,
     pub model: Model,
 }
@@ -33,43 +45,149 @@ pub fn experiment_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
     Ok(files)
 }
 
+/// A command-line override `dotted.key=value` (the value in TOML syntax: `0.5`, `"ts_hd"`, `[1, 2]`, `{k_h = 1}`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Override {
+    pub key: String,
+    pub value: toml::Value,
+}
+
+impl std::str::FromStr for Override {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (key, value) = s
+            .split_once('=')
+            .ok_or_else(|| format!("--set {s}: allowed: dotted.key=value"))?;
+        let key = key.trim();
+        if key.is_empty() || key.split('.').any(|p| p.is_empty()) {
+            return Err(format!("--set {s}: `{key}` is not a dotted key"));
+        }
+        let parsed: toml::Table = toml::from_str(&format!("v = {}", value.trim()))
+            .map_err(|e| format!("--set {s}: the value is not TOML: {}", e.message().trim()))?;
+        Ok(Override {
+            key: key.to_string(),
+            value: parsed["v"].clone(),
+        })
+    }
+}
+
+/// Set `key = value` in `table`, creating intermediate tables.
+pub fn apply_override(table: &mut toml::Table, o: &Override) -> Result<(), String> {
+    let mut parts: Vec<&str> = o.key.split('.').collect();
+    let last = parts.pop().expect("non-empty key");
+    let mut t = table;
+    for p in parts {
+        t = t
+            .entry(p)
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| format!("--set {}: `{p}` is not a table", o.key))?;
+    }
+    t.insert(last.to_string(), o.value.clone());
+    Ok(())
+}
+
+fn read_text(path: &Path) -> Result<String, ExperimentError> {
+    let read = |message: String| ExperimentError::Read {
+        path: path.to_path_buf(),
+        message,
+    };
+    let size = std::fs::metadata(path)
+        .map_err(|e| read(e.to_string()))?
+        .len();
+    if size > MAX_FILE_BYTES {
+        return Err(read(format!(
+            "{size} bytes: allowed: at most {MAX_FILE_BYTES} bytes for an experiment file"
+        )));
+    }
+    std::fs::read_to_string(path).map_err(|e| read(e.to_string()))
+}
+
+/// Load, validate and resolve one file with the built-in methods.
+pub fn load_experiment(path: &Path) -> Result<LoadedExperiment, String> {
+    load_experiment_with(path, &MethodTable::default(), &[])
+}
+
+/// Load, validate and resolve one file with `table` and `overrides`.
+pub fn load_experiment_with(
+    path: &Path,
+    table: &MethodTable,
+    overrides: &[Override],
+) -> Result<LoadedExperiment, String> {
+    let text = read_text(path).map_err(|e| e.to_string())?;
+    let mut raw: toml::Table = toml::from_str(&text).map_err(|e| {
+        let (line, col) = e
+            .span()
+            .map(|s| experiment::line_col(&text, s.start))
+            .unwrap_or((0, 0));
+        ExperimentError::Parse {
+            path: path.to_path_buf(),
+            message: format!("line {line}, column {col}: {}", e.message().trim()),
+        }
+        .to_string()
+    })?;
+    for o in overrides {
+        apply_override(&mut raw, o).map_err(|m| format!("{}: {m}", path.display()))?;
+    }
+    let located = if overrides.is_empty() {
+        Some(text.as_str())
+    } else {
+        None
+    };
+    let base = resolve::parse_file(path, &raw, located).map_err(|e| e.to_string())?;
+    resolve::check_file(path, &base, table).map_err(|e| e.to_string())?;
+    let mut model = crate::robot::urdf::load_robot(&base.robot).map_err(|e| {
+        ExperimentError::Model {
+            path: path.to_path_buf(),
+            source: e,
+        }
+        .to_string()
+    })?;
+    if let Some(arm) = &base.armature {
+        if arm.len() != model.nv || arm.iter().any(|x| !x.is_finite() || *x < 0.0) {
+            return Err(format!(
+                "{}: `armature`: {:?}: allowed: {} finite values ≥ 0 [kg·m²]",
+                path.display(),
+                arm,
+                model.nv
+            ));
+        }
+        model.armature = arm.clone();
+    }
+    let settings = resolve::settings(path, &base, &model).map_err(|e| e.to_string())?;
+    let cases = resolve::cases(path, &raw, &base, &model, table).map_err(|e| e.to_string())?;
+    Ok(LoadedExperiment {
+        path: path.to_path_buf(),
+        base,
+        settings,
+        cases,
+        model,
+    })
+}
+
 /// Load, validate and expand every file; nothing is simulated if any file is bad.
 pub fn load(paths: &[PathBuf]) -> Result<Vec<LoadedExperiment>, String> {
+    load_with(paths, &MethodTable::default(), &[])
+}
+
+/// [`load`] with a method table of one's own and command-line overrides.
+pub fn load_with(
+    paths: &[PathBuf],
+    table: &MethodTable,
+    overrides: &[Override],
+) -> Result<Vec<LoadedExperiment>, String> {
     let mut out: Vec<LoadedExperiment> = Vec::new();
     for path in paths {
-        let (base, cases) = ExperimentFile::load_cases(path).map_err(|e| e.to_string())?;
-        let mut model = crate::robot::urdf::load_robot(&base.robot).map_err(|e| {
-            ExperimentError::Model {
-                path: path.clone(),
-                source: e,
-            }
-            .to_string()
-        })?;
-        if let Some(arm) = &base.armature {
-            if arm.len() != model.nv || arm.iter().any(|x| !x.is_finite() || *x < 0.0) {
-                return Err(format!(
-                    "{}: `armature`: needs {} finite values ≥ 0 [kg·m²], got {:?}",
-                    path.display(),
-                    model.nv,
-                    arm
-                ));
-            }
-            model.armature = arm.clone();
-        }
-        if let Some(other) = out.iter().find(|l| l.base.name == base.name) {
+        let l = load_experiment_with(path, table, overrides)?;
+        if let Some(other) = out.iter().find(|o| o.base.name == l.base.name) {
             return Err(format!(
                 "{}: `name`: `{}` is already used by {}",
                 path.display(),
-                base.name,
+                l.base.name,
                 other.path.display()
             ));
         }
-        out.push(LoadedExperiment {
-            path: path.clone(),
-            base,
-            cases,
-            model,
-        });
+        out.push(l);
     }
     Ok(out)
 }
@@ -82,30 +200,26 @@ pub fn run_cases(loaded: &[LoadedExperiment], progress: bool) -> Result<Vec<Case
         .collect();
     let bar = if progress {
         let b = indicatif::ProgressBar::new(jobs.len() as u64);
-        if let Ok(style) =
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} cases {elapsed} {msg}")
-        {
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} cases {elapsed} (ETA {eta}) {msg}",
+        ) {
             b.set_style(style);
         }
         b
     } else {
         indicatif::ProgressBar::hidden()
     };
-    // Longest jobs first (constant_matched runs a search over whole runs), one job per task; results are put
+    // Longest jobs first (a matched constant runs a search over whole runs), one job per task; results are put
     // back in case order, so the output does not depend on the schedule.
     let mut order: Vec<usize> = (0..jobs.len()).collect();
-    order.sort_by_key(|&i| (jobs[i].1.method != "constant_matched", i));
+    order.sort_by_key(|&i| (!matches!(jobs[i].1.driver, Driver::Matched { .. }), i));
     let mut indexed: Vec<(usize, Result<CaseResult, String>)> = order
         .par_iter()
         .with_max_len(1)
         .map(|&i| {
             let (l, case) = jobs[i];
-            let r = crate::run::run(&case.exp, &l.model, &case.method, &l.path)
-                .map(|mut r| {
-                    r.id = case.id.clone();
-                    r
-                })
-                .map_err(|e| format!("{}: {e}", case.id));
+            let r = crate::run::run(&l.model, case)
+                .map_err(|e| format!("{}: {}: {e}", case.id(), l.path.display()));
             bar.inc(1);
             (i, r)
         })
@@ -174,129 +288,19 @@ pub fn write_reports(
             crate::report::tables::render_readme(&ctx, cases),
         )?;
         for l in loaded {
-            let prefix = format!("{}/", l.base.name);
-            let mine: Vec<&CaseResult> =
-                cases.iter().filter(|c| c.id.starts_with(&prefix)).collect();
-            crate::report::figures::experiment_figures(dir, &l.base, &l.model, &mine)
-                .map_err(|e| format!("figures of {}: {e}", l.base.name))?;
+            let mine: Vec<&CaseResult> = cases
+                .iter()
+                .filter(|c| c.key.experiment == l.base.name)
+                .collect();
+            crate::report::figures::experiment_figures(
+                dir,
+                &l.base.name,
+                &l.settings,
+                &l.model,
+                &mine,
+            )
+            .map_err(|e| format!("figures of {}: {e}", l.base.name))?;
         }
         Ok(())
     })
-}
-
-/// One metric outside its tolerance (or a case/metric present on one side only).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Violation {
-    pub case: String,
-    pub metric: String,
-    pub old: Option<f64>,
-    pub new: Option<f64>,
-}
-
-/// Read a golden `metrics.json`; `null` values are NaN.
-pub fn read_golden(path: &Path) -> Result<BTreeMap<String, BTreeMap<String, f64>>, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    let raw: BTreeMap<String, BTreeMap<String, Option<f64>>> = serde_json::from_str(&text)
-        .map_err(|e| {
-            format!(
-                "{}: not a metrics file ({{case: {{metric: number}}}}): line {}, column {}: {e}",
-                path.display(),
-                e.line(),
-                e.column()
-            )
-        })?;
-    Ok(raw
-        .into_iter()
-        .map(|(c, m)| {
-            (
-                c,
-                m.into_iter()
-                    .map(|(k, v)| (k, v.unwrap_or(f64::NAN)))
-                    .collect(),
-            )
-        })
-        .collect())
-}
-
-/// Compare fresh results with the golden metrics: |new − old| ≤ atol + rtol·|old| per metric (tolerances from
-/// the experiment files), NaN equals NaN, missing or extra cases and metrics are violations.
-pub fn compare(
-    golden: &BTreeMap<String, BTreeMap<String, f64>>,
-    cases: &[CaseResult],
-    tolerance: impl Fn(&str, &str) -> Tolerance,
-) -> Vec<Violation> {
-    let mut out = Vec::new();
-    let fresh: BTreeMap<&str, &BTreeMap<String, f64>> =
-        cases.iter().map(|c| (c.id.as_str(), &c.metrics)).collect();
-    let ids: std::collections::BTreeSet<&str> = golden
-        .keys()
-        .map(|s| s.as_str())
-        .chain(fresh.keys().copied())
-        .collect();
-    for id in ids {
-        match (golden.get(id), fresh.get(id)) {
-            (Some(old), Some(new)) => {
-                let keys: std::collections::BTreeSet<&String> =
-                    old.keys().chain(new.keys()).collect();
-                for k in keys {
-                    let (o, n) = (old.get(k).copied(), new.get(k).copied());
-                    let ok = match (o, n) {
-                        (Some(o), Some(n)) if o.is_nan() && n.is_nan() => true,
-                        (Some(o), Some(n)) => {
-                            let t = tolerance(id, k);
-                            (n - o).abs() <= t.atol + t.rtol * o.abs()
-                        }
-                        _ => false,
-                    };
-                    if !ok {
-                        out.push(Violation {
-                            case: id.into(),
-                            metric: k.clone(),
-                            old: o,
-                            new: n,
-                        });
-                    }
-                }
-            }
-            (Some(_), None) => out.push(Violation {
-                case: id.into(),
-                metric: "(case missing from the fresh run)".into(),
-                old: None,
-                new: None,
-            }),
-            (None, Some(_)) => out.push(Violation {
-                case: id.into(),
-                metric: "(case not in the golden file)".into(),
-                old: None,
-                new: None,
-            }),
-            (None, None) => {}
-        }
-    }
-    out
-}
-
-/// The violation table printed by `tsbench check`.
-pub fn violation_table(v: &[Violation]) -> String {
-    let f = |x: Option<f64>| x.map(|x| format!("{x:.6e}")).unwrap_or_else(|| "–".into());
-    let mut s = format!(
-        "{:<55} {:<28} {:>14} {:>14} {:>12}\n",
-        "case", "metric", "old", "new", "diff"
-    );
-    for x in v {
-        let diff = match (x.old, x.new) {
-            (Some(o), Some(n)) => format!("{:.3e}", n - o),
-            _ => "–".into(),
-        };
-        s.push_str(&format!(
-            "{:<55} {:<28} {:>14} {:>14} {:>12}\n",
-            x.case,
-            x.metric,
-            f(x.old),
-            f(x.new),
-            diff
-        ));
-    }
-    s
 }

@@ -1,17 +1,19 @@
-//! Time-scaling laws (paper Sec. III-D): each turns the per-step quantities into an unfiltered α command.
+//! Time-scaling laws (paper Sec. III-D): each turns the per-step quantities of one priority level into an
+//! unfiltered α command, α = 1 − (K_H e_H + K_Ḣ e_Ḣ) (eq. 5) clipped to [α_min, 1].
 //!
-//! Registry: [`REGISTRY`]. To add a law, implement [`TimeScalingLaw`] in one file of this directory, add one line
-//! to [`REGISTRY`], and give its gains in the experiment file as `[scaling.laws.<name>]` (`k_h`, `k_hdot`).
-//! `ts_sync` (synchronisation error only, an ablation) was added that way; `tests/extending.rs` runs it.
+//! A law is one file of this directory implementing [`TimeScalingLaw`] plus one line of the method table
+//! (`crate::methods::table`), which names its parameter table `[scaling.laws.<name>]`. On a hierarchy the law is
+//! applied to every auxiliary level (each with its own gains) and the α_i are combined by [`Combine`].
 
-mod ts_g;
-mod ts_gh;
-mod ts_hd;
-mod ts_sync;
+pub mod ts_g;
+pub mod ts_gh;
+pub mod ts_hd;
+pub mod ts_sync;
 
 use crate::scaling::ScalingParams;
+use serde::{Deserialize, Serialize};
 
-/// What a law may use at one step (all computed identically for every method).
+/// What a law may use at one step of one level (all computed identically for every method).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LawInputs {
     /// H(q)
@@ -31,7 +33,7 @@ pub trait TimeScalingLaw: Send + Sync {
     /// e_H of eq. 5.
     fn criterion_error(&self, x: &LawInputs) -> f64;
 
-    /// Whether the law needs h′_n (costs two criterion evaluations per step).
+    /// Whether the law needs h′_n (costs two criterion evaluations per step; single auxiliary task only).
     fn needs_curvature(&self) -> bool {
         false
     }
@@ -42,28 +44,45 @@ pub trait TimeScalingLaw: Send + Sync {
     }
 }
 
-/// Builds a law.
-pub type Constructor = fn() -> Box<dyn TimeScalingLaw>;
-
-/// Every law: (method name, constructor). One line per law.
-pub const REGISTRY: &[(&str, Constructor)] = &[
-    ("ts_g", || Box::new(ts_g::Gradient)),
-    ("ts_gh", || Box::new(ts_gh::GradientHessian)),
-    ("ts_hd", || Box::new(ts_hd::DesiredValue)),
-    ("ts_sync", || Box::new(ts_sync::SynchronisationOnly)),
-];
-
-/// The law of a method name.
-pub fn by_name(name: &str) -> Option<Box<dyn TimeScalingLaw>> {
-    REGISTRY
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, make)| make())
+/// The gains of a law (its table `[scaling.laws.<name>]`; both required, the paper gives none).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LawGains {
+    /// K_H, gain on e_H [1 / units of e_H]
+    pub k_h: f64,
+    /// K_Ḣ, gain on e_Ḣ [s / units of H]
+    pub k_hdot: f64,
 }
 
-/// Names of the registered laws.
-pub fn names() -> Vec<&'static str> {
-    REGISTRY.iter().map(|(n, _)| *n).collect()
+impl LawGains {
+    pub fn validate(&self) -> Result<(), String> {
+        for (k, v) in [("k_h", self.k_h), ("k_hdot", self.k_hdot)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{k} = {v}: allowed: a finite number ≥ 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How the α_i of the auxiliary levels of a hierarchy combine into one α.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Combine {
+    /// α = min α_i (eq. 23)
+    Min,
+    /// α = Σ w_i α_i with Σ w_i = 1, w_i > w_j for i < j (eq. 24)
+    Weighted,
+}
+
+impl Combine {
+    /// Combine the level commands; a single level passes through unchanged.
+    pub fn apply(self, alphas: &[f64], weights: &[f64]) -> f64 {
+        match self {
+            Combine::Min => alphas.iter().copied().fold(1.0, f64::min),
+            Combine::Weighted => alphas.iter().zip(weights).map(|(a, w)| w * a).sum(),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -88,10 +107,10 @@ mod tests {
             k_hdot: 1.0,
             ..Default::default()
         };
-        let g = by_name("ts_g").unwrap();
+        let g = ts_g::Gradient;
         assert_eq!(g.command(&p, &inputs(0.0, 0.0, 5.0, 0.0, 0.0)), 0.3);
         assert_eq!(g.command(&p, &inputs(0.0, 0.0, 0.25, 0.25, 0.0)), 0.5);
-        let gh = by_name("ts_gh").unwrap();
+        let gh = ts_gh::GradientHessian;
         assert!(gh.needs_curvature() && !g.needs_curvature());
         assert_eq!(
             gh.command(&p, &inputs(0.0, 0.0, 0.0, 0.0, -1.0)),
@@ -99,7 +118,7 @@ mod tests {
             "constrained maximum"
         );
         assert_eq!(gh.command(&p, &inputs(0.0, 0.0, 0.0, 0.0, 1.0)), 1.0);
-        let hd = by_name("ts_hd").unwrap();
+        let hd = ts_hd::DesiredValue;
         assert_eq!(hd.command(&p, &inputs(2.5, 2.0, 9.0, 0.0, 0.0)), 0.5);
         assert_eq!(
             hd.command(&p, &inputs(2.0, f64::NAN, 9.0, 0.0, 0.0)),
@@ -111,8 +130,25 @@ mod tests {
             1.0,
             "below H_d: no slow-down"
         );
-        let sync = by_name("ts_sync").unwrap();
+        let sync = ts_sync::SynchronisationOnly;
         assert_eq!(sync.command(&p, &inputs(5.0, 0.0, 9.0, 0.4, 0.0)), 0.6);
-        assert_eq!(names(), vec!["ts_g", "ts_gh", "ts_hd", "ts_sync"]);
+    }
+
+    #[test]
+    fn combination_rules() {
+        assert_eq!(Combine::Min.apply(&[0.5, 0.8], &[]), 0.5);
+        assert_eq!(Combine::Weighted.apply(&[0.5, 1.0], &[0.6, 0.4]), 0.7);
+        assert!(LawGains {
+            k_h: -1.0,
+            k_hdot: 0.0
+        }
+        .validate()
+        .is_err());
+        assert!(LawGains {
+            k_h: f64::INFINITY,
+            k_hdot: 0.0
+        }
+        .validate()
+        .is_err());
     }
 }

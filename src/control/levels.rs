@@ -1,0 +1,261 @@
+//! All priority levels of a hierarchy evaluated at one configuration (paper Sec. V), and the probe that lets the
+//! one manifold search ([`crate::scaling::search`]) find H_{l,d} of one level.
+//!
+//! Levels: 0 = primary (Cartesian impedance), 1 … A = task-space criteria H_l = ½(x_l − x_l*)² of one position
+//! coordinate of a frame, A + 1 = the configuration-space criterion (e.g. reflected mass). H_{l,d}: descent along
+//! −q̇_{n,l} = −J̄_l^{M+} h_{n,l} keeping the task values of the levels above l fixed.
+
+use crate::control::criteria::Criterion;
+use crate::control::hierarchy::Hierarchy;
+use crate::control::{orientation_error, TaskTerms};
+use crate::error::NumericError;
+use crate::robot::algorithms::{frame_jacobian, frame_placement};
+use crate::robot::model::Model;
+use crate::robot::spatial::Se3;
+use crate::scaling::search::{project_to_task, Probe, TaskProjection};
+use nalgebra::{DMatrix, DVector, Matrix6, Vector3, Vector6};
+
+/// Largest number of levels (primary + auxiliary + criterion) of one run.
+pub const MAX_LEVELS: usize = 8;
+
+/// An auxiliary task-space level.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AuxLevel {
+    pub frame: usize,
+    /// position coordinate 0, 1, 2
+    pub axis: usize,
+    /// target of that coordinate [m]
+    pub target: f64,
+}
+
+/// All levels evaluated at one configuration. Level index l: 0 primary, 1..=A auxiliary task levels,
+/// A+1 the criterion level.
+pub struct Levels {
+    pub terms: TaskTerms,
+    pub hier: Hierarchy,
+    pub aux: Vec<AuxLevel>,
+    /// H_l (index 0 unused)
+    pub values: Vec<f64>,
+    /// configuration-space gradients g_l (index 0 unused)
+    pub grads: Vec<DVector<f64>>,
+    /// task values x_l of the auxiliary levels (index 0 unused)
+    pub x: Vec<f64>,
+    jac6: DMatrix<f64>,
+}
+
+impl Levels {
+    pub fn new(model: &Model, terms: TaskTerms, aux: Vec<AuxLevel>) -> Self {
+        let n = model.nv;
+        let mut dims = vec![terms.task.dim()];
+        dims.extend(aux.iter().map(|_| 1));
+        let levels = dims.len() + 1;
+        Self {
+            hier: Hierarchy::new(n, &dims),
+            terms,
+            aux,
+            values: vec![0.0; levels],
+            grads: (0..levels).map(|_| DVector::zeros(n)).collect(),
+            x: vec![0.0; levels],
+            jac6: DMatrix::zeros(6, n),
+        }
+    }
+
+    pub fn criterion_level(&self) -> usize {
+        self.aux.len() + 1
+    }
+
+    /// Evaluate at q (with q̇: full task terms for control; without: configuration terms only).
+    pub fn evaluate(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        q: &DVector<f64>,
+        qd: Option<&DVector<f64>>,
+        u: &Vector3<f64>,
+    ) -> Result<(), NumericError> {
+        match qd {
+            Some(qd) => self.terms.update(model, q, qd)?,
+            None => self.terms.update_configuration(model, q)?,
+        }
+        self.hier.jac[0].copy_from(&self.terms.jac);
+        for (k, lvl) in self.aux.iter().enumerate() {
+            let l = k + 1;
+            frame_jacobian(model, &self.terms.data, lvl.frame, &mut self.jac6);
+            let x = frame_placement(model, &self.terms.data, lvl.frame).translation[lvl.axis];
+            let e = x - lvl.target;
+            self.x[l] = x;
+            self.values[l] = 0.5 * e * e;
+            for c in 0..model.nv {
+                self.hier.jac[l][(0, c)] = self.jac6[(lvl.axis, c)];
+                self.grads[l][c] = e * self.jac6[(lvl.axis, c)];
+            }
+        }
+        let d = &self.terms.data;
+        self.hier.update(&d.mass_matrix, &d.mass_factor)?;
+        let last = self.criterion_level();
+        self.values[last] = crit.evaluate(model, &mut self.terms, u, &mut self.grads[last])?;
+        Ok(())
+    }
+}
+
+/// Probe of one level l ≥ 1 of a hierarchy for [`crate::scaling::search::ManifoldSearch`]: descent
+/// d = −J̄_l^{M+} h_{n,l}, stationarity |d|, projection onto the primary pose and the task values of the
+/// auxiliary levels above l.
+pub struct LevelProbe {
+    level: usize,
+    levels: Levels,
+    h: DVector<f64>,
+    dq: DVector<f64>,
+    stationarity: f64,
+    primary_target: Se3,
+    aux_targets: Vec<f64>,
+}
+
+impl LevelProbe {
+    pub fn new(model: &Model, like: &Levels, level: usize) -> Self {
+        let n = model.nv;
+        let terms = TaskTerms::new(model, like.terms.frame, like.terms.task);
+        let levels = Levels::new(model, terms, like.aux.clone());
+        let m = levels.hier.dims[level];
+        Self {
+            level,
+            levels,
+            h: DVector::zeros(m),
+            dq: DVector::zeros(n),
+            stationarity: f64::INFINITY,
+            primary_target: Se3::identity(),
+            aux_targets: vec![0.0; like.aux.len() + 1],
+        }
+    }
+}
+
+impl Probe for LevelProbe {
+    fn eval(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        q: &DVector<f64>,
+        u: &Vector3<f64>,
+    ) -> Result<f64, NumericError> {
+        self.levels.evaluate(model, crit, q, None, u)?;
+        let l = self.level;
+        self.levels
+            .hier
+            .minimal_gradient(l, &self.levels.grads[l], &mut self.h);
+        self.levels.hier.lift(l, &self.h, &mut self.dq);
+        self.dq *= -1.0;
+        self.stationarity = self.dq.norm();
+        let v = self.levels.values[l];
+        if !v.is_finite() {
+            return Err(NumericError::NonFinite {
+                what: "level criterion",
+            });
+        }
+        Ok(v)
+    }
+
+    fn direction(&self) -> &DVector<f64> {
+        &self.dq
+    }
+
+    fn stationarity(&self) -> f64 {
+        self.stationarity
+    }
+
+    fn fix_task(&mut self, target: &Se3) {
+        self.primary_target = *target;
+        let k = self.aux_targets.len();
+        self.aux_targets.copy_from_slice(&self.levels.x[..k]);
+    }
+
+    fn project(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        u: &Vector3<f64>,
+        q: &mut DVector<f64>,
+    ) -> Result<(), NumericError> {
+        let mut target = LevelTarget {
+            probe: self,
+            crit,
+            u,
+            e: Vector6::zeros(),
+            rows: 0,
+        };
+        project_to_task(model, &mut target, q, 4, f64::INFINITY).map(|_| ())
+    }
+}
+
+/// The primary pose and the task values of the levels above `probe.level`, stacked (at most 6 rows).
+struct LevelTarget<'a> {
+    probe: &'a mut LevelProbe,
+    crit: &'a dyn Criterion,
+    u: &'a Vector3<f64>,
+    e: Vector6<f64>,
+    rows: usize,
+}
+
+impl LevelTarget<'_> {
+    fn row(&self, a: usize, c: usize) -> f64 {
+        let t = &self.probe.levels.terms;
+        let m0 = t.task.dim();
+        if a < m0 {
+            t.jac[(a, c)]
+        } else {
+            self.probe.levels.hier.jac[a - m0 + 1][(0, c)]
+        }
+    }
+}
+
+impl TaskProjection for LevelTarget<'_> {
+    fn error(&mut self, model: &Model, q: &DVector<f64>) -> Result<f64, NumericError> {
+        let p = &mut *self.probe;
+        p.levels.evaluate(model, self.crit, q, None, self.u)?;
+        let t = &p.levels.terms;
+        let ep = p.primary_target.translation - t.pose.translation;
+        let eo = orientation_error(&p.primary_target.rotation, &t.pose.rotation);
+        let full = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
+        self.e = Vector6::zeros();
+        let mut rows = 0;
+        for &r in t.task.rows() {
+            self.e[rows] = full[r];
+            rows += 1;
+        }
+        for l in 1..p.level {
+            self.e[rows] = p.aux_targets[l] - p.levels.x[l];
+            rows += 1;
+        }
+        self.rows = rows;
+        Ok(self.e.norm())
+    }
+
+    fn correct(&mut self, q: &mut DVector<f64>, scale: f64) -> Result<(), NumericError> {
+        let n = q.len();
+        let rows = self.rows;
+        let minv = &self.probe.levels.hier.minv;
+        let mut a_mat = Matrix6::<f64>::identity();
+        for a in 0..rows {
+            for b in 0..rows {
+                a_mat[(a, b)] = (0..n)
+                    .map(|i| {
+                        self.row(a, i) * (0..n).map(|k| minv[(i, k)] * self.row(b, k)).sum::<f64>()
+                    })
+                    .sum();
+            }
+        }
+        let f = a_mat
+            .cholesky()
+            .ok_or(NumericError::Singular {
+                what: "stacked J M⁻¹ Jᵀ",
+                value: 0.0,
+            })?
+            .solve(&self.e);
+        for i in 0..n {
+            q[i] += scale
+                * (0..n)
+                    .map(|k| minv[(i, k)] * (0..rows).map(|a| self.row(a, k) * f[a]).sum::<f64>())
+                    .sum::<f64>();
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,137 @@
+//! One case with every parameter typed and validated: what the step loop runs. Built from an experiment file in
+//! one place (`crate::study::resolve`); the runner, the methods and the laws never see the file.
+
+use crate::control::{ImpedanceGains, TaskSpace};
+use crate::methods::table::{Driver, MethodInfo};
+use crate::scaling::laws::Combine;
+use crate::scaling::search::HdSettings;
+use nalgebra::{DVector, Matrix3, Vector3};
+
+/// A runnable case: experiment, method, sweep point and everything resolved.
+#[derive(Clone)]
+pub struct Case {
+    pub key: CaseKey,
+    pub settings: CaseSettings,
+    pub method: MethodInfo,
+    pub driver: Driver,
+    /// the method's resolved parameters (recorded with the result)
+    pub params: serde_json::Value,
+}
+
+/// What identifies a case: `<experiment>/<method>[/<param>=<value>…]`.
+#[derive(Clone, Debug, PartialEq, PartialOrd)]
+pub struct CaseKey {
+    pub experiment: String,
+    pub method: String,
+    /// sweep axes (dotted key, value), sorted by key; empty for the file's own parameters
+    pub sweep: Vec<(String, f64)>,
+}
+
+impl CaseKey {
+    /// The case id of metrics.json (`{value:?}` keeps every digit of a sweep value).
+    pub fn id(&self) -> String {
+        let mut s = format!("{}/{}", self.experiment, self.method);
+        for (axis, v) in &self.sweep {
+            let short = axis.rsplit('.').next().unwrap_or(axis);
+            s.push_str(&format!("/{short}={v:?}"));
+        }
+        s
+    }
+}
+
+/// The settings shared by every method of an experiment (possibly changed by a sweep).
+#[derive(Clone, Debug)]
+pub struct CaseSettings {
+    /// end-effector frame index and name
+    pub frame: usize,
+    pub ee: String,
+    pub task: TaskSpace,
+    /// criterion name (validated against the criteria registry)
+    pub criterion: String,
+    /// control period [s]
+    pub dt: f64,
+    /// physics substeps per control period
+    pub substeps: usize,
+    /// simulated time after the clock reaches the end of the path [s]
+    pub settle_time: f64,
+    pub path: PathSettings,
+    pub impedance: ImpedanceGains,
+    pub nullspace: NullSpaceGains,
+    pub scaling: ScalingSettings,
+    pub search: HdSettings,
+    pub hierarchy: Option<HierarchySettings>,
+}
+
+/// The path: named points in sequence order, timing and start configuration.
+#[derive(Clone, Debug)]
+pub struct PathSettings {
+    /// (name, position [m]) in the order visited
+    pub points: Vec<(String, Vector3<f64>)>,
+    /// peak speed of every segment [m/s]
+    pub peak_speed: f64,
+    /// rest before each segment [s]
+    pub rest: f64,
+    /// constant orientation; None: that of the end-effector at `initial_q`
+    pub orientation: Option<Matrix3<f64>>,
+    /// seed of the inverse kinematics for the start configuration [rad]
+    pub initial_q: DVector<f64>,
+    /// move the start along the self-motion manifold to the local minimum of H first
+    pub start_at_minimum: bool,
+}
+
+/// Null-space (criterion level) gains.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NullSpaceGains {
+    /// gain on −∇Hᵀ [N·m per unit of ∇H]
+    pub k_ns: f64,
+    /// damping rate in the M metric, τ = −d_ns M q̇ [1/s]
+    pub d_ns: f64,
+}
+
+/// What every clock method shares.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScalingSettings {
+    /// lower bound α_min ∈ (0, 1] [-]
+    pub alpha_min: f64,
+    /// time constant of the critically damped α filter [s]
+    pub filter_time_constant: f64,
+    /// probe distance of h′_n [rad]
+    pub hess_step: f64,
+}
+
+/// Priority levels between the primary task and the criterion (paper Sec. V).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HierarchySettings {
+    pub levels: Vec<LevelSettings>,
+    /// w_2 … w_r of eq. 24
+    pub weights: Vec<f64>,
+    /// how the laws' α_i combine unless the method fixes it
+    pub combine: Combine,
+    /// convergence threshold of the criterion level [units of H]
+    pub criterion_converge_eps: f64,
+}
+
+/// One auxiliary task level: H = ½(x − target)², x one world coordinate of a frame's position.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LevelSettings {
+    pub frame: usize,
+    /// 0 = x, 1 = y, 2 = z
+    pub axis: usize,
+    /// target of that coordinate [m]
+    pub target: f64,
+    /// gain on −(J̄^{M+})ᵀ∇H [N/m]
+    pub k: f64,
+    /// damping rate in the level's Λ̄ metric [1/s]
+    pub d: f64,
+    /// time-scaling gains of this level [1/m²], [s/m²]
+    pub k_h: f64,
+    pub k_hdot: f64,
+    /// |H − H_d| below which the level counts as converged [m²]
+    pub converge_eps: f64,
+}
+
+impl Case {
+    pub fn id(&self) -> String {
+        self.key.id()
+    }
+}

@@ -1,0 +1,84 @@
+//! What a run produces: one [`Sample`] per control step and the [`CaseResult`].
+
+use super::case::CaseKey;
+use crate::methods::table::MethodInfo;
+use std::collections::BTreeMap;
+
+/// One logged control step.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct Sample {
+    /// time [s]
+    pub t: f64,
+    /// trajectory clock τ [s]
+    pub clock: f64,
+    pub segment: usize,
+    /// true while the reference moves (not resting, σ < 1)
+    pub moving: bool,
+    pub sigma: f64,
+    pub alpha: f64,
+    /// H [kg]
+    pub h: f64,
+    /// H_d [kg]
+    pub hd: f64,
+    /// Ḣ = ∇H q̇ [kg/s]
+    pub hdot: f64,
+    /// distance of the EE from the geometric path segment [m]
+    pub path_dev: f64,
+    /// orientation deviation |log(R_d Rᵀ)| [rad]
+    pub orient_dev: f64,
+    /// |x_d − x| to the method's own reference [m]
+    pub track_err: f64,
+    /// along-path lag (σ_ref − σ_ee)·L of the end-effector's projection onto the segment [m]
+    pub lag: f64,
+    /// max_i |τ_i| / τ_max,i [-]
+    pub tau_frac: f64,
+    /// smallest distance of a joint to its position limit [rad]
+    pub qmargin: f64,
+    /// H_2 and H_{2,d} of a second priority level (NaN without a hierarchy)
+    pub h2: f64,
+    pub hd2: f64,
+    /// task value x_2 of that level (NaN without a hierarchy)
+    pub x2: f64,
+}
+
+/// Everything one case produced, with what identifies it (never parsed back out of the id string).
+#[derive(Clone, Debug)]
+pub struct CaseResult {
+    pub key: CaseKey,
+    /// `key.id()`, the key of metrics.json
+    pub id: String,
+    /// the method's table entry (family, label, colour)
+    pub method: MethodInfo,
+    /// the method's resolved parameters
+    pub params: serde_json::Value,
+    pub samples: Vec<Sample>,
+    pub metrics: BTreeMap<String, f64>,
+    pub segment_labels: Vec<String>,
+    /// configuration at the start and at the end of the run [rad]
+    pub q_start: Vec<f64>,
+    pub q_end: Vec<f64>,
+    /// per-step controller cost (everything but the plant integration), p50 and p99 [µs]; machine dependent,
+    /// never part of `metrics`
+    pub step_cost_us: [f64; 2],
+}
+
+impl CaseResult {
+    /// A run at the experiment file's own parameters (not a sweep point).
+    pub fn is_base(&self) -> bool {
+        self.key.sweep.is_empty()
+    }
+    /// The value of `metric`, NaN if the run has none.
+    pub fn metric(&self, metric: &str) -> f64 {
+        self.metrics.get(metric).copied().unwrap_or(f64::NAN)
+    }
+}
+
+/// p50 and p99 of per-step durations [µs].
+pub fn percentiles(mut durations: Vec<f32>) -> [f64; 2] {
+    if durations.is_empty() {
+        return [f64::NAN; 2];
+    }
+    durations.sort_by(|a, b| a.total_cmp(b));
+    let at = |p: f64| durations[((durations.len() - 1) as f64 * p).round() as usize] as f64;
+    [at(0.5), at(0.99)]
+}

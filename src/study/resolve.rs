@@ -1,0 +1,343 @@
+//! From an experiment file to typed, validated cases: the one place where the file's values are turned into
+//! [`CaseSettings`] and method [`Driver`]s (after the checks of [`super::validate`]). Everything here runs before
+//! any simulation, so a bad file is refused with its path, the key, the value and what is allowed, and nothing is
+//! simulated.
+
+use super::experiment::{set_dotted, ExperimentError, ExperimentFile};
+use super::validate::{bad, task_space, validate_file};
+use crate::control::ImpedanceGains;
+use crate::methods::table::{Driver, MethodInfo, MethodTable, ResolveInput};
+use crate::robot::model::Model;
+use crate::run::case::{
+    Case, CaseKey, CaseSettings, HierarchySettings, LevelSettings, NullSpaceGains, PathSettings,
+    ScalingSettings,
+};
+use nalgebra::{DVector, Rotation3, Vector3};
+use std::path::Path;
+
+/// Largest number of cases one experiment file may expand into.
+pub const MAX_CASES: usize = 100_000;
+
+/// Validate a file and every method parameter table it has: each table must belong to a method of `table`
+/// and is resolved (so checked) even if no listed method reads it.
+pub fn check_file(
+    path: &Path,
+    f: &ExperimentFile,
+    table: &MethodTable,
+) -> Result<(), ExperimentError> {
+    validate_file(path, f, table)?;
+    // every parameter table present must belong to a method, and is validated even if no listed method reads it
+    for (prefix, keys) in [
+        ("scaling.laws.", f.scaling.laws.keys().collect::<Vec<_>>()),
+        ("baselines.", f.baselines.keys().collect::<Vec<_>>()),
+    ] {
+        let known = table.parameter_tables(prefix);
+        for k in keys {
+            if !known.contains(&k.as_str()) {
+                return Err(bad(
+                    path,
+                    &format!("{prefix}{k}"),
+                    format!("unknown table; allowed: {}", known.join(", ")),
+                ));
+            }
+            let key = format!("{prefix}{k}");
+            let owner = table
+                .entries()
+                .iter()
+                .find(|e| e.params_key == Some(key.as_str()))
+                .expect("listed above");
+            if owner.runs_on(f.hierarchy.is_some()).is_ok() {
+                method(path, f, table, owner.name)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+impl ExperimentFile {
+    pub fn impedance_gains(&self) -> ImpedanceGains {
+        let c = &self.impedance;
+        ImpedanceGains {
+            k_pos: c.k_pos,
+            k_rot: c.k_rot,
+            zeta: c.zeta,
+            feedforward: c.feedforward,
+        }
+    }
+}
+
+/// The typed settings of a (validated) file on `model`.
+pub fn settings(
+    path: &Path,
+    f: &ExperimentFile,
+    model: &Model,
+) -> Result<CaseSettings, ExperimentError> {
+    let frame_of = |key: &str, name: &str| {
+        model.frame_id(name).ok_or_else(|| {
+            bad(
+                path,
+                key,
+                format!(
+                    "robot has no frame `{name}`; allowed: {}",
+                    model.frame_names()
+                ),
+            )
+        })
+    };
+    let frame = frame_of("ee", &f.ee)?;
+    let task = task_space(&f.task).map_err(|m| bad(path, "task", m))?;
+    let n = model.nv;
+    if f.path.initial_q_deg.len() != n {
+        return Err(bad(
+            path,
+            "path.initial_q_deg",
+            format!(
+                "has {} entries: allowed: {n} (the robot has {n} joints)",
+                f.path.initial_q_deg.len()
+            ),
+        ));
+    }
+    let hierarchy = match &f.hierarchy {
+        None => None,
+        Some(h) => {
+            let mut levels = Vec::new();
+            for (i, l) in h.levels.iter().enumerate() {
+                levels.push(LevelSettings {
+                    frame: frame_of(&format!("hierarchy.levels[{i}].frame"), &l.frame)?,
+                    axis: l.axis,
+                    target: l.target,
+                    k: l.k,
+                    d: l.d,
+                    k_h: l.k_h,
+                    k_hdot: l.k_hdot,
+                    converge_eps: l.converge_eps,
+                });
+            }
+            if task.dim() + levels.len() >= n {
+                return Err(bad(
+                    path,
+                    "hierarchy.levels",
+                    format!(
+                        "{} task rows leave no redundancy on a {n}-joint robot",
+                        task.dim() + levels.len()
+                    ),
+                ));
+            }
+            Some(HierarchySettings {
+                levels,
+                weights: h.weights.clone(),
+                combine: h.combine,
+                criterion_converge_eps: h.criterion_converge_eps,
+            })
+        }
+    };
+    let point = |name: &String| {
+        let p = f
+            .path
+            .points
+            .iter()
+            .find(|p| &p.name == name)
+            .expect("validated");
+        (
+            name.clone(),
+            Vector3::new(p.position[0], p.position[1], p.position[2]),
+        )
+    };
+    Ok(CaseSettings {
+        frame,
+        ee: f.ee.clone(),
+        task,
+        criterion: f.criterion.clone(),
+        dt: f.dt,
+        substeps: f.substeps,
+        settle_time: f.settle_time,
+        path: PathSettings {
+            points: f.path.sequence.iter().map(point).collect(),
+            peak_speed: f.path.peak_speed,
+            rest: f.path.rest,
+            orientation: f
+                .path
+                .orientation_rpy
+                .as_ref()
+                .map(|r| *Rotation3::from_euler_angles(r[0], r[1], r[2]).matrix()),
+            initial_q: DVector::from_iterator(
+                n,
+                f.path.initial_q_deg.iter().map(|d| d.to_radians()),
+            ),
+            start_at_minimum: f.path.start_at_minimum,
+        },
+        impedance: f.impedance_gains(),
+        nullspace: NullSpaceGains {
+            k_ns: f.nullspace.k_ns,
+            d_ns: f.nullspace.d_ns,
+        },
+        scaling: ScalingSettings {
+            alpha_min: f.scaling.alpha_min,
+            filter_time_constant: f.scaling.filter_time_constant,
+            hess_step: f.scaling.hess_step,
+        },
+        search: f.hd_search,
+        hierarchy,
+    })
+}
+
+/// The table entry, driver and recorded parameters of method `name` in file `f`.
+pub fn method(
+    path: &Path,
+    f: &ExperimentFile,
+    table: &MethodTable,
+    name: &str,
+) -> Result<(MethodInfo, Driver, serde_json::Value), ExperimentError> {
+    let info = *table
+        .check(name, f.hierarchy.is_some())
+        .map_err(|e| bad(path, "methods", e))?;
+    let params = info.params_key.and_then(|key| {
+        if let Some(k) = key.strip_prefix("scaling.laws.") {
+            f.scaling.laws.get(k)
+        } else if let Some(k) = key.strip_prefix("baselines.") {
+            f.baselines.get(k)
+        } else {
+            None
+        }
+    });
+    let other = |n: &str| -> Result<(MethodInfo, Driver), String> {
+        method(path, f, table, n)
+            .map(|(i, d, _)| (i, d))
+            .map_err(|e| match e {
+                ExperimentError::Invalid { key, message, .. } => format!("`{key}`: {message}"),
+                e => e.to_string(),
+            })
+    };
+    let input = ResolveInput {
+        table: params,
+        alpha_min: f.scaling.alpha_min,
+        other: &other,
+    };
+    let resolved =
+        (info.resolve)(&input).map_err(|m| bad(path, info.params_key.unwrap_or("methods"), m))?;
+    Ok((info, resolved.driver, resolved.params))
+}
+
+/// Parse a raw table into the schema, with the line and column of a syntax or type error where known.
+pub fn parse_file(
+    path: &Path,
+    raw: &toml::Table,
+    text: Option<&str>,
+) -> Result<ExperimentFile, ExperimentError> {
+    toml::Value::Table(raw.clone())
+        .try_into()
+        .map_err(|e: toml::de::Error| {
+            let at = match (e.span(), text) {
+                (Some(s), Some(t)) => {
+                    let (line, col) = super::experiment::line_col(t, s.start);
+                    format!("line {line}, column {col}: ")
+                }
+                _ => String::new(),
+            };
+            ExperimentError::Parse {
+                path: path.to_path_buf(),
+                message: format!("{at}{}", e.message().trim()),
+            }
+        })
+}
+
+/// Expand a validated file into its cases on `model`: every listed method once, then every sweep point (in file
+/// order, axes sorted by key, values in the given order). Sweep points are validated like the file itself.
+pub fn cases(
+    path: &Path,
+    raw: &toml::Table,
+    base: &ExperimentFile,
+    model: &Model,
+    table: &MethodTable,
+) -> Result<Vec<Case>, ExperimentError> {
+    let base_settings = settings(path, base, model)?;
+    let mut total = base.methods.len();
+    for (si, sweep) in base.sweeps.iter().enumerate() {
+        let key = format!("sweeps[{si}]");
+        table
+            .check(&sweep.method, base.hierarchy.is_some())
+            .map_err(|e| bad(path, &format!("{key}.method"), e))?;
+        if sweep.axes.is_empty() || sweep.axes.values().any(|v| v.is_empty()) {
+            return Err(bad(
+                path,
+                &key,
+                "allowed: at least one axis with at least one value".into(),
+            ));
+        }
+        let points = sweep
+            .axes
+            .values()
+            .try_fold(1usize, |acc, v| acc.checked_mul(v.len()));
+        total = points
+            .and_then(|p| total.checked_add(p))
+            .filter(|t| *t <= MAX_CASES)
+            .ok_or_else(|| {
+                bad(
+                    path,
+                    &key,
+                    format!("the sweeps expand into more than {MAX_CASES} cases"),
+                )
+            })?;
+    }
+    let mut out: Vec<Case> = Vec::with_capacity(total);
+    for m in &base.methods {
+        let (info, driver, params) = method(path, base, table, m)?;
+        out.push(Case {
+            key: CaseKey {
+                experiment: base.name.clone(),
+                method: m.clone(),
+                sweep: vec![],
+            },
+            settings: base_settings.clone(),
+            method: info,
+            driver,
+            params,
+        });
+    }
+    for (si, sweep) in base.sweeps.iter().enumerate() {
+        let key = format!("sweeps[{si}]");
+        let axes: Vec<(&String, &Vec<f64>)> = sweep.axes.iter().collect();
+        let count: usize = axes.iter().map(|a| a.1.len()).product();
+        for mut k in 0..count {
+            let mut point = raw.clone();
+            let mut values = vec![0.0; axes.len()];
+            for (ai, (axis, vs)) in axes.iter().enumerate().rev() {
+                let v = vs[k % vs.len()];
+                k /= vs.len();
+                values[ai] = v;
+                set_dotted(&mut point, axis, v)
+                    .map_err(|m| bad(path, &key, format!("axis `{axis}`: {m}")))?;
+            }
+            let mut f = parse_file(path, &point, None)?;
+            f.sweeps.clear();
+            check_file(path, &f, table)?;
+            let (info, driver, params) = method(path, &f, table, &sweep.method)?;
+            out.push(Case {
+                key: CaseKey {
+                    experiment: base.name.clone(),
+                    method: sweep.method.clone(),
+                    sweep: axes
+                        .iter()
+                        .zip(values)
+                        .map(|((a, _), v)| ((*a).clone(), v))
+                        .collect(),
+                },
+                settings: settings(path, &f, model)?,
+                method: info,
+                driver,
+                params,
+            });
+        }
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for c in &out {
+        if !seen.insert(c.id()) {
+            return Err(bad(
+                path,
+                "sweeps",
+                format!("duplicate case id `{}`", c.id()),
+            ));
+        }
+    }
+    Ok(out)
+}
