@@ -1,5 +1,5 @@
 //! What a baseline sees at one control step: plain matrices, built in one place by the root crate
-//! (`tsbench::methods::snapshot`). Every baseline reads the same snapshot; none computes dynamics itself.
+//! (`MethodState::fill_snapshot` in `tsbench::methods`). Every baseline reads the same snapshot; none computes dynamics itself.
 
 use nalgebra::{DMatrix, DVector};
 

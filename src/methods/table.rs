@@ -110,9 +110,14 @@ const EQ_24_NEEDS_LEVELS: &str =
 
 /// The built-in methods: the paper's references and laws, the ablation, the baselines.
 pub fn builtin() -> MethodTable {
-    use super::{constant, priority_switch, projector, qp_relax, qp_scaling, switch_slowdown};
-    MethodTable {
-        entries: vec![
+    let mut entries = references_and_laws();
+    entries.extend(baselines());
+    MethodTable { entries }
+}
+
+/// The paper's references (`nominal`, `ns`), its laws and the `ts_sync` ablation.
+fn references_and_laws() -> Vec<MethodInfo> {
+    vec![
             MethodInfo {
                 name: "nominal",
                 family: Family::Reference,
@@ -190,6 +195,13 @@ pub fn builtin() -> MethodTable {
                 resolve: |r| law(r, Arc::new(ts_sync::SynchronisationOnly), None),
                 defaults: law_gains,
             },
+    ]
+}
+
+/// The baselines of SPEC §8 and the switch-triggered slowdown.
+fn baselines() -> Vec<MethodInfo> {
+    use super::{constant, priority_switch, projector, qp_relax, qp_scaling, switch_slowdown};
+    vec![
             MethodInfo {
                 name: "constant",
                 family: Family::Clock,
@@ -267,8 +279,7 @@ pub fn builtin() -> MethodTable {
                 resolve: switch_slowdown::resolve,
                 defaults: priority_switch::defaults,
             },
-        ],
-    }
+    ]
 }
 
 #[cfg(test)]

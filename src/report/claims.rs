@@ -42,11 +42,31 @@ fn missing(claim: &str) -> Claim {
     }
 }
 
+/// Every claim, in the paper's order.
 pub fn evaluate(cases: &[CaseResult]) -> Vec<Claim> {
     let mut out = Vec::new();
+    claims_on_the_lwr_segments(cases, &mut out);
+    claims_on_whole_runs(cases, &mut out);
+    out
+}
+
+/// The LWR's NS run, its three TS runs and the segment numbers of 1→3 and 3→4.
+type LwrRuns<'a> = (
+    Option<&'a CaseResult>,
+    Vec<Option<&'a CaseResult>>,
+    Option<(Option<usize>, Option<usize>)>,
+);
+
+fn lwr_runs(cases: &[CaseResult]) -> LwrRuns<'_> {
     let ns = find(cases, LWR, "ns");
     let ts: Vec<Option<&CaseResult>> = TS.iter().map(|m| find(cases, LWR, m)).collect();
     let segs = ns.map(|n| (seg(n, "1→3"), seg(n, "3→4")));
+    (ns, ts, segs)
+}
+
+/// Claims (1)–(4): per segment of the LWR path.
+fn claims_on_the_lwr_segments(cases: &[CaseResult], out: &mut Vec<Claim>) {
+    let (ns, ts, segs) = lwr_runs(cases);
 
     let c1 = "(1) NS without TS: m_u rises over most of 1→3 and 3→4 (Ḣ > 0 on more than half of the moving steps)";
     match (ns, segs) {
@@ -147,7 +167,11 @@ pub fn evaluate(cases: &[CaseResult]) -> Vec<Claim> {
         }
         _ => out.push(missing(c4)),
     }
+}
 
+/// Claims (5)–(7): over whole runs and the 4R hierarchy.
+fn claims_on_whole_runs(cases: &[CaseResult], out: &mut Vec<Claim>) {
+    let (ns, ts, _) = lwr_runs(cases);
     let c5 = "(5) α stays in [α_min, 1] and is continuous (largest per-step change < 0.05)";
     let all_ts: Vec<&CaseResult> = cases
         .iter()
@@ -242,7 +266,6 @@ pub fn evaluate(cases: &[CaseResult]) -> Vec<Claim> {
         }
         _ => out.push(missing(c7)),
     }
-    out
 }
 
 /// Markdown table of the claims.

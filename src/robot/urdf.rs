@@ -64,13 +64,51 @@ pub fn load_robot(name_or_path: &str) -> Result<Model, ModelError> {
     load_urdf_file(&path)
 }
 
+/// Largest URDF file read [bytes].
+pub const MAX_URDF_BYTES: u64 = 16 << 20;
+
+/// Deepest element nesting accepted (a URDF needs 4; the XML parser recurses per level).
+pub const MAX_XML_DEPTH: usize = 64;
+
 /// Load a URDF file.
 pub fn load_urdf_file(path: &Path) -> Result<Model, ModelError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ModelError::Read {
+    let read = |message: String| ModelError::Read {
         path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
+        message,
+    };
+    let size = std::fs::metadata(path)
+        .map_err(|e| read(e.to_string()))?
+        .len();
+    if size > MAX_URDF_BYTES {
+        return Err(read(format!(
+            "{size} bytes: allowed: at most {MAX_URDF_BYTES} bytes"
+        )));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| read(e.to_string()))?;
     load_urdf_str(&text, path)
+}
+
+/// Nesting depth of the XML elements (a cheap scan before the recursive parser sees the text).
+fn xml_depth(text: &str) -> usize {
+    let (mut depth, mut deepest) = (0usize, 0usize);
+    let b = text.as_bytes();
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'<' {
+            let close = text[i..].find('>').map(|k| i + k).unwrap_or(b.len() - 1);
+            let tag = &text[i + 1..close];
+            if tag.starts_with('/') {
+                depth = depth.saturating_sub(1);
+            } else if !(tag.starts_with('?') || tag.starts_with('!') || tag.ends_with('/')) {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+            i = close + 1;
+        } else {
+            i += 1;
+        }
+    }
+    deepest
 }
 
 fn pose(p: &urdf_rs::Pose) -> Se3 {
@@ -84,18 +122,55 @@ fn finite3(v: &[f64; 3]) -> bool {
 /// Parse URDF text; `path` is used in error messages only.
 pub fn load_urdf_str(text: &str, path: &Path) -> Result<Model, ModelError> {
     let err_path = || path.to_path_buf();
+    let structure = |message: String| ModelError::Structure {
+        path: err_path(),
+        message,
+    };
+    let depth = xml_depth(text);
+    if depth > MAX_XML_DEPTH {
+        return Err(structure(format!(
+            "elements nested {depth} deep: allowed: at most {MAX_XML_DEPTH}"
+        )));
+    }
     let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Read {
         path: err_path(),
         message: e.to_string(),
     })?;
     let gravity = parse_gravity(text, path)?;
 
-    let link_index: HashMap<&str, usize> = robot
-        .links
-        .iter()
-        .enumerate()
-        .map(|(i, l)| (l.name.as_str(), i))
-        .collect();
+    let mut link_index: HashMap<&str, usize> = HashMap::new();
+    for (i, l) in robot.links.iter().enumerate() {
+        if link_index.insert(l.name.as_str(), i).is_some() {
+            return Err(structure(format!(
+                "<link name=\"{}\"> is defined twice: allowed: unique link names",
+                l.name
+            )));
+        }
+    }
+    let mut joint_names = std::collections::HashSet::new();
+    for joint in &robot.joints {
+        if !joint_names.insert(joint.name.as_str()) {
+            return Err(structure(format!(
+                "<joint name=\"{}\"> is defined twice: allowed: unique joint names",
+                joint.name
+            )));
+        }
+        if joint.parent.link == joint.child.link {
+            return Err(structure(format!(
+                "<joint name=\"{}\">: parent and child are both `{}`",
+                joint.name, joint.parent.link
+            )));
+        }
+        let lim = &joint.limit;
+        if joint.joint_type == urdf_rs::JointType::Revolute
+            && !(lim.lower.is_finite() && lim.upper.is_finite() && lim.lower <= lim.upper)
+        {
+            return Err(structure(format!(
+                "<joint name=\"{}\"> <limit lower=\"{}\" upper=\"{}\">: allowed: finite lower ≤ upper",
+                joint.name, lim.lower, lim.upper
+            )));
+        }
+    }
     let mut child_of: HashMap<&str, usize> = HashMap::new();
     let mut children: HashMap<&str, Vec<usize>> = HashMap::new();
     for (j, joint) in robot.joints.iter().enumerate() {
@@ -169,52 +244,7 @@ pub fn load_urdf_str(text: &str, path: &Path) -> Result<Model, ModelError> {
     while let Some((link_name, via_joint, parent_body, placement)) = stack.pop() {
         let (body, placement) = match via_joint {
             Some(j) if robot.joints[j].joint_type != urdf_rs::JointType::Fixed => {
-                let joint = &robot.joints[j];
-                let axis = Vector3::from(joint.axis.xyz.0);
-                if !finite3(&joint.axis.xyz.0) || axis.norm() < 1e-12 {
-                    return Err(ModelError::BadAxis {
-                        path: err_path(),
-                        joint: joint.name.clone(),
-                    });
-                }
-                let continuous = match joint.joint_type {
-                    urdf_rs::JointType::Revolute => false,
-                    urdf_rs::JointType::Continuous => true,
-                    ref other => {
-                        return Err(ModelError::UnsupportedJoint {
-                            path: err_path(),
-                            joint: joint.name.clone(),
-                            kind: format!("{other:?}").to_lowercase(),
-                        })
-                    }
-                };
-                let idx = model.nv;
-                model.nv += 1;
-                model.joint_names.push(joint.name.clone());
-                model.parents.push(parent_body);
-                model.joint_placements.push(placement);
-                model.axes.push(Unit::new_normalize(axis));
-                model.inertias.push(Inertia::zero());
-                model.armature.push(0.0);
-                let lim = &joint.limit;
-                model.lower_limits.push(if continuous {
-                    f64::NEG_INFINITY
-                } else {
-                    lim.lower
-                });
-                model
-                    .upper_limits
-                    .push(if continuous { f64::INFINITY } else { lim.upper });
-                model.velocity_limits.push(if lim.velocity > 0.0 {
-                    lim.velocity
-                } else {
-                    f64::INFINITY
-                });
-                model.effort_limits.push(if lim.effort > 0.0 {
-                    lim.effort
-                } else {
-                    f64::INFINITY
-                });
+                let idx = add_joint(&mut model, &robot.joints[j], parent_body, placement, path)?;
                 (Some(idx), Se3::identity())
             }
             _ => (parent_body, placement),
@@ -249,8 +279,79 @@ pub fn load_urdf_str(text: &str, path: &Path) -> Result<Model, ModelError> {
     if model.nv == 0 {
         return Err(ModelError::NoJoints { robot: model.name });
     }
+    if model.frames.len() != robot.links.len() {
+        let reached: std::collections::HashSet<&str> =
+            model.frames.iter().map(|f| f.name.as_str()).collect();
+        let detached: Vec<&str> = robot
+            .links
+            .iter()
+            .map(|l| l.name.as_str())
+            .filter(|n| !reached.contains(n))
+            .collect();
+        return Err(structure(format!(
+            "links not connected to the root `{}` (a detached cycle of joints?): [{}]",
+            roots[0],
+            detached.join(", ")
+        )));
+    }
     model.rebuild_support();
     Ok(model)
+}
+
+/// Append one moving joint (revolute or continuous) to `model`; returns its index.
+fn add_joint(
+    model: &mut Model,
+    joint: &urdf_rs::Joint,
+    parent_body: Option<usize>,
+    placement: Se3,
+    path: &Path,
+) -> Result<usize, ModelError> {
+    let axis = Vector3::from(joint.axis.xyz.0);
+    if !finite3(&joint.axis.xyz.0) || axis.norm() < 1e-12 {
+        return Err(ModelError::BadAxis {
+            path: path.to_path_buf(),
+            joint: joint.name.clone(),
+        });
+    }
+    let continuous = match joint.joint_type {
+        urdf_rs::JointType::Revolute => false,
+        urdf_rs::JointType::Continuous => true,
+        ref other => {
+            return Err(ModelError::UnsupportedJoint {
+                path: path.to_path_buf(),
+                joint: joint.name.clone(),
+                kind: format!("{other:?}").to_lowercase(),
+            })
+        }
+    };
+    let idx = model.nv;
+    model.nv += 1;
+    model.joint_names.push(joint.name.clone());
+    model.parents.push(parent_body);
+    model.joint_placements.push(placement);
+    model.axes.push(Unit::new_normalize(axis));
+    model.inertias.push(Inertia::zero());
+    model.armature.push(0.0);
+    let lim = &joint.limit;
+    model.lower_limits.push(if continuous {
+        f64::NEG_INFINITY
+    } else {
+        lim.lower
+    });
+    model
+        .upper_limits
+        .push(if continuous { f64::INFINITY } else { lim.upper });
+    model.velocity_limits.push(if lim.velocity > 0.0 {
+        lim.velocity
+    } else {
+        f64::INFINITY
+    });
+    model.effort_limits.push(if lim.effort > 0.0 {
+        lim.effort
+    } else {
+        f64::INFINITY
+    });
+    Ok(idx)
 }
 
 /// Inertia of a URDF link in its link frame, validated (positive definite, triangle inequality).

@@ -22,7 +22,7 @@ use crate::control::path::Path;
 use crate::methods::table::Driver;
 use crate::methods::{Input, MethodState};
 use crate::robot::model::Model;
-use crate::scaling::laws::{Combine, LawInputs};
+use crate::scaling::laws::{Combine, LawInputs, TimeScalingLaw};
 use crate::scaling::{AlphaFilter, ScalingParams};
 use crate::sim::{SimSettings, Simulator};
 use metrics::{
@@ -77,11 +77,128 @@ fn path_reference(path: &Path, clock: f64, alpha: f64, alpha_dot: f64) -> TaskRe
     }
 }
 
+/// One step's decision: the clock scaling (α, α̇), the impedance reference and the null-space blend S.
+struct Decision {
+    alpha: f64,
+    alpha_dot: f64,
+    reference: TaskReference,
+    blend: f64,
+}
+
+/// The method side of the loop: a law with its α filter, or a baseline with its snapshot, or neither.
+struct Decider {
+    law: Option<std::sync::Arc<dyn TimeScalingLaw>>,
+    combine: Option<Combine>,
+    params: ScalingParams,
+    filter: AlphaFilter,
+    method_state: Option<MethodState>,
+}
+
+impl Decider {
+    fn new(model: &Model, case: &Case, driver: &Driver, path: &Path) -> Self {
+        let st = &case.settings;
+        let (law, gains, combine) = match driver {
+            Driver::Law {
+                law,
+                gains,
+                combine,
+            } => (Some(law.clone()), (gains.k_h, gains.k_hdot), *combine),
+            _ => (None, (0.0, 0.0), None),
+        };
+        let params = ScalingParams {
+            alpha_min: st.scaling.alpha_min,
+            k_h: gains.0,
+            k_hdot: gains.1,
+            filter_time_constant: st.scaling.filter_time_constant,
+            hess_step: st.scaling.hess_step,
+        };
+        let m = st.task.dim();
+        let method_state = match driver {
+            Driver::Baseline(factory) => Some(MethodState::new(
+                factory(model.nv, m),
+                model,
+                m,
+                &path.segments[0].start,
+                &path.rotation,
+            )),
+            _ => None,
+        };
+        Self {
+            law,
+            combine,
+            filter: AlphaFilter::new(params.filter_time_constant),
+            params,
+            method_state,
+        }
+    }
+
+    /// Probe distance of h′_n if the law needs it.
+    fn curvature_step(&self) -> Option<f64> {
+        self.law
+            .as_ref()
+            .filter(|l| l.needs_curvature())
+            .map(|_| self.params.hess_step)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn decide(
+        &mut self,
+        case: &Case,
+        stack: &Stack,
+        inputs: &[LawInputs; MAX_LEVELS],
+        path: &Path,
+        clock: f64,
+        q: &DVector<f64>,
+        qd: &DVector<f64>,
+    ) -> Decision {
+        let dt = case.settings.dt;
+        let on_path = |alpha: f64, alpha_dot: f64, blend: f64| Decision {
+            alpha,
+            alpha_dot,
+            reference: path_reference(path, clock, alpha, alpha_dot),
+            blend,
+        };
+        if let Some(ms) = self.method_state.as_mut() {
+            let (h, hd, grad) = stack.criterion();
+            ms.fill_snapshot(stack.terms(), grad, h, hd, q, qd, dt);
+            return match ms.decide(path, clock, stack.terms()) {
+                Input::Clock { alpha, alpha_dot } => on_path(alpha, alpha_dot, 0.0),
+                Input::SetPoint {
+                    position,
+                    rotation,
+                    velocity,
+                    acceleration,
+                } => Decision {
+                    alpha: 1.0,
+                    alpha_dot: 0.0,
+                    reference: TaskReference {
+                        position,
+                        rotation,
+                        velocity,
+                        acceleration,
+                    },
+                    blend: 0.0,
+                },
+                Input::NullSpaceBlend(b) => on_path(1.0, 0.0, b),
+            };
+        }
+        let (alpha, alpha_dot) = match &self.law {
+            None => (1.0, 0.0),
+            Some(l) => {
+                let command =
+                    law_command(case, stack, l.as_ref(), &self.params, self.combine, inputs);
+                self.filter.step(command, dt, self.params.alpha_min, 1.0)
+            }
+        };
+        on_path(alpha, alpha_dot, 0.0)
+    }
+}
+
 /// The laws' α command of one step: one α_i per auxiliary level, combined (a single level passes through).
 fn law_command(
     case: &Case,
     stack: &Stack,
-    law: &dyn crate::scaling::laws::TimeScalingLaw,
+    law: &dyn TimeScalingLaw,
     params: &ScalingParams,
     combine: Option<Combine>,
     inputs: &[LawInputs; MAX_LEVELS],
@@ -111,6 +228,56 @@ fn law_command(
     }
 }
 
+/// The sample of one step (after the torque of that step).
+#[allow(clippy::too_many_arguments)]
+fn sample(
+    model: &Model,
+    task: crate::control::TaskSpace,
+    stack: &Stack,
+    path: &Path,
+    d: &Decision,
+    t: f64,
+    clock: f64,
+    q: &DVector<f64>,
+    qd: &DVector<f64>,
+    tau: &DVector<f64>,
+) -> Sample {
+    let (h, hd, grad) = stack.criterion();
+    let r = path.reference(clock, d.alpha, d.alpha_dot);
+    let pose = stack.terms().pose;
+    let seg = &path.segments[r.point.segment];
+    let (h2, hd2, x2) = match stack {
+        Stack::Levels(s) if s.levels.criterion_level() > 1 => {
+            (s.levels.values[1], s.hd[1], s.levels.x[1])
+        }
+        _ => (f64::NAN, f64::NAN, f64::NAN),
+    };
+    Sample {
+        t,
+        clock,
+        segment: r.point.segment,
+        moving: !r.point.resting && r.point.sigma < 1.0,
+        sigma: r.point.sigma,
+        alpha: d.alpha,
+        h,
+        hd,
+        hdot: grad.dot(qd),
+        path_dev: task_distance(task, seg, &pose.translation),
+        orient_dev: if task.dim() == 6 {
+            orientation_error(&path.rotation, &pose.rotation).norm()
+        } else {
+            0.0
+        },
+        track_err: task_diff(task, &(d.reference.position - pose.translation)),
+        lag: along_path_lag(task, seg, r.point.sigma, &pose.translation),
+        tau_frac: torque_fraction(model, tau),
+        qmargin: limit_margin(model, q),
+        h2,
+        hd2,
+        x2,
+    }
+}
+
 /// Run `driver` on the settings of `case`; `constant` is recorded as `constant_c` (the matching search).
 pub fn run_driver(
     model: &Model,
@@ -130,47 +297,19 @@ pub fn run_driver(
         }
     })?;
     let criterion_on = !matches!(driver, Driver::Reference { criterion: false });
-    let (law, law_params, combine) = match driver {
-        Driver::Law {
-            law,
-            gains,
-            combine,
-        } => (Some(law.clone()), (gains.k_h, gains.k_hdot), *combine),
-        _ => (None, (0.0, 0.0), None),
-    };
-    let params = ScalingParams {
-        alpha_min: st.scaling.alpha_min,
-        k_h: law_params.0,
-        k_hdot: law_params.1,
-        filter_time_constant: st.scaling.filter_time_constant,
-        hess_step: st.scaling.hess_step,
-    };
-    let curvature_step = law
-        .as_ref()
-        .filter(|l| l.needs_curvature())
-        .map(|_| params.hess_step);
-    let task = st.task;
+    let mut decider = Decider::new(model, case, driver, &path);
+    let curvature_step = decider.curvature_step();
     let q_start: Vec<f64> = q0.iter().copied().collect();
     let settings = SimSettings {
         control_dt: st.dt,
         substeps: st.substeps,
     };
     let mut sim = Simulator::new(model, settings, q0, DVector::zeros(n));
-    let mut filter = AlphaFilter::new(params.filter_time_constant);
-    let mut method_state = match driver {
-        Driver::Baseline(factory) => Some(MethodState::new(
-            factory(n, task.dim()),
-            model,
-            task.dim(),
-            &path.segments[0].start,
-            &path.rotation,
-        )),
-        _ => None,
-    };
     let mut tau = DVector::zeros(n);
     let nominal = path.nominal_duration();
+    let alpha_min = st.scaling.alpha_min;
     let (mut clock, mut cycle_time) = (0.0, f64::NAN);
-    let max_steps = ((nominal / params.alpha_min + st.settle_time) / st.dt).ceil() as usize + 10;
+    let max_steps = ((nominal / alpha_min + st.settle_time) / st.dt).ceil() as usize + 10;
     let reserve = max_steps.min(RESERVE_LIMIT);
     let mut samples: Vec<Sample> = Vec::with_capacity(reserve);
     let mut level_log: Vec<LevelRecord> = Vec::new();
@@ -202,12 +341,13 @@ pub fn run_driver(
             stack.reset_searches();
             last_segment = here.segment;
         }
+        let (q, qd) = (&sim.state.q, &sim.state.qd);
         stack
             .evaluate(
                 model,
                 crit.as_ref(),
-                &sim.state.q,
-                &sim.state.qd,
+                q,
+                qd,
                 &u,
                 curvature_step,
                 &mut counts,
@@ -217,105 +357,18 @@ pub fn run_driver(
         if inputs[0].curvature < 0.0 {
             concave_steps += 1.0;
         }
-        let (h, hd, grad) = stack.criterion();
-        let (alpha, alpha_dot, reference, blend) = match method_state.as_mut() {
-            Some(ms) => {
-                ms.fill_snapshot(
-                    stack.terms(),
-                    grad,
-                    h,
-                    hd,
-                    &sim.state.q,
-                    &sim.state.qd,
-                    st.dt,
-                );
-                match ms.decide(&path, clock, stack.terms()) {
-                    Input::Clock { alpha, alpha_dot } => (
-                        alpha,
-                        alpha_dot,
-                        path_reference(&path, clock, alpha, alpha_dot),
-                        0.0,
-                    ),
-                    Input::SetPoint {
-                        position,
-                        rotation,
-                        velocity,
-                        acceleration,
-                    } => (
-                        1.0,
-                        0.0,
-                        TaskReference {
-                            position,
-                            rotation,
-                            velocity,
-                            acceleration,
-                        },
-                        0.0,
-                    ),
-                    Input::NullSpaceBlend(b) => {
-                        (1.0, 0.0, path_reference(&path, clock, 1.0, 0.0), b)
-                    }
-                }
-            }
-            None => {
-                let (alpha, alpha_dot) = match &law {
-                    None => (1.0, 0.0),
-                    Some(l) => {
-                        let command =
-                            law_command(case, &stack, l.as_ref(), &params, combine, &inputs);
-                        filter.step(command, st.dt, params.alpha_min, 1.0)
-                    }
-                };
-                (
-                    alpha,
-                    alpha_dot,
-                    path_reference(&path, clock, alpha, alpha_dot),
-                    0.0,
-                )
-            }
-        };
-        let hdot = grad.dot(&sim.state.qd);
+        let d = decider.decide(case, &stack, &inputs, &path, clock, q, qd);
         stack.torque(
             &st.impedance,
-            &reference,
-            blend,
-            &sim.state.qd,
+            &d.reference,
+            d.blend,
+            qd,
             criterion_on,
             &mut tau,
         );
-        let r = path.reference(clock, alpha, alpha_dot);
-        let pose = stack.terms().pose;
-        let seg = &path.segments[r.point.segment];
-        let (h2, hd2, x2) = match &stack {
-            Stack::Levels(s) if s.levels.criterion_level() > 1 => {
-                (s.levels.values[1], s.hd[1], s.levels.x[1])
-            }
-            _ => (f64::NAN, f64::NAN, f64::NAN),
-        };
-        samples.push(Sample {
-            t,
-            clock,
-            segment: r.point.segment,
-            moving: !r.point.resting && r.point.sigma < 1.0,
-            sigma: r.point.sigma,
-            alpha,
-            h,
-            hd,
-            hdot,
-            path_dev: task_distance(task, seg, &pose.translation),
-            orient_dev: if task.dim() == 6 {
-                orientation_error(&path.rotation, &pose.rotation).norm()
-            } else {
-                0.0
-            },
-            track_err: task_diff(task, &(reference.position - pose.translation)),
-            lag: along_path_lag(task, seg, r.point.sigma, &pose.translation),
-            tau_frac: torque_fraction(model, &tau),
-            qmargin: limit_margin(model, &sim.state.q),
-            h2,
-            hd2,
-            x2,
-        });
+        samples.push(sample(
+            model, st.task, &stack, &path, &d, t, clock, q, qd, &tau,
+        ));
         if let Stack::Levels(s) = &stack {
             let last = s.levels.criterion_level();
             let mut values = [f64::NAN; MAX_LEVELS];
@@ -324,18 +377,18 @@ pub fn run_driver(
         }
         durations.push(step_start.elapsed().as_secs_f32() * 1e6);
         sim.step(&tau).map_err(|e| numeric(e.to_string()))?;
-        clock += alpha * st.dt;
+        clock += d.alpha * st.dt;
     }
     if cycle_time.is_nan() {
         return Err(RunError::ClockStalled { steps: max_steps });
     }
-    let mut metrics = compute_metrics(&samples, &path, cycle_time, params.alpha_min);
+    let mut metrics = compute_metrics(&samples, &path, cycle_time, alpha_min);
     metrics.insert("hd_fail_count".into(), counts.failed);
     metrics.insert("hd_not_converged_count".into(), counts.not_converged);
     if curvature_step.is_some() {
         metrics.insert("concave_time".into(), concave_steps * st.dt);
     }
-    crate::methods::insert_metrics(&mut metrics, method_state.as_ref(), constant);
+    crate::methods::insert_metrics(&mut metrics, decider.method_state.as_ref(), constant);
     if let (Stack::Levels(s), Some(h)) = (&stack, &st.hierarchy) {
         let mut eps = vec![0.0];
         eps.extend(h.levels.iter().map(|l| l.converge_eps));
