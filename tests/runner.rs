@@ -34,7 +34,7 @@ fn time_scaling_runs_are_deterministic_bounded_and_keep_the_geometry() {
         );
     }
     let am = &a.metrics;
-    assert!(am["alpha_min"] >= l.settings.scaling.alpha_min - 1e-12);
+    assert!(am["alpha_observed_min"] >= l.settings.scaling.alpha_min - 1e-12);
     assert!(a
         .samples
         .iter()

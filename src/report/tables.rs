@@ -93,7 +93,7 @@ pub fn columns_for(first: &CaseResult, hierarchy: bool) -> Vec<(String, String)>
             c("h2_final", "H2 final"),
             c("h3_final", "m_u final"),
             c("path_dev_max", "path dev. [m]"),
-            c("alpha_min", "α min"),
+            c("alpha_observed_min", "α min"),
         ];
     }
     let mut cols = vec![
@@ -112,7 +112,7 @@ pub fn columns_for(first: &CaseResult, hierarchy: bool) -> Vec<(String, String)>
         c("path_dev_max", "path dev. [m]"),
         c("orient_dev_max", "orient. dev. [rad]"),
         c("track_err_max", "track err. [m]"),
-        c("alpha_min", "α min"),
+        c("alpha_observed_min", "α min"),
         c("time_at_alpha_min", "t at α_min [s]"),
         c("hd_not_converged_count", "H_d budget hit"),
     ]);

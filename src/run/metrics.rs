@@ -46,7 +46,7 @@ pub const DEFINITIONS: &[MetricDef] = &[
     def("orient_dev_max", "rad", "largest ‖log(R_d Rᵀ)‖ (pose tasks only)", true),
     def("track_err_max", "m", "largest ‖x_d(τ) − x‖ to the method's own reference", true),
     def("lag_max", "m", "largest abs(σ_ref − σ_ee)·L, σ_ee the end-effector's projection onto the segment", true),
-    def("alpha_min", "–", "smallest α observed (not the parameter `scaling.alpha_min`)", true),
+    def("alpha_observed_min", "–", "smallest α observed in the run (the parameter is `scaling.alpha_min`)", true),
     def("time_at_alpha_min", "s", "time with α ≤ α_min + 1e-3 (α_min the parameter)", true),
     def("tau_limit_frac", "–", "largest max_i abs(τ_i) / τ_max,i", true),
     def("qlimit_margin_min", "rad", "smallest distance of a joint to its position limit", true),
@@ -196,7 +196,7 @@ pub fn compute_metrics(
         .iter()
         .map(|s| s.alpha)
         .fold(f64::INFINITY, f64::min);
-    whole.insert("alpha_min".into(), alpha_all);
+    whole.insert("alpha_observed_min".into(), alpha_all);
     // limits over the whole run, rests included
     whole.insert(
         "tau_limit_frac".into(),
@@ -249,7 +249,7 @@ fn window_metrics(s: &[&Sample], dt: f64, alpha_min: f64) -> BTreeMap<String, f6
     m.insert("orient_dev_max".into(), fold_max(&|x| x.orient_dev));
     m.insert("track_err_max".into(), fold_max(&|x| x.track_err));
     m.insert(
-        "alpha_min".into(),
+        "alpha_observed_min".into(),
         s.iter().map(|x| x.alpha).fold(f64::INFINITY, f64::min),
     );
     m.insert(
