@@ -320,7 +320,10 @@ fn a_baseline_with_its_own_parameters_is_one_table_line() {
         part < full,
         "a later slowdown takes less time: {part} vs {full}"
     );
-    assert!(late[0].samples.iter().any(|s| s.alpha == 1.0) && late[0].metrics["alpha_observed_min"] == 0.7);
+    assert!(
+        late[0].samples.iter().any(|s| s.alpha == 1.0)
+            && late[0].metrics["alpha_observed_min"] == 0.7
+    );
 }
 
 #[test]

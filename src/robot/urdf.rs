@@ -138,39 +138,13 @@ pub fn load_urdf_str(text: &str, path: &Path) -> Result<Model, ModelError> {
     })?;
     let gravity = parse_gravity(text, path)?;
 
-    let mut link_index: HashMap<&str, usize> = HashMap::new();
-    for (i, l) in robot.links.iter().enumerate() {
-        if link_index.insert(l.name.as_str(), i).is_some() {
-            return Err(structure(format!(
-                "<link name=\"{}\"> is defined twice: allowed: unique link names",
-                l.name
-            )));
-        }
-    }
-    let mut joint_names = std::collections::HashSet::new();
-    for joint in &robot.joints {
-        if !joint_names.insert(joint.name.as_str()) {
-            return Err(structure(format!(
-                "<joint name=\"{}\"> is defined twice: allowed: unique joint names",
-                joint.name
-            )));
-        }
-        if joint.parent.link == joint.child.link {
-            return Err(structure(format!(
-                "<joint name=\"{}\">: parent and child are both `{}`",
-                joint.name, joint.parent.link
-            )));
-        }
-        let lim = &joint.limit;
-        if joint.joint_type == urdf_rs::JointType::Revolute
-            && !(lim.lower.is_finite() && lim.upper.is_finite() && lim.lower <= lim.upper)
-        {
-            return Err(structure(format!(
-                "<joint name=\"{}\"> <limit lower=\"{}\" upper=\"{}\">: allowed: finite lower ≤ upper",
-                joint.name, lim.lower, lim.upper
-            )));
-        }
-    }
+    check_names_and_limits(&robot, path)?;
+    let link_index: HashMap<&str, usize> = robot
+        .links
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (l.name.as_str(), i))
+        .collect();
     let mut child_of: HashMap<&str, usize> = HashMap::new();
     let mut children: HashMap<&str, Vec<usize>> = HashMap::new();
     for (j, joint) in robot.joints.iter().enumerate() {
@@ -296,6 +270,48 @@ pub fn load_urdf_str(text: &str, path: &Path) -> Result<Model, ModelError> {
     }
     model.rebuild_support();
     Ok(model)
+}
+
+/// Unique link and joint names, no joint that is its own parent, finite revolute limits with lower ≤ upper.
+fn check_names_and_limits(robot: &urdf_rs::Robot, path: &Path) -> Result<(), ModelError> {
+    let structure = |message: String| ModelError::Structure {
+        path: path.to_path_buf(),
+        message,
+    };
+    let mut link_index: HashMap<&str, usize> = HashMap::new();
+    for (i, l) in robot.links.iter().enumerate() {
+        if link_index.insert(l.name.as_str(), i).is_some() {
+            return Err(structure(format!(
+                "<link name=\"{}\"> is defined twice: allowed: unique link names",
+                l.name
+            )));
+        }
+    }
+    let mut joint_names = std::collections::HashSet::new();
+    for joint in &robot.joints {
+        if !joint_names.insert(joint.name.as_str()) {
+            return Err(structure(format!(
+                "<joint name=\"{}\"> is defined twice: allowed: unique joint names",
+                joint.name
+            )));
+        }
+        if joint.parent.link == joint.child.link {
+            return Err(structure(format!(
+                "<joint name=\"{}\">: parent and child are both `{}`",
+                joint.name, joint.parent.link
+            )));
+        }
+        let lim = &joint.limit;
+        if joint.joint_type == urdf_rs::JointType::Revolute
+            && !(lim.lower.is_finite() && lim.upper.is_finite() && lim.lower <= lim.upper)
+        {
+            return Err(structure(format!(
+                "<joint name=\"{}\"> <limit lower=\"{}\" upper=\"{}\">: allowed: finite lower ≤ upper",
+                joint.name, lim.lower, lim.upper
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Append one moving joint (revolute or continuous) to `model`; returns its index.
