@@ -41,6 +41,9 @@ struct RunArgs {
     /// override a key of every experiment file: dotted.key=value (TOML value), repeatable
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<study::Override>,
+    /// run a study larger than the documented limit (see README "Reliability")
+    #[arg(long)]
+    allow_large: bool,
     /// no progress bar
     #[arg(long)]
     quiet: bool,
@@ -54,6 +57,9 @@ struct AllArgs {
     /// override a key of every experiment file: dotted.key=value (TOML value), repeatable
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<study::Override>,
+    /// run a study larger than the documented limit (see README "Reliability")
+    #[arg(long)]
+    allow_large: bool,
     /// no progress bar
     #[arg(long)]
     quiet: bool,
@@ -69,6 +75,9 @@ struct CheckArgs {
     /// override a key of every experiment file: dotted.key=value (TOML value), repeatable
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<study::Override>,
+    /// run a study larger than the documented limit (see README "Reliability")
+    #[arg(long)]
+    allow_large: bool,
     /// no progress bar
     #[arg(long)]
     quiet: bool,
@@ -90,14 +99,28 @@ impl From<String> for Failure {
     }
 }
 
-fn run_and_report(
-    files: &[PathBuf],
-    overrides: &[study::Override],
-    out: &std::path::Path,
+/// What `run` and `all` share.
+struct RunRequest<'a> {
+    files: &'a [PathBuf],
+    overrides: &'a [study::Override],
+    allow_large: bool,
+    out: &'a std::path::Path,
     quiet: bool,
-    command: &str,
-) -> Result<(), Failure> {
+    command: &'a str,
+}
+
+fn run_and_report(r: RunRequest) -> Result<(), Failure> {
+    let RunRequest {
+        files,
+        overrides,
+        allow_large,
+        out,
+        quiet,
+        command,
+    } = r;
     let loaded = study::load_with(files, &Default::default(), overrides)?;
+    study::check_study_size(&loaded, allow_large)?;
+    let _lock = tsbench::report::write::claim_output(out)?;
     let started = std::time::Instant::now();
     let cases = study::run_cases(&loaded, !quiet)?;
     study::write_reports(out, &loaded, &cases, command)
@@ -121,6 +144,7 @@ fn check(a: &CheckArgs) -> Result<(), Failure> {
         a.experiments.clone()
     };
     let loaded = study::load_with(&files, &Default::default(), &a.set)?;
+    study::check_study_size(&loaded, a.allow_large)?;
     let cases = study::run_cases(&loaded, !a.quiet)?;
     let tolerance = |case: &str, metric: &str| {
         loaded
@@ -268,15 +292,22 @@ fn run_model(a: &ModelArgs) -> Result<(), String> {
         Some(s) => {
             let d = parse_vec("direction", s, Some(3))?;
             let v = nalgebra::Vector3::new(d[0], d[1], d[2]);
-            if v.norm() < 1e-12 {
-                return Err("--direction: must be a non-zero vector".into());
+            // scale by the largest entry first so that |v| cannot overflow (1e308 entries are a direction too)
+            let largest = v.amax();
+            if largest == 0.0 {
+                return Err("--direction: 0,0,0: allowed: a non-zero vector".into());
             }
-            v.normalize()
+            (v / largest).normalize()
         }
         None => nalgebra::Vector3::x(),
     };
     let report = tsbench::robot::inspect::inspect(&model, frame, &q, &qd, dir)
         .map_err(|e| format!("{}: {e}", a.robot))?;
+    if let Some(what) = report.first_non_finite() {
+        return Err(format!(
+            "--q/--qd/--gravity: `{what}` overflows to a non-finite value: allowed: inputs whose dynamics terms stay finite"
+        ));
+    }
     if a.json {
         println!(
             "{}",
@@ -291,17 +322,25 @@ fn run_model(a: &ModelArgs) -> Result<(), String> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), Failure> = match &cli.command {
-        Command::Run(a) => run_and_report(&a.experiments, &a.set, &a.out, a.quiet, "tsbench run"),
+        Command::Run(a) => run_and_report(RunRequest {
+            files: &a.experiments,
+            overrides: &a.set,
+            allow_large: a.allow_large,
+            out: &a.out,
+            quiet: a.quiet,
+            command: "tsbench run",
+        }),
         Command::All(a) => study::experiment_files(&root().join("experiments"))
             .map_err(Failure::from)
             .and_then(|files| {
-                run_and_report(
-                    &files,
-                    &a.set,
-                    &a.out,
-                    a.quiet,
-                    "cargo run --release -- all",
-                )
+                run_and_report(RunRequest {
+                    files: &files,
+                    overrides: &a.set,
+                    allow_large: a.allow_large,
+                    out: &a.out,
+                    quiet: a.quiet,
+                    command: "cargo run --release -- all",
+                })
             }),
         Command::Check(a) => check(a),
         Command::List => list(),

@@ -153,7 +153,7 @@ fn bad_input_gives_one_line_errors_and_nonzero_exit() {
                 "--direction",
                 "0,0,0",
             ],
-            "--direction: must be a non-zero vector",
+            "--direction: 0,0,0: allowed: a non-zero vector",
         ),
         (
             &[

@@ -35,9 +35,14 @@ impl Default for ImpedanceGains {
     }
 }
 
-/// World-frame rotation vector θ·a of R_d Rᵀ (log map), robust for small angles.
+/// World-frame rotation vector θ·a of R_d Rᵀ (log map), robust for small angles. Non-finite input gives NaN
+/// (the iterative matrix-to-quaternion conversion would never converge on it).
 pub fn orientation_error(r_desired: &Matrix3<f64>, r: &Matrix3<f64>) -> Vector3<f64> {
-    let q = UnitQuaternion::from_matrix(&(r_desired * r.transpose()));
+    let relative = r_desired * r.transpose();
+    if !relative.iter().all(|x| x.is_finite()) {
+        return Vector3::repeat(f64::NAN);
+    }
+    let q = UnitQuaternion::from_matrix(&relative);
     let (w, v) = (q.w, q.vector().into_owned());
     let (w, v) = if w < 0.0 { (-w, -v) } else { (w, v) };
     let s = v.norm();

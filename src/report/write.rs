@@ -64,9 +64,90 @@ fn trace_csv(c: &CaseResult) -> String {
     s
 }
 
+/// An advisory lock on an output directory (or, while it does not exist yet, on its nearest existing ancestor),
+/// held by a run from before its first simulation until its output is in place.
+pub struct OutputLock {
+    _file: std::fs::File,
+}
+
+/// Check that `out` can become the output directory and lock it: it is a directory or does not exist, its
+/// nearest existing ancestor is a writable directory, and no other tsbench run holds the lock. Nothing is left
+/// behind by the check.
+pub fn claim_output(out: &Path) -> Result<OutputLock, String> {
+    let shown = out.display();
+    if out.exists() && !out.is_dir() {
+        return Err(format!(
+            "--out {shown}: exists and is not a directory: allowed: a directory or a path that does not exist"
+        ));
+    }
+    let mut ancestor = out;
+    while !ancestor.exists() {
+        ancestor = match ancestor.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+    }
+    if !ancestor.is_dir() {
+        return Err(format!(
+            "--out {shown}: `{}` is not a directory",
+            ancestor.display()
+        ));
+    }
+    let probe = ancestor.join(format!(".tsbench-probe-{}", std::process::id()));
+    std::fs::create_dir(&probe)
+        .and_then(|_| std::fs::remove_dir(&probe))
+        .map_err(|e| {
+            format!(
+                "--out {shown}: `{}` is not writable: {e}",
+                ancestor.display()
+            )
+        })?;
+    let target = if out.is_dir() { out } else { ancestor };
+    let file = std::fs::File::open(target)
+        .map_err(|e| format!("--out {shown}: cannot open `{}`: {e}", target.display()))?;
+    match file.try_lock() {
+        Ok(()) => Ok(OutputLock { _file: file }),
+        Err(std::fs::TryLockError::WouldBlock) => Err(format!(
+            "--out {shown}: another tsbench run is writing there (lock on `{}`); wait for it to finish",
+            target.display()
+        )),
+        Err(std::fs::TryLockError::Error(e)) => {
+            Err(format!("--out {shown}: cannot lock `{}`: {e}", target.display()))
+        }
+    }
+}
+
+/// Removes a staging directory unless the run got as far as moving it into place.
+struct Staging<'a> {
+    dir: &'a Path,
+    armed: bool,
+}
+
+impl Drop for Staging<'_> {
+    fn drop(&mut self) {
+        if self.armed {
+            let _ = std::fs::remove_dir_all(self.dir);
+        }
+    }
+}
+
+fn copy_recursive(from: &Path, to: &Path) -> std::io::Result<()> {
+    if from.is_dir() {
+        std::fs::create_dir_all(to)?;
+        for e in std::fs::read_dir(from)? {
+            let e = e?;
+            copy_recursive(&e.path(), &to.join(e.file_name()))?;
+        }
+        Ok(())
+    } else {
+        std::fs::copy(from, to).map(|_| ())
+    }
+}
+
 /// Write `metrics.json`, `traces/<case>.csv` and whatever `extra` puts into the directory it is given, into
-/// `out`: everything is first written to a temporary sibling directory and only then moved into place, so a
-/// failure leaves `out` as it was. Files in `out` that this run does not produce are kept.
+/// `out`. Everything is staged in a sibling directory (with the files of `out` this run does not produce copied
+/// over), and the staged directory replaces `out` in one rename; the previous `out` is kept until that rename
+/// succeeded and restored if it fails. A failure at any point leaves `out` complete and removes the staging.
 pub fn write_run(
     out: &Path,
     cases: &[CaseResult],
@@ -78,40 +159,46 @@ pub fn write_run(
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     std::fs::create_dir_all(parent).map_err(io)?;
-    let tmp = parent.join(format!(
-        ".tmp-{}-{}",
-        out.file_name().and_then(|s| s.to_str()).unwrap_or("out"),
-        std::process::id()
-    ));
+    let name = out.file_name().and_then(|s| s.to_str()).unwrap_or("out");
+    let pid = std::process::id();
+    let tmp = parent.join(format!(".tmp-{name}-{pid}"));
     if tmp.exists() {
         std::fs::remove_dir_all(&tmp).map_err(io)?;
     }
-    let staged = (|| -> Result<(), String> {
-        std::fs::create_dir_all(tmp.join("traces")).map_err(io)?;
-        std::fs::File::create(tmp.join("metrics.json"))
-            .and_then(|mut f| f.write_all(metrics_json(cases).as_bytes()))
+    let mut staging = Staging {
+        dir: &tmp,
+        armed: true,
+    };
+    std::fs::create_dir_all(tmp.join("traces")).map_err(io)?;
+    std::fs::File::create(tmp.join("metrics.json"))
+        .and_then(|mut f| f.write_all(metrics_json(cases).as_bytes()))
+        .map_err(io)?;
+    for c in cases {
+        let file = c.id.replace('/', "__");
+        std::fs::File::create(tmp.join("traces").join(format!("{file}.csv")))
+            .and_then(|mut f| f.write_all(trace_csv(c).as_bytes()))
             .map_err(io)?;
-        for c in cases {
-            let name = c.id.replace('/', "__");
-            std::fs::File::create(tmp.join("traces").join(format!("{name}.csv")))
-                .and_then(|mut f| f.write_all(trace_csv(c).as_bytes()))
-                .map_err(io)?;
-        }
-        extra(&tmp)
-    })();
-    if let Err(e) = staged {
-        let _ = std::fs::remove_dir_all(&tmp);
-        return Err(e);
     }
-    std::fs::create_dir_all(out).map_err(io)?;
-    for entry in std::fs::read_dir(&tmp).map_err(io)? {
-        let entry = entry.map_err(io)?;
-        let dest = out.join(entry.file_name());
-        if dest.is_dir() {
-            std::fs::remove_dir_all(&dest).map_err(io)?;
+    extra(&tmp)?;
+    if out.is_dir() {
+        for entry in std::fs::read_dir(out).map_err(io)? {
+            let entry = entry.map_err(io)?;
+            let staged = tmp.join(entry.file_name());
+            if !staged.exists() {
+                copy_recursive(&entry.path(), &staged).map_err(io)?;
+            }
         }
-        std::fs::rename(entry.path(), &dest).map_err(io)?;
+        let old = parent.join(format!(".old-{name}-{pid}"));
+        std::fs::rename(out, &old).map_err(io)?;
+        if let Err(e) = std::fs::rename(&tmp, out) {
+            let _ = std::fs::rename(&old, out);
+            return Err(io(e));
+        }
+        staging.armed = false;
+        std::fs::remove_dir_all(&old).map_err(io)?;
+    } else {
+        std::fs::rename(&tmp, out).map_err(io)?;
+        staging.armed = false;
     }
-    std::fs::remove_dir_all(&tmp).map_err(io)?;
     Ok(())
 }

@@ -69,6 +69,25 @@ pub fn inspect(
     })
 }
 
+impl ModelReport {
+    /// The first output that is not finite (NaN or overflow), if any; the reflected mass may be infinite.
+    pub fn first_non_finite(&self) -> Option<&'static str> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let rows_finite = |m: &[Vec<f64>]| m.iter().all(|r| finite(r));
+        [
+            ("mass_matrix", rows_finite(&self.mass_matrix)),
+            ("gravity", finite(&self.gravity)),
+            ("nonlinear_effects", finite(&self.nonlinear_effects)),
+            ("jacobian", rows_finite(&self.jacobian)),
+            ("ee_position", finite(&self.ee_position)),
+            ("ee_rotation", rows_finite(&self.ee_rotation)),
+        ]
+        .into_iter()
+        .find(|(_, ok)| !ok)
+        .map(|(k, _)| k)
+    }
+}
+
 /// Human-readable summary.
 pub fn render_text(r: &ModelReport) -> String {
     use std::fmt::Write;

@@ -134,4 +134,22 @@ impl Case {
     pub fn id(&self) -> String {
         self.key.id()
     }
+
+    /// Upper bound of the physics steps this case simulates (control steps × substeps; a matched constant runs
+    /// up to 32 whole runs): the study-size estimate and the cost used to schedule cases.
+    pub fn expected_cost(&self) -> f64 {
+        let st = &self.settings;
+        let p = &st.path;
+        let nominal: f64 = p
+            .points
+            .windows(2)
+            .map(|w| p.rest + 1.875 * (w[1].1 - w[0].1).norm() / p.peak_speed)
+            .sum();
+        let steps = ((nominal / st.scaling.alpha_min + st.settle_time) / st.dt).ceil() + 10.0;
+        let runs = match self.driver {
+            Driver::Matched { .. } => 32.0,
+            _ => 1.0,
+        };
+        steps * st.substeps as f64 * runs
+    }
 }

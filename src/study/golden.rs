@@ -18,26 +18,57 @@ pub struct Violation {
 pub fn read_golden(path: &Path) -> Result<BTreeMap<String, BTreeMap<String, f64>>, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    let raw: BTreeMap<String, BTreeMap<String, Option<f64>>> = serde_json::from_str(&text)
-        .map_err(|e| {
-            format!(
-                "{}: not a metrics file ({{case: {{metric: number}}}}): line {}, column {}: {e}",
-                path.display(),
-                e.line(),
-                e.column()
-            )
-        })?;
+    let raw: UniqueMap<UniqueMap<Option<f64>>> = serde_json::from_str(&text).map_err(|e| {
+        format!(
+            "{}: not a metrics file ({{case: {{metric: number}}}}): line {}, column {}: {e}",
+            path.display(),
+            e.line(),
+            e.column()
+        )
+    })?;
     Ok(raw
+        .0
         .into_iter()
         .map(|(c, m)| {
             (
                 c,
-                m.into_iter()
+                m.0.into_iter()
                     .map(|(k, v)| (k, v.unwrap_or(f64::NAN)))
                     .collect(),
             )
         })
         .collect())
+}
+
+/// A JSON object whose keys must be unique (serde's maps keep the last of two equal keys silently).
+struct UniqueMap<V>(BTreeMap<String, V>);
+
+impl<'de, V: serde::Deserialize<'de>> serde::Deserialize<'de> for UniqueMap<V> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit<V>(std::marker::PhantomData<V>);
+        impl<'de, V: serde::Deserialize<'de>> serde::de::Visitor<'de> for Visit<V> {
+            type Value = UniqueMap<V>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an object with unique keys")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<Self::Value, A::Error> {
+                let mut out = BTreeMap::new();
+                while let Some((k, v)) = a.next_entry::<String, V>()? {
+                    if out.contains_key(&k) {
+                        return Err(serde::de::Error::custom(format!(
+                            "key `{k}` appears twice: allowed: each case and metric once"
+                        )));
+                    }
+                    out.insert(k, v);
+                }
+                Ok(UniqueMap(out))
+            }
+        }
+        d.deserialize_map(Visit(std::marker::PhantomData))
+    }
 }
 
 /// Compare fresh results with the golden metrics: |new − old| ≤ atol + rtol·|old| per metric (tolerances from

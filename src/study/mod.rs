@@ -192,6 +192,33 @@ pub fn load_with(
     Ok(out)
 }
 
+/// Largest study (Σ over cases of control steps × physics substeps) run without `--allow-large`: about an hour
+/// of the LWR on one core.
+pub const MAX_STUDY_STEPS: f64 = 2e8;
+
+/// Refuse a study whose estimated size exceeds [`MAX_STUDY_STEPS`] unless `allow_large`.
+pub fn check_study_size(loaded: &[LoadedExperiment], allow_large: bool) -> Result<(), String> {
+    let total: f64 = loaded
+        .iter()
+        .flat_map(|l| l.cases.iter())
+        .map(|c| c.expected_cost())
+        .sum();
+    if allow_large || total <= MAX_STUDY_STEPS {
+        return Ok(());
+    }
+    let (file, worst) = loaded
+        .iter()
+        .flat_map(|l| l.cases.iter().map(move |c| (l, c)))
+        .max_by(|a, b| a.1.expected_cost().total_cmp(&b.1.expected_cost()))
+        .map(|(l, c)| (l.path.display().to_string(), c.id()))
+        .unwrap_or_default();
+    Err(format!(
+        "{file}: the study needs up to {total:.3e} physics steps (control steps × substeps over every case; the \
+         largest case is `{worst}`): allowed: at most {MAX_STUDY_STEPS:e} without --allow-large (check `dt`, \
+         `substeps`, `scaling.alpha_min` and the sweeps)"
+    ))
+}
+
 /// Run every case of every experiment (parallel over cases, deterministic order).
 pub fn run_cases(loaded: &[LoadedExperiment], progress: bool) -> Result<Vec<CaseResult>, String> {
     let jobs: Vec<(&LoadedExperiment, &Case)> = loaded
