@@ -64,9 +64,21 @@ impl ScalingParams {
     }
 }
 
-/// Synchronisation error e_Ḣ (eq. 7) [units of H per s].
+/// sign(x) ∈ {−1, 0, 1} with sign(0) = 0 (the paper's sign; `f64::signum` gives ±1 at ±0).
+fn sign(x: f64) -> i8 {
+    if x > 0.0 {
+        1
+    } else if x < 0.0 {
+        -1
+    } else {
+        0
+    }
+}
+
+/// Synchronisation error e_Ḣ (eq. 7) [units of H per s]: Ḣ_x − Ḣ_ns if sign(Ḣ_x) ≠ sign(Ḣ_ns) and
+/// |Ḣ_x| > |Ḣ_ns|, else 0.
 pub fn sync_error(hdot_x: f64, hdot_ns: f64) -> f64 {
-    if hdot_x.signum() != hdot_ns.signum() && hdot_x != 0.0 && hdot_x.abs() > hdot_ns.abs() {
+    if sign(hdot_x) != sign(hdot_ns) && hdot_x.abs() > hdot_ns.abs() {
         hdot_x - hdot_ns
     } else {
         0.0
@@ -175,6 +187,10 @@ mod tests {
         assert_eq!(sync_error(2.0, 1.0), 0.0, "same sign");
         assert_eq!(sync_error(-2.0, -1.0), 0.0, "both decrease H");
         assert_eq!(sync_error(0.0, -1.0), 0.0);
+        // sign(0) = 0: a null space at rest does not share the task's sign
+        assert_eq!(sync_error(2.0, 0.0), 2.0);
+        assert_eq!(sync_error(-2.0, -0.0), -2.0);
+        assert_eq!(sync_error(0.0, 0.0), 0.0);
     }
 
     #[test]
