@@ -183,8 +183,9 @@ fn gradient_hessian_law_commands_alpha_min_at_a_constrained_maximum() {
     let mut h_n = DVector::zeros(1);
     ns.minimal_gradient(&grad, &mut h_n);
     let mut curvature = MinimalCurvature::new(&model, &terms);
+    let at_q = terms.pose;
     let hess = curvature
-        .evaluate(&model, &ReflectedMass, &ns, &h_n, &q, h, 1e-3, &u)
+        .evaluate(&model, &ReflectedMass, &ns, &h_n, &q, &at_q, h, 1e-3, &u)
         .unwrap();
     assert!(hess < 0.0, "h'_n = {hess} at a maximum");
     let p = ScalingParams::default();
@@ -215,10 +216,46 @@ fn gradient_hessian_law_commands_alpha_min_at_a_constrained_maximum() {
         .unwrap();
     ns.update(&terms).unwrap();
     ns.minimal_gradient(&grad, &mut h_n);
+    let at_min = terms.pose;
     assert!(
         curvature
-            .evaluate(&model, &ReflectedMass, &ns, &h_n, &q_min, h, 1e-3, &u)
+            .evaluate(
+                &model,
+                &ReflectedMass,
+                &ns,
+                &h_n,
+                &q_min,
+                &at_min,
+                h,
+                1e-3,
+                &u
+            )
             .unwrap()
             > 0.0
     );
+}
+
+#[test]
+fn gradient_hessian_curvature_is_positive_through_the_first_rest_at_the_start_minimum() {
+    // lwr_pick_place starts at the constrained minimum of m_u: along the manifold H curves upwards there, so
+    // TS_GH must not hold α at α_min during the first rest (it did when q± left the manifold)
+    let file =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/lwr_pick_place.toml");
+    let overrides: Vec<tsbench::study::Override> = [r#"methods=["ts_gh"]"#, "sweeps=[]"]
+        .iter()
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let loaded = tsbench::study::load_with(&[file], &Default::default(), &overrides).unwrap();
+    let l = &loaded[0];
+    let r = tsbench::run::run(&l.model, &l.cases[0]).unwrap();
+    let rest: Vec<f64> = r
+        .samples
+        .iter()
+        .take_while(|s| s.segment == 0 && !s.moving && s.sigma == 0.0)
+        .map(|s| s.curvature)
+        .collect();
+    assert!(rest.len() >= 250, "first rest has {} samples", rest.len());
+    let worst = rest.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(worst > 0.0, "h'_n = {worst} during the first rest");
+    assert!(r.samples[..rest.len()].iter().all(|s| s.alpha > 0.9));
 }

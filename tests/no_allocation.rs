@@ -125,7 +125,7 @@ fn the_paper_laws_step_does_not_allocate() {
         let pose = terms.pose;
         let hd = search.find(&model, &ReflectedMass, &q, &pose, &u);
         let c = curvature
-            .evaluate(&model, &ReflectedMass, &ns, &h_n, &q, h, 0.01, &u)
+            .evaluate(&model, &ReflectedMass, &ns, &h_n, &q, &pose, h, 0.01, &u)
             .unwrap();
         let x = LawInputs {
             h,

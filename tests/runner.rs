@@ -120,3 +120,29 @@ fn every_metric_in_the_golden_file_is_defined() {
         );
     }
 }
+
+#[test]
+fn sigma_weighted_rising_fraction_is_recomputable_from_the_trace() {
+    let l = load("lwr_pick_place");
+    let ns = run_method(&l, "ns");
+    for k in 0..ns.segment_labels.len() {
+        let moving: Vec<_> = ns
+            .samples
+            .iter()
+            .filter(|s| s.segment == k && s.moving)
+            .collect();
+        let (mut rising, mut total) = (0.0, 0.0);
+        for w in moving.windows(2) {
+            let ds = w[1].sigma - w[0].sigma;
+            total += ds;
+            if w[0].hdot > 0.0 {
+                rising += ds;
+            }
+        }
+        let metric = ns.metrics[&format!("hdot_pos_frac_sigma@seg{}", k + 1)];
+        assert!((metric - rising / total).abs() < 1e-12, "segment {k}");
+        // weighting by σ, not by time, is what the paper's plot over σ shows
+        let by_time = ns.metrics[&format!("hdot_pos_frac@seg{}", k + 1)];
+        assert!(metric.is_finite() && by_time.is_finite());
+    }
+}

@@ -61,6 +61,18 @@ pub fn min_jerk(s: f64) -> (f64, f64, f64) {
     )
 }
 
+/// When the criterion direction u (the direction of motion) switches to the next segment's.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DirectionSwitch {
+    /// when the next segment starts to move: u keeps the last motion's direction through a rest (the paper's
+    /// reading: u is the direction of the current motion)
+    #[default]
+    MotionStart,
+    /// when the rest before the next segment starts
+    RestStart,
+}
+
 /// Constant-orientation path through segments.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Path {
@@ -118,6 +130,14 @@ impl Path {
             })
             .collect();
         Self { segments, rotation }
+    }
+
+    /// The segment whose direction is the criterion direction u at `point` under `rule`.
+    pub fn direction_segment(&self, point: &PathPoint, rule: DirectionSwitch) -> usize {
+        match rule {
+            DirectionSwitch::MotionStart if point.resting && point.segment > 0 => point.segment - 1,
+            _ => point.segment,
+        }
     }
 
     /// Nominal duration of the whole timeline [s] (the cycle time at α ≡ 1).

@@ -25,6 +25,9 @@ pub fn metric_definitions() -> String {
     s
 }
 
+/// Where the simulation deviates from the paper, why, and what reverting changes.
+const FIDELITY: &str = include_str!("fidelity.md");
+
 const KNOWN_LIMITATIONS: &str = "\
 - Simulation only: rigid bodies, no joint friction, no sensor noise, no torque ripple. The LWR carries a documented
   armature of 0.01 kg·m² per joint (see the repository README), which is a modelling choice, not an identified value.
@@ -171,12 +174,41 @@ pub fn pareto(points: &[(f64, f64)]) -> Vec<usize> {
         .collect()
 }
 
+/// One experiment as the reports see it.
+pub struct ExperimentInfo {
+    pub name: String,
+    /// its file, relative to the crate root where possible
+    pub file: String,
+    pub hierarchy: bool,
+    /// the claims it tests
+    pub claims: Option<claims::ClaimSet>,
+    /// its `scaling.alpha_min`
+    pub alpha_min: f64,
+}
+
 /// What `reports/README.md` needs besides the cases.
 pub struct ReportContext<'a> {
     pub command: &'a str,
     pub revision: String,
-    /// (experiment name, file, has hierarchy)
-    pub experiments: Vec<(String, String, bool)>,
+    pub experiments: Vec<ExperimentInfo>,
+}
+
+/// The claims of every experiment that declares some, by experiment name.
+pub fn evaluate_claims(
+    ctx: &ReportContext,
+    cases: &[CaseResult],
+) -> std::collections::BTreeMap<String, Vec<claims::Claim>> {
+    ctx.experiments
+        .iter()
+        .filter_map(|e| {
+            let set = e.claims?;
+            let mine: Vec<&CaseResult> = cases
+                .iter()
+                .filter(|c| c.key.experiment == e.name)
+                .collect();
+            Some((e.name.clone(), claims::evaluate(set, e.alpha_min, &mine)))
+        })
+        .collect()
 }
 
 pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
@@ -188,14 +220,26 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
         ctx.command, ctx.revision
     );
     let _ = writeln!(s, "Experiments:");
-    for (name, file, _) in &ctx.experiments {
-        let n = cases.iter().filter(|c| &c.key.experiment == name).count();
-        let _ = writeln!(s, "- `{name}` ({file}): {n} cases");
+    for e in &ctx.experiments {
+        let n = cases.iter().filter(|c| c.key.experiment == e.name).count();
+        let _ = writeln!(s, "- `{}` ({}): {n} cases", e.name, e.file);
     }
-    let _ = writeln!(s, "\nFiles: `metrics.json` (deterministic metrics, gated by `tsbench check`), `metrics.csv` (the same, flat), `timings.json` (per-step controller cost, machine dependent, never gated), `traces/` (per-case CSV, not committed), figures below.\n");
+    let _ = writeln!(s, "\nFiles: `metrics.json` (deterministic metrics, gated by `tsbench check`), `metrics.csv` (the same, flat), `claims.json` (the verdicts below), `timings.json` (per-step controller cost, machine dependent, never gated), `traces/` (per-case CSV, not committed), figures below.\n");
     let _ = writeln!(s, "## The paper's claims\n");
-    s.push_str(&claims::markdown(&claims::evaluate(cases)));
-    for (name, _, hierarchy) in &ctx.experiments {
+    let _ = writeln!(
+        s,
+        "Each experiment that declares `claims` is evaluated with its own α_min and segments. The criterion \
+         direction u follows the current motion and keeps the last motion's direction through a rest \
+         (`path.u_switch = \"motion_start\"`) unless an experiment says otherwise.\n"
+    );
+    for (name, rows) in evaluate_claims(ctx, cases) {
+        let _ = writeln!(s, "### `{name}`\n");
+        s.push_str(&claims::markdown(&rows));
+        s.push('\n');
+    }
+    s.push_str(FIDELITY);
+    for e in &ctx.experiments {
+        let (name, hierarchy) = (&e.name, &e.hierarchy);
         let mine: Vec<&CaseResult> = cases.iter().filter(|c| &c.key.experiment == name).collect();
         let Some(first) = mine.first() else { continue };
         let _ = writeln!(s, "\n## `{name}`\n");

@@ -77,6 +77,8 @@ pub struct PathSettings {
     pub initial_q: DVector<f64>,
     /// move the start along the self-motion manifold to the local minimum of H first
     pub start_at_minimum: bool,
+    /// when u switches to the next segment's direction
+    pub u_switch: crate::control::path::DirectionSwitch,
 }
 
 /// Null-space (criterion level) gains.
@@ -97,6 +99,8 @@ pub struct ScalingSettings {
     pub filter_time_constant: f64,
     /// probe distance of h′_n [rad]
     pub hess_step: f64,
+    /// how h′_n probes the manifold
+    pub hess_probe: crate::scaling::HessProbe,
 }
 
 /// Priority levels between the primary task and the criterion (paper Sec. V).

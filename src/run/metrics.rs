@@ -42,10 +42,12 @@ pub const DEFINITIONS: &[MetricDef] = &[
     def("h_max", "kg", "largest H while moving", true),
     def("h_final", "kg", "H at the last simulated step (per segment: at its last moving step)", true),
     def("hdot_pos_frac", "–", "fraction of moving steps with Ḣ = ∇H q̇ > 0", true),
+    def("hdot_pos_frac_sigma", "–", "fraction of the path progress σ (moving phase) over which Ḣ > 0: Σ Δσ·[Ḣ > 0] / Σ Δσ, Ḣ at the start of each step", true),
     def("path_dev_max", "m", "largest distance of the end-effector from the geometric segment (not from the timed reference)", true),
     def("orient_dev_max", "rad", "largest ‖log(R_d Rᵀ)‖ (pose tasks only)", true),
     def("track_err_max", "m", "largest ‖x_d(τ) − x‖ to the method's own reference", true),
     def("lag_max", "m", "largest abs(σ_ref − σ_ee)·L, σ_ee the end-effector's projection onto the segment", true),
+    def("lag_time_max", "s", "largest along-path lag expressed in time, abs(lag) / ‖ẋ_d‖, over the moving steps where ‖ẋ_d‖ exceeds 10 % of its peak", true),
     def("alpha_observed_min", "–", "smallest α observed in the run (the parameter is `scaling.alpha_min`)", true),
     def("time_at_alpha_min", "s", "time with α ≤ α_min + 1e-3 (α_min the parameter)", true),
     def("tau_limit_frac", "–", "largest max_i abs(τ_i) / τ_max,i", true),
@@ -224,11 +226,15 @@ pub fn compute_metrics(
 fn window_metrics(s: &[&Sample], dt: f64, alpha_min: f64) -> BTreeMap<String, f64> {
     let mut m = BTreeMap::new();
     let mut integral = (0.0, 0.0, 0.0);
+    let mut rising = 0.0;
     for w in s.windows(2) {
         let ds = w[1].sigma - w[0].sigma;
         integral.0 += 0.5 * (w[0].h + w[1].h) * ds;
         integral.1 += 0.5 * ((w[0].h - w[0].hd) + (w[1].h - w[1].hd)) * ds;
         integral.2 += ds;
+        if w[0].hdot > 0.0 {
+            rising += ds;
+        }
     }
     let span = if integral.2 > 0.0 {
         integral.2
@@ -258,6 +264,15 @@ fn window_metrics(s: &[&Sample], dt: f64, alpha_min: f64) -> BTreeMap<String, f6
     );
     m.insert("duration".into(), s.len() as f64 * dt);
     m.insert("lag_max".into(), fold_max(&|x| x.lag.abs()));
+    m.insert("hdot_pos_frac_sigma".into(), rising / span);
+    let peak_speed = fold_max(&|x| x.ref_speed);
+    m.insert(
+        "lag_time_max".into(),
+        s.iter()
+            .filter(|x| x.ref_speed > 0.1 * peak_speed)
+            .map(|x| x.lag.abs() / x.ref_speed)
+            .fold(0.0, f64::max),
+    );
     m.insert("tau_limit_frac".into(), fold_max(&|x| x.tau_frac));
     m.insert(
         "qlimit_margin_min".into(),

@@ -23,7 +23,7 @@ use crate::methods::table::Driver;
 use crate::methods::{Input, MethodState};
 use crate::robot::model::Model;
 use crate::scaling::laws::{Combine, LawInputs, TimeScalingLaw};
-use crate::scaling::{AlphaFilter, ScalingParams};
+use crate::scaling::{AlphaFilter, CurvatureProbe, HessProbe, ScalingParams};
 use crate::sim::{SimSettings, Simulator};
 use metrics::{
     along_path_lag, compute_metrics, level_metrics, limit_margin, task_diff, task_distance,
@@ -132,12 +132,14 @@ impl Decider {
         }
     }
 
-    /// Probe distance of h′_n if the law needs it.
-    fn curvature_step(&self) -> Option<f64> {
-        self.law
-            .as_ref()
-            .filter(|l| l.needs_curvature())
-            .map(|_| self.params.hess_step)
+    /// The h′_n probe if the law needs one.
+    fn curvature_probe(&self, settings: &case::CaseSettings) -> Option<CurvatureProbe> {
+        self.law.as_ref().filter(|l| l.needs_curvature()).map(|_| {
+            match settings.scaling.hess_probe {
+                HessProbe::Fixed => CurvatureProbe::Fixed(self.params.hess_step),
+                HessProbe::Paper => CurvatureProbe::Paper(settings.dt),
+            }
+        })
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -241,6 +243,7 @@ fn sample(
     q: &DVector<f64>,
     qd: &DVector<f64>,
     tau: &DVector<f64>,
+    curvature: f64,
 ) -> Sample {
     let (h, hd, grad) = stack.criterion();
     let r = path.reference(clock, d.alpha, d.alpha_dot);
@@ -275,6 +278,8 @@ fn sample(
         h2,
         hd2,
         x2,
+        curvature,
+        ref_speed: r.velocity.norm(),
     }
 }
 
@@ -298,7 +303,7 @@ pub fn run_driver(
     })?;
     let criterion_on = !matches!(driver, Driver::Reference { criterion: false });
     let mut decider = Decider::new(model, case, driver, &path);
-    let curvature_step = decider.curvature_step();
+    let curvature_step = decider.curvature_probe(st);
     let q_start: Vec<f64> = q0.iter().copied().collect();
     let settings = SimSettings {
         control_dt: st.dt,
@@ -335,11 +340,11 @@ pub fn run_driver(
         if !cycle_time.is_nan() && t >= cycle_time + st.settle_time {
             break;
         }
-        let here = path.locate(clock);
-        let u = path.segments[here.segment].direction();
-        if here.segment != last_segment {
+        let u_segment = path.direction_segment(&path.locate(clock), st.path.u_switch);
+        let u = path.segments[u_segment].direction();
+        if u_segment != last_segment {
             stack.reset_searches();
-            last_segment = here.segment;
+            last_segment = u_segment;
         }
         let (q, qd) = (&sim.state.q, &sim.state.qd);
         stack
@@ -366,8 +371,12 @@ pub fn run_driver(
             criterion_on,
             &mut tau,
         );
+        let curvature = match curvature_step {
+            Some(_) => inputs[0].curvature,
+            None => f64::NAN,
+        };
         samples.push(sample(
-            model, st.task, &stack, &path, &d, t, clock, q, qd, &tau,
+            model, st.task, &stack, &path, &d, t, clock, q, qd, &tau, curvature,
         ));
         if let Stack::Levels(s) = &stack {
             let last = s.levels.criterion_level();

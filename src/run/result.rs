@@ -39,6 +39,10 @@ pub struct Sample {
     pub hd2: f64,
     /// task value x_2 of that level (NaN without a hierarchy)
     pub x2: f64,
+    /// h′_n of eq. 13 along the self-motion manifold (NaN for laws that do not compute it)
+    pub curvature: f64,
+    /// reference speed |ẋ_d| = α |dx_p/dτ| [m/s]
+    pub ref_speed: f64,
 }
 
 /// Everything one case produced, with what identifies it (never parsed back out of the id string).

@@ -17,7 +17,7 @@ use crate::robot::model::Model;
 use crate::robot::spatial::Se3;
 use crate::scaling::laws::LawInputs;
 use crate::scaling::search::{HdResult, HdSearch, HdSettings, HdStatus, ManifoldSearch};
-use crate::scaling::{sync_error, MinimalCurvature};
+use crate::scaling::{sync_error, CurvatureProbe, MinimalCurvature};
 use nalgebra::{DVector, Vector3};
 
 /// Counters of the H_d searches of a run.
@@ -213,7 +213,7 @@ impl Stack {
         q: &DVector<f64>,
         qd: &DVector<f64>,
         u: &Vector3<f64>,
-        curvature_step: Option<f64>,
+        curvature_step: Option<CurvatureProbe>,
         counts: &mut SearchCounts,
         inputs: &mut [LawInputs; MAX_LEVELS],
     ) -> Result<(), StackError> {
@@ -300,7 +300,7 @@ impl SingleStack {
         q: &DVector<f64>,
         qd: &DVector<f64>,
         u: &Vector3<f64>,
-        curvature_step: Option<f64>,
+        curvature_step: Option<CurvatureProbe>,
         counts: &mut SearchCounts,
         inputs: &mut [LawInputs; MAX_LEVELS],
     ) -> Result<(), StackError> {
@@ -315,9 +315,13 @@ impl SingleStack {
         let hd = self.search.find(model, crit, q, &pose, u);
         counts.record(&hd);
         let curvature = match curvature_step {
-            Some(step) => self
+            Some(CurvatureProbe::Fixed(step)) => self
                 .curvature
-                .evaluate(model, crit, &self.ns, &self.h_n, q, h, step, u)
+                .evaluate(model, crit, &self.ns, &self.h_n, q, &pose, h, step, u)
+                .map_err(StackError::Curvature)?,
+            Some(CurvatureProbe::Paper(dt)) => self
+                .curvature
+                .evaluate_paper(model, crit, &self.ns, &self.h_n, q, &pose, h, dt, u)
                 .map_err(StackError::Curvature)?,
             None => 0.0,
         };

@@ -13,7 +13,9 @@ use crate::control::redundancy::NullSpace;
 use crate::control::TaskTerms;
 use crate::error::NumericError;
 use crate::robot::model::Model;
+use crate::robot::spatial::Se3;
 use nalgebra::{DVector, Vector3};
+use search::{project_to_task, PoseTarget};
 
 /// Parameters of the laws (experiment keys in brackets).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -85,26 +87,51 @@ pub fn sync_error(hdot_x: f64, hdot_ns: f64) -> f64 {
     }
 }
 
-/// h′_n of eq. 13–15: the second difference of H along ∓Zᵀh_n Δt around q. Owns its probe workspace.
+/// h′_n of eq. 13–15: the second difference of H along the self-motion manifold around q. Owns its probe
+/// workspace.
 pub struct MinimalCurvature {
     probe: TaskTerms,
-    q: DVector<f64>,
+    q: [DVector<f64>; 2],
     dq: DVector<f64>,
     grad: DVector<f64>,
 }
+
+/// How h′_n probes the manifold (experiment key `scaling.hess_probe`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HessProbe {
+    /// a fixed distance `hess_step` along Zᵀh_n/|Zᵀh_n| (default; see [`MinimalCurvature::evaluate`])
+    #[default]
+    Fixed,
+    /// the paper's Δt·Zᵀh_n (eq. 14–15), whose length vanishes at an extremum
+    Paper,
+}
+
+/// A probe with its length parameter: the fixed distance [rad] or the control period Δt [s].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CurvatureProbe {
+    Fixed(f64),
+    Paper(f64),
+}
+
+/// Newton steps of the projection of a probe point back onto the task pose (it leaves the manifold at O(δ²)).
+const PROBE_PROJECTION_STEPS: usize = 8;
 
 impl MinimalCurvature {
     pub fn new(model: &Model, terms: &TaskTerms) -> Self {
         let n = model.nv;
         Self {
             probe: TaskTerms::new(model, terms.frame, terms.task),
-            q: DVector::zeros(n),
+            q: [DVector::zeros(n), DVector::zeros(n)],
             dq: DVector::zeros(n),
             grad: DVector::zeros(n),
         }
     }
 
-    /// h′_n = (H(q₋) − 2H(q) + H(q₊)) / |q₊ − q₋|² with q∓ = q ∓ δ d, d = Zᵀh_n / |Zᵀh_n| and δ = `step` [rad].
+    /// h′_n = (H(q₋) − 2H(q) + H(q₊)) / |q₊ − q₋|² with q∓ = Π(q ∓ δ d), d = Zᵀh_n / |Zᵀh_n|, δ = `step` [rad]
+    /// and Π the projection back onto the task pose `target` (the pose at q): the curvature of H along the
+    /// self-motion manifold, not along the straight joint-space line, which leaves the manifold at O(δ²) — the
+    /// order a second difference measures.
     ///
     /// Deviation from eq. 14–15 (q∓ = q ∓ Zᵀh_n Δt): there the probe distance is proportional to |h_n| and
     /// vanishes at an extremum, exactly where the test matters, so the quotient becomes rounding noise. The
@@ -118,6 +145,7 @@ impl MinimalCurvature {
         ns: &NullSpace,
         h_n: &DVector<f64>,
         q: &DVector<f64>,
+        target: &Se3,
         h: f64,
         step: f64,
         u: &Vector3<f64>,
@@ -131,14 +159,64 @@ impl MinimalCurvature {
                 self.dq[i] = ns.z[(0, i)];
             }
         }
+        self.dq *= step;
+        self.second_difference(model, crit, q, target, h, u)
+    }
+
+    /// h′_n with the paper's probe q∓ = Π(q ∓ Zᵀh_n Δt) (eq. 14–15, projected onto the task pose): its length
+    /// Δt·|Zᵀh_n| vanishes at an extremum. Kept for the fidelity comparison (`scaling.hess_probe = "paper"`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn evaluate_paper(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        ns: &NullSpace,
+        h_n: &DVector<f64>,
+        q: &DVector<f64>,
+        target: &Se3,
+        h: f64,
+        dt: f64,
+        u: &Vector3<f64>,
+    ) -> Result<f64, NumericError> {
+        ns.lift(h_n, &mut self.dq);
+        self.dq *= dt;
+        self.second_difference(model, crit, q, target, h, u)
+    }
+
+    /// (H(q₋) − 2H(q) + H(q₊)) / |q₊ − q₋|² with q∓ = Π(q ∓ self.dq).
+    fn second_difference(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        q: &DVector<f64>,
+        target: &Se3,
+        h: f64,
+        u: &Vector3<f64>,
+    ) -> Result<f64, NumericError> {
         let mut hv = [0.0; 2];
         for (k, sgn) in [-1.0, 1.0].iter().enumerate() {
-            self.q.copy_from(q);
-            self.q.axpy(sgn * step, &self.dq, 1.0);
-            self.probe.update_configuration(model, &self.q)?;
+            self.q[k].copy_from(q);
+            self.q[k].axpy(*sgn, &self.dq, 1.0);
+            let mut pose = PoseTarget::new(&mut self.probe, target);
+            if !project_to_task(
+                model,
+                &mut pose,
+                &mut self.q[k],
+                PROBE_PROJECTION_STEPS,
+                f64::INFINITY,
+            )? {
+                return Err(NumericError::Singular {
+                    what: "projection of the h'_n probe onto the task pose",
+                    value: 0.0,
+                });
+            }
+            self.probe.update_configuration(model, &self.q[k])?;
             hv[k] = crit.evaluate(model, &mut self.probe, u, &mut self.grad)?;
         }
-        Ok((hv[0] - 2.0 * h + hv[1]) / (2.0 * step).powi(2))
+        let chord: f64 = (0..q.len())
+            .map(|i| (self.q[1][i] - self.q[0][i]).powi(2))
+            .sum();
+        Ok((hv[0] - 2.0 * h + hv[1]) / chord)
     }
 }
 

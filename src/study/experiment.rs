@@ -71,6 +71,9 @@ pub struct ExperimentFile {
     /// parameter tables of the baselines, `[baselines.<table>]` (owned and validated by the methods)
     #[serde(default)]
     pub baselines: BTreeMap<String, toml::Value>,
+    /// which of the paper's claims this experiment tests: "single_task" (1–6) or "hierarchy" (5, 7)
+    #[serde(default)]
+    pub claims: Option<crate::report::claims::ClaimSet>,
     /// regression tolerances of `tsbench check`: `default` and per metric name (suffix `@segK` ignored)
     #[serde(default)]
     pub tolerances: BTreeMap<String, Tolerance>,
@@ -177,6 +180,10 @@ pub struct PathConfig {
     /// move the start configuration along the self-motion manifold to the local minimum of H before the run
     #[serde(default)]
     pub start_at_minimum: bool,
+    /// when the criterion direction u switches to the next segment: "motion_start" (default: u follows the
+    /// current motion and keeps the last motion's direction through a rest) or "rest_start"
+    #[serde(default)]
+    pub u_switch: crate::control::path::DirectionSwitch,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -214,6 +221,9 @@ pub struct ScalingConfig {
     /// probe distance of h′_n [rad] (default 0.01)
     #[serde(default = "default_hess_step")]
     pub hess_step: f64,
+    /// how h′_n probes the manifold: "fixed" (default, a distance `hess_step`) or "paper" (Δt·Zᵀh_n)
+    #[serde(default)]
+    pub hess_probe: crate::scaling::HessProbe,
     /// gains of the laws, `[scaling.laws.<name>]` (owned and validated by the laws)
     #[serde(default)]
     pub laws: BTreeMap<String, toml::Value>,

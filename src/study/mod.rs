@@ -295,20 +295,22 @@ pub fn write_reports(
         revision: git_revision(),
         experiments: loaded
             .iter()
-            .map(|l| {
-                (
-                    l.base.name.clone(),
-                    display_path(&l.path),
-                    l.base.hierarchy.is_some(),
-                )
+            .map(|l| crate::report::tables::ExperimentInfo {
+                name: l.base.name.clone(),
+                file: display_path(&l.path),
+                hierarchy: l.base.hierarchy.is_some(),
+                claims: l.base.claims,
+                alpha_min: l.settings.scaling.alpha_min,
             })
             .collect(),
     };
+    let claims = crate::report::tables::evaluate_claims(&ctx, cases);
     crate::report::write::write_run(out, cases, |dir| {
         let w = |name: &str, text: String| {
             std::fs::write(dir.join(name), text).map_err(|e| format!("{name}: {e}"))
         };
         w("metrics.csv", crate::report::tables::metrics_csv(cases))?;
+        w("claims.json", crate::report::claims::json(&claims))?;
         w("timings.json", crate::report::tables::timings_json(cases))?;
         w(
             "README.md",

@@ -165,6 +165,7 @@ pub fn settings(
                 f.path.initial_q_deg.iter().map(|d| d.to_radians()),
             ),
             start_at_minimum: f.path.start_at_minimum,
+            u_switch: f.path.u_switch,
         },
         impedance: f.impedance_gains(),
         nullspace: NullSpaceGains {
@@ -175,6 +176,7 @@ pub fn settings(
             alpha_min: f.scaling.alpha_min,
             filter_time_constant: f.scaling.filter_time_constant,
             hess_step: f.scaling.hess_step,
+            hess_probe: f.scaling.hess_probe,
         },
         search: f.hd_search,
         hierarchy,
