@@ -129,3 +129,101 @@ fn lwr_pose_and_elbow() {
         );
     }
 }
+
+/// v̇_2 = J̄_2 q̈ + J̄̇_2 q̇ of level 2 under the 4R experiment's controller at (q, q̇ = Σ J̄_j^{M+} v_j), with the
+/// coupling compensation on or off; J̄̇_2 q̇ by a forward difference independent of the controller's.
+fn level2_acceleration(compensate: bool, v3: f64) -> f64 {
+    use nalgebra::{Matrix3, Vector3, Vector6};
+    use tsbench::control::criteria::criterion_by_name;
+    use tsbench::control::impedance::TaskReference;
+    use tsbench::control::levels::{Levels, MAX_LEVELS};
+    use tsbench::control::TaskTerms;
+    use tsbench::run::stack::{SearchCounts, Stack};
+    use tsbench::scaling::laws::LawInputs;
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("experiments/planar4r_hierarchy.toml");
+    let l = tsbench::study::load_experiment(&file).unwrap();
+    let mut st = l.settings.clone();
+    st.hierarchy.as_mut().unwrap().compensate_coupling = compensate;
+    let model = &l.model;
+    let crit = criterion_by_name(&st.criterion).unwrap();
+    let u = -Vector3::y();
+    let q = DVector::from_vec(vec![2.3, -1.5, -0.9, -0.6]);
+    let aux: Vec<_> = st
+        .hierarchy
+        .as_ref()
+        .unwrap()
+        .levels
+        .iter()
+        .map(|x| tsbench::control::levels::AuxLevel {
+            frame: x.frame,
+            axis: x.axis,
+            target: x.target,
+        })
+        .collect();
+    let new_levels = || Levels::new(model, TaskTerms::new(model, st.frame, st.task), aux.clone());
+    let mut lv = new_levels();
+    lv.evaluate(model, crit.as_ref(), &q, None, &u).unwrap();
+    // q̇ from level velocities: primary (0.3, −0.2) m/s, level 2 0.1, level 3 `v3`
+    let v = [vec![0.3, -0.2], vec![0.1], vec![v3]];
+    let mut qd = DVector::zeros(4);
+    for (i, vi) in v.iter().enumerate() {
+        qd += &lv.hier.jbar_pinv[i] * DVector::from_vec(vi.clone());
+    }
+    let mut stack = Stack::new(model, &st);
+    let mut inputs = [LawInputs {
+        h: 0.0,
+        h_d: f64::NAN,
+        minimal_gradient_norm: 0.0,
+        e_hdot: 0.0,
+        curvature: 0.0,
+    }; MAX_LEVELS];
+    stack
+        .evaluate(
+            model,
+            crit.as_ref(),
+            &q,
+            &qd,
+            &u,
+            None,
+            &mut SearchCounts::default(),
+            &mut inputs,
+        )
+        .unwrap();
+    let reference = TaskReference {
+        position: stack.terms().pose.translation,
+        rotation: Matrix3::identity(),
+        velocity: Vector6::zeros(),
+        acceleration: Vector6::zeros(),
+    };
+    let mut tau = DVector::zeros(4);
+    stack.torque(&st.impedance, &reference, 0.0, &qd, true, &mut tau);
+    let mut data = Data::new(model);
+    let qdd = algorithms::forward_dynamics(model, &mut data, &q, &qd, &tau)
+        .unwrap()
+        .clone();
+    let delta = 1e-7 / qd.norm();
+    let mut ahead = new_levels();
+    ahead
+        .evaluate(model, crit.as_ref(), &(&q + &qd * delta), None, &u)
+        .unwrap();
+    let jdot_qd = ((&ahead.hier.jbar[1] - &lv.hier.jbar[1]) * &qd)[0] / delta;
+    (&lv.hier.jbar[1] * &qdd)[0] + jdot_qd
+}
+
+#[test]
+fn compensated_levels_follow_their_own_dynamics_whatever_the_levels_below_do() {
+    // level 2's acceleration must not depend on the criterion level's velocity v_3 (only on level 2's own state)
+    let slow = level2_acceleration(true, 0.0);
+    let fast = level2_acceleration(true, 2.0);
+    let coupled = (level2_acceleration(false, 2.0) - level2_acceleration(false, 0.0)).abs();
+    eprintln!("v̇_2: compensated {slow} / {fast}, uncompensated change {coupled}");
+    assert!(
+        (fast - slow).abs() < 1e-5 * (1.0 + slow.abs()),
+        "compensated: v̇_2 = {slow} vs {fast} with v_3 = 0 / 2"
+    );
+    assert!(
+        coupled > 1e3 * (fast - slow).abs() && coupled > 1e-2,
+        "without compensation v_3 changes v̇_2 by {coupled}"
+    );
+}

@@ -218,6 +218,26 @@ impl Hierarchy {
             .sum()
     }
 
+    /// τ += J̄_iᵀ Λ̄_i w: a feed-forward acceleration w (length m_i) of level i's own coordinates, e.g.
+    /// w = −J̄̇_i q̇, which removes the coupling of the lower levels' motion into level i. `scratch`: length m_i.
+    pub fn add_level_feedforward(
+        &self,
+        level: usize,
+        w: &DVector<f64>,
+        scratch: &mut DVector<f64>,
+        tau: &mut DVector<f64>,
+    ) {
+        let m = self.dims[level];
+        for a in 0..m {
+            scratch[a] = (0..m).map(|b| self.lambda_bar[level][(a, b)] * w[b]).sum();
+        }
+        for j in 0..tau.len() {
+            tau[j] += (0..m)
+                .map(|a| self.jbar[level][(a, j)] * scratch[a])
+                .sum::<f64>();
+        }
+    }
+
     /// τ += J̄_iᵀ F_i with F_i = −k (J̄_i^{M+})ᵀ gᵀ − d Λ̄_i v_i: gradient descent of H_i in the level's own
     /// coordinates, damped in its Λ̄ metric. `scratch` has length m_i.
     #[allow(clippy::too_many_arguments)]

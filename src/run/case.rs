@@ -113,6 +113,8 @@ pub struct HierarchySettings {
     pub combine: Combine,
     /// convergence threshold of the criterion level [units of H]
     pub criterion_converge_eps: f64,
+    /// feed forward −Λ̄_l J̄̇_l q̇ on the task levels (decouples them from the levels below)
+    pub compensate_coupling: bool,
 }
 
 /// One auxiliary task level: H = ½(x − target)², x one world coordinate of a frame's position.

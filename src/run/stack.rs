@@ -80,7 +80,18 @@ pub struct LevelStack {
     tau_free: DVector<f64>,
     /// H_{l,d} of the last step (NaN until searched)
     pub hd: [f64; MAX_LEVELS],
+    /// compensate the inter-level coupling J̄̇_l q̇ of the task levels (see [`LevelStack::coupling`])
+    compensate: bool,
+    /// the levels at q ± ε q̇ (for J̄̇_l q̇ by central differences along the motion)
+    ahead: Levels,
+    behind: Levels,
+    probe_q: DVector<f64>,
+    /// −J̄̇_l q̇ of the task levels (index 0 and the criterion level unused)
+    coupling: Vec<DVector<f64>>,
 }
+
+/// Joint-space length of the central difference that gives J̄̇_l q̇ [rad].
+const COUPLING_PROBE: f64 = 1e-6;
 
 pub enum Stack {
     Single(Box<SingleStack>),
@@ -152,7 +163,19 @@ impl Stack {
                         .map(|&m| DVector::zeros(m))
                         .collect()
                 };
+                let probe_levels = || {
+                    Levels::new(
+                        model,
+                        TaskTerms::new(model, settings.frame, settings.task),
+                        levels.aux.clone(),
+                    )
+                };
                 Stack::Levels(Box::new(LevelStack {
+                    compensate: h.compensate_coupling,
+                    ahead: probe_levels(),
+                    behind: probe_levels(),
+                    probe_q: DVector::zeros(n),
+                    coupling: per_level(&levels),
                     searches,
                     gains,
                     v: per_level(&levels),
@@ -386,6 +409,9 @@ impl LevelStack {
         for l in 0..=last {
             self.levels.hier.level_velocity(l, qd, &mut self.v[l]);
         }
+        if self.compensate {
+            self.coupling(model, crit, q, qd, u)?;
+        }
         let pose = self.levels.terms.pose;
         for l in 1..=last {
             let r = self.searches[l - 1].find(model, crit, q, &pose, u);
@@ -402,6 +428,46 @@ impl LevelStack {
                 e_hdot: sync_error(hdot_1, hdot_l),
                 curvature: 0.0,
             };
+        }
+        Ok(())
+    }
+
+    /// −J̄̇_l q̇ of every task level l (1 ≤ l < criterion level), by a central difference of J̄_l along q̇.
+    ///
+    /// With τ = C q̇ + g + Σ J̄_iᵀ F_i and v = J̄ q̇, the level dynamics are Λ̄_l v̇_l = F_l + Λ̄_l J̄̇_l q̇ (J̄ M⁻¹ J̄ᵀ
+    /// is block diagonal). q̇ carries the lower levels' velocities, so without the feed-forward −Λ̄_l J̄̇_l q̇ the
+    /// criterion's self-motion disturbs level l; with it, v̇_l = Λ̄_l⁻¹ F_l, level l's own second-order dynamics.
+    /// The primary task compensates its J̇q̇ in the impedance law. The criterion level (minimal coordinates, whose
+    /// J̄_r depends on the choice of Z) is the lowest priority: its coupling disturbs nothing above it.
+    fn coupling(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        q: &DVector<f64>,
+        qd: &DVector<f64>,
+        u: &Vector3<f64>,
+    ) -> Result<(), NumericError> {
+        let last = self.levels.criterion_level();
+        let speed = qd.norm();
+        if speed < 1e-12 {
+            self.coupling.iter_mut().for_each(|c| c.fill(0.0));
+            return Ok(());
+        }
+        let eps = COUPLING_PROBE / speed;
+        self.probe_q.copy_from(q);
+        self.probe_q.axpy(eps, qd, 1.0);
+        self.ahead.evaluate(model, crit, &self.probe_q, None, u)?;
+        self.probe_q.copy_from(q);
+        self.probe_q.axpy(-eps, qd, 1.0);
+        self.behind.evaluate(model, crit, &self.probe_q, None, u)?;
+        for l in 1..last {
+            let (a, b) = (&self.ahead.hier.jbar[l], &self.behind.hier.jbar[l]);
+            for r in 0..self.coupling[l].len() {
+                self.coupling[l][r] = -(0..qd.len())
+                    .map(|k| (a[(r, k)] - b[(r, k)]) * qd[k])
+                    .sum::<f64>()
+                    / (2.0 * eps);
+            }
         }
         Ok(())
     }
@@ -441,6 +507,16 @@ impl LevelStack {
                     g.d,
                     &self.levels.grads[l],
                     &self.v[l],
+                    &mut self.scratch[l],
+                    &mut self.tau_aux,
+                );
+            }
+        }
+        if self.compensate {
+            for l in 1..last {
+                self.levels.hier.add_level_feedforward(
+                    l,
+                    &self.coupling[l],
                     &mut self.scratch[l],
                     &mut self.tau_aux,
                 );

@@ -138,6 +138,9 @@ pub struct HierarchyConfig {
     /// how a law's α_i combine: "min" (eq. 23, default) or "weighted" (eq. 24)
     #[serde(default = "default_combine")]
     pub combine: Combine,
+    /// feed forward −Λ̄_l J̄̇_l q̇ on the task levels so the levels below cannot disturb them (default true)
+    #[serde(default = "yes")]
+    pub compensate_coupling: bool,
 }
 
 fn default_combine() -> Combine {

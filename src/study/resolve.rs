@@ -128,6 +128,7 @@ pub fn settings(
                 weights: h.weights.clone(),
                 combine: h.combine,
                 criterion_converge_eps: h.criterion_converge_eps,
+                compensate_coupling: h.compensate_coupling,
             })
         }
     };
