@@ -63,6 +63,7 @@ fn bench(c: &mut Criterion) {
                     minimal_gradient_norm: h_n.norm(),
                     e_hdot: sync_error(hx, hns),
                     curvature: 0.0,
+                    ..Default::default()
                 };
                 black_box(law.command(&params, &x))
             })

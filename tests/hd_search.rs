@@ -195,6 +195,7 @@ fn gradient_hessian_law_commands_alpha_min_at_a_constrained_maximum() {
         minimal_gradient_norm: h_n.norm(),
         e_hdot: 0.0,
         curvature: hess,
+        ..Default::default()
     };
     assert_eq!(ts_gh::GradientHessian.command(&p, &x), p.alpha_min);
     // TS_G sees only a small gradient there and would not slow down much

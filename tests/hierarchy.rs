@@ -177,6 +177,7 @@ fn level2_acceleration(compensate: bool, v3: f64) -> f64 {
         minimal_gradient_norm: 0.0,
         e_hdot: 0.0,
         curvature: 0.0,
+        ..Default::default()
     }; MAX_LEVELS];
     stack
         .evaluate(

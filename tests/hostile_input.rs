@@ -156,7 +156,7 @@ fn values_that_were_accepted_silently_are_refused() {
         ("dt=2.0", &["`dt`", "longer than segment start→end"]),
         ("path.points=[{name=\"start\",position=[0.85,0.35,0.0]},{name=\"end\",position=[0.85,0.35,0.0]}]", &["`path.sequence`", "consecutive points must differ"]),
         ("path.points=[{name=\"start\",position=[0.85,0.35,0.0,1.0]},{name=\"end\",position=[0.85,0.0,0.0]}]", &["`path.points[0].position`", "three finite numbers"]),
-        ("scaling.laws.ts_bogus={k_h=1.0,k_hdot=0.0}", &["`scaling.laws.ts_bogus`", "unknown table; allowed: ts_g, ts_gh, ts_hd, ts_sync"]),
+        ("scaling.laws.ts_bogus={k_h=1.0,k_hdot=0.0}", &["`scaling.laws.ts_bogus`", "unknown table; allowed: ts_deadline, ts_g, ts_gh, ts_hd, ts_sync"]),
         ("baselines.no_such={c=1.0}", &["`baselines.no_such`", "allowed: constant, constant_matched"]),
         ("baselines.qp_relax.w_dleta=1.0", &["`baselines.qp_relax`", "unknown field `w_dleta`"]),
         ("tolerances.no_such_metric={atol=0.0,rtol=0.0}", &["`tolerances.no_such_metric`", "unknown metric"]),

@@ -133,6 +133,7 @@ fn the_paper_laws_step_does_not_allocate() {
             minimal_gradient_norm: h_n.norm(),
             e_hdot: sync_error(hx, hns),
             curvature: c,
+            ..Default::default()
         };
         sink += filter
             .step(laws[k % 3].command(&params, &x), 1e-3, 0.3, 1.0)

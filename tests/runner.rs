@@ -146,3 +146,76 @@ fn sigma_weighted_rising_fraction_is_recomputable_from_the_trace() {
         assert!(metric.is_finite() && by_time.is_finite());
     }
 }
+
+/// Load `name` with overrides.
+fn load_with(name: &str, sets: &[&str]) -> Result<LoadedExperiment, String> {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("experiments/{name}.toml"));
+    let overrides: Vec<tsbench::study::Override> =
+        sets.iter().map(|s| s.parse().unwrap()).collect();
+    tsbench::study::load_with(&[file], &Default::default(), &overrides).map(|mut v| v.remove(0))
+}
+
+#[test]
+fn the_deadline_law_meets_its_budget_where_the_criterion_wants_more_time() {
+    // with K_H = 1024 TS_Hd alone takes ≈ 14.6 s on the LWR path (nominal 6.0 s); the budget wins
+    for (name, sets, budget, wants_more) in [
+        (
+            "lwr_pick_place",
+            vec![
+                r#"methods=["ts_deadline"]"#,
+                "sweeps=[]",
+                "scaling.laws.ts_deadline.budget=7.0",
+            ],
+            7.0,
+            true,
+        ),
+        // on the 4R the criterion reaches its minimum before the budget is spent
+        (
+            "planar4r_hierarchy",
+            vec![r#"methods=["ts_deadline"]"#, "sweeps=[]"],
+            2.8,
+            false,
+        ),
+    ] {
+        let l = load_with(name, &sets).unwrap();
+        let r = run(&l.model, &l.cases[0]).unwrap();
+        let t = r.metrics["cycle_time"];
+        assert_eq!(r.metrics["cycle_time_budget"], budget);
+        assert!(
+            t <= budget,
+            "{name}: cycle time {t} over the budget {budget}"
+        );
+        if wants_more {
+            assert!(
+                t > 0.97 * budget,
+                "{name}: the slack is spent ({t} of {budget} s)"
+            );
+        }
+    }
+    // a budget below nominal + the filter margin is refused with the nominal time
+    let err = load_with(
+        "lwr_pick_place",
+        &[
+            r#"methods=["ts_deadline"]"#,
+            "sweeps=[]",
+            "scaling.laws.ts_deadline.budget=5.9",
+        ],
+    )
+    .err()
+    .unwrap();
+    assert!(
+        err.contains("`scaling.laws.ts_deadline`") && err.contains("nominal cycle time 5.99"),
+        "{err}"
+    );
+    let err = load_with(
+        "lwr_pick_place",
+        &[
+            r#"methods=["ts_deadline"]"#,
+            "sweeps=[]",
+            "scaling.laws.ts_deadline.budget_pct=30.0",
+        ],
+    )
+    .err()
+    .unwrap();
+    assert!(err.contains("exactly one of `budget`"), "{err}");
+}

@@ -9,7 +9,7 @@
 //! methods from outside.
 
 pub use super::spec::*;
-use crate::scaling::laws::{ts_g, ts_gh, ts_hd, ts_sync, Combine};
+use crate::scaling::laws::{ts_g, ts_gh, ts_hd, ts_sync, Combine, LawGains};
 use std::sync::Arc;
 
 /// The methods a study may run.
@@ -85,6 +85,62 @@ impl MethodTable {
             .map(|e| (e.colour, e.label))
             .unwrap_or(((90, 90, 90), "unlisted method"))
     }
+}
+
+/// `[scaling.laws.ts_deadline]`: TS_Hd's gains and the cycle-time budget.
+#[derive(Clone, Copy, Debug, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+struct DeadlineParams {
+    k_h: f64,
+    k_hdot: f64,
+    /// cycle-time budget [s]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    budget: Option<f64>,
+    /// budget as a percentage over the nominal cycle time [%]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    budget_pct: Option<f64>,
+}
+
+fn deadline(r: &ResolveInput) -> Result<Resolved, String> {
+    use crate::scaling::laws::ts_deadline::Deadline;
+    let table = r
+        .table
+        .ok_or("missing: needs k_h, k_hdot and budget (or budget_pct)")?;
+    let p: DeadlineParams = table
+        .clone()
+        .try_into()
+        .map_err(|e: toml::de::Error| e.message().trim().to_string())?;
+    let gains = LawGains {
+        k_h: p.k_h,
+        k_hdot: p.k_hdot,
+    };
+    gains.validate()?;
+    let nominal = r.nominal_duration;
+    let budget = match (p.budget, p.budget_pct) {
+        (Some(b), None) => b,
+        (None, Some(pct)) => nominal * (1.0 + pct / 100.0),
+        _ => return Err("give exactly one of `budget` [s] and `budget_pct` [%]".into()),
+    };
+    let margin = Deadline::margin(r.filter_time_constant, r.alpha_min, r.dt);
+    if !(budget.is_finite() && budget >= nominal + margin) {
+        return Err(format!(
+            "budget = {budget} s is infeasible: allowed: at least the nominal cycle time {nominal:.4} s plus the \
+             filter margin {margin:.4} s"
+        ));
+    }
+    let resolved = DeadlineParams {
+        budget: Some(budget),
+        budget_pct: None,
+        ..p
+    };
+    Ok(Resolved {
+        driver: Driver::Law {
+            law: Arc::new(Deadline { budget, margin }),
+            gains,
+            combine: None,
+        },
+        params: to_json(&resolved),
+    })
 }
 
 fn no_parameters() -> String {
@@ -183,6 +239,17 @@ fn references_and_laws() -> Vec<MethodInfo> {
                 runs: Runs::HierarchyOnly(EQ_24_NEEDS_LEVELS),
                 resolve: |r| law(r, Arc::new(ts_hd::DesiredValue), Some(Combine::Weighted)),
                 defaults: law_gains,
+            },
+            MethodInfo {
+                name: "ts_deadline",
+                family: Family::Clock,
+                label: "TS_deadline (cycle-time budget)",
+                colour: (0, 110, 60),
+                doc: "beyond the paper: TS_Hd with α ≥ (T_nominal − τ + m)/(budget − t), so the cycle time meets a budget",
+                params_key: Some("scaling.laws.ts_deadline"),
+                runs: Runs::Everywhere,
+                resolve: deadline,
+                defaults: || "k_h, k_hdot (required); budget [s] or budget_pct [%] over nominal (one of the two)".into(),
             },
             MethodInfo {
                 name: "ts_sync",

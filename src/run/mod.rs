@@ -329,6 +329,7 @@ pub fn run_driver(
         minimal_gradient_norm: 0.0,
         e_hdot: 0.0,
         curvature: 0.0,
+        ..Default::default()
     }; MAX_LEVELS];
     for _ in 0..max_steps {
         let step_start = std::time::Instant::now();
@@ -361,6 +362,10 @@ pub fn run_driver(
             .map_err(|e| numeric(e.to_string()))?;
         if inputs[0].curvature < 0.0 {
             concave_steps += 1.0;
+        }
+        for x in inputs.iter_mut().take(stack.aux_levels()) {
+            x.time = t;
+            x.clock_remaining = (nominal - clock).max(0.0);
         }
         let d = decider.decide(case, &stack, &inputs, &path, clock, q, qd);
         stack.torque(
@@ -398,6 +403,11 @@ pub fn run_driver(
         metrics.insert("concave_time".into(), concave_steps * st.dt);
     }
     crate::methods::insert_metrics(&mut metrics, decider.method_state.as_ref(), constant);
+    if let Some(law) = &decider.law {
+        for (k, v) in law.metrics() {
+            metrics.insert(k.into(), v);
+        }
+    }
     if let (Stack::Levels(s), Some(h)) = (&stack, &st.hierarchy) {
         let mut eps = vec![0.0];
         eps.extend(h.levels.iter().map(|l| l.converge_eps));

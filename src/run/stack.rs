@@ -356,6 +356,7 @@ impl SingleStack {
             minimal_gradient_norm: self.h_n.norm(),
             e_hdot: sync_error(hdot_x, hdot_ns),
             curvature,
+            ..Default::default()
         };
         Ok(())
     }
@@ -427,6 +428,7 @@ impl LevelStack {
                 minimal_gradient_norm: self.h_n[l].norm(),
                 e_hdot: sync_error(hdot_1, hdot_l),
                 curvature: 0.0,
+                ..Default::default()
             };
         }
         Ok(())

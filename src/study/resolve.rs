@@ -214,11 +214,31 @@ pub fn method(
     let input = ResolveInput {
         table: params,
         alpha_min: f.scaling.alpha_min,
+        filter_time_constant: f.scaling.filter_time_constant,
+        dt: f.dt,
+        nominal_duration: nominal_duration(f),
         other: &other,
     };
     let resolved =
         (info.resolve)(&input).map_err(|m| bad(path, info.params_key.unwrap_or("methods"), m))?;
     Ok((info, resolved.driver, resolved.params))
+}
+
+/// Nominal duration of a (validated) file's path: Σ (rest + 1.875 L / v_peak) [s].
+pub fn nominal_duration(f: &ExperimentFile) -> f64 {
+    let pos = |name: &str| {
+        f.path
+            .points
+            .iter()
+            .find(|p| p.name == name)
+            .map(|p| Vector3::new(p.position[0], p.position[1], p.position[2]))
+            .unwrap_or_else(Vector3::zeros)
+    };
+    f.path
+        .sequence
+        .windows(2)
+        .map(|w| f.path.rest + 1.875 * (pos(&w[1]) - pos(&w[0])).norm() / f.path.peak_speed)
+        .sum()
 }
 
 /// Parse a raw table into the schema, with the line and column of a syntax or type error where known.

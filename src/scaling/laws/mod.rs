@@ -5,6 +5,7 @@
 //! (`crate::methods::table`), which names its parameter table `[scaling.laws.<name>]`. On a hierarchy the law is
 //! applied to every auxiliary level (each with its own gains) and the α_i are combined by [`Combine`].
 
+pub mod ts_deadline;
 pub mod ts_g;
 pub mod ts_gh;
 pub mod ts_hd;
@@ -14,7 +15,7 @@ use crate::scaling::ScalingParams;
 use serde::{Deserialize, Serialize};
 
 /// What a law may use at one step of one level (all computed identically for every method).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct LawInputs {
     /// H(q)
     pub h: f64,
@@ -26,6 +27,10 @@ pub struct LawInputs {
     pub e_hdot: f64,
     /// h′_n (eq. 13), only computed for laws that ask for it (else 0)
     pub curvature: f64,
+    /// elapsed time t [s]
+    pub time: f64,
+    /// nominal path time still ahead of the clock, T_nominal − τ ≥ 0 [s]
+    pub clock_remaining: f64,
 }
 
 /// A time-scaling law.
@@ -41,6 +46,11 @@ pub trait TimeScalingLaw: Send + Sync {
     /// Unfiltered α: eq. 5 clipped to [α_min, 1].
     fn command(&self, p: &ScalingParams, x: &LawInputs) -> f64 {
         (1.0 - (p.k_h * self.criterion_error(x) + p.k_hdot * x.e_hdot)).clamp(p.alpha_min, 1.0)
+    }
+
+    /// Metrics the law reports about itself (e.g. its budget), added to every run that uses it.
+    fn metrics(&self) -> Vec<(&'static str, f64)> {
+        Vec::new()
     }
 }
 
@@ -96,6 +106,7 @@ mod tests {
             minimal_gradient_norm: g,
             e_hdot: e,
             curvature: c,
+            ..Default::default()
         }
     }
 
