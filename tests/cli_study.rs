@@ -310,3 +310,74 @@ fn list_names_everything() {
         assert!(out.contains(n), "list lacks {n}:\n{out}");
     }
 }
+
+#[test]
+fn figures_are_readable_and_label_every_method_from_the_method_table() {
+    let dir = tmp("figures");
+    let out = dir.join("out");
+    let exp = experiment("planar4r_hierarchy.toml");
+    let (code, _, err) = tsbench(
+        &[
+            "run",
+            exp.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--set",
+            "sweeps=[]",
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    let table = tsbench::methods::table::builtin();
+    let labels: Vec<&str> = table.entries().iter().map(|e| e.label).collect();
+    let text = std::fs::read_to_string(&exp).unwrap();
+    let file: toml::Table = toml::from_str(&text).unwrap();
+    let methods: Vec<String> = file["methods"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_str().unwrap().to_string())
+        .collect();
+    let mut legend_labels = std::collections::BTreeSet::new();
+    for name in [
+        "fig4_planar4r_hierarchy.svg",
+        "baselines_planar4r_hierarchy.svg",
+        "fronts_planar4r_hierarchy.svg",
+    ] {
+        let svg = std::fs::read_to_string(out.join(name)).unwrap();
+        assert!(svg.contains("width=\"1600\""), "{name}");
+        let texts = tsbench::report::figures::svg_texts(&svg);
+        assert!(!texts.is_empty(), "{name}");
+        for (size, t) in &texts {
+            assert!(*size >= 11.0, "{name}: `{t}` at {size} px");
+            assert_ne!(t.trim(), "other", "{name}");
+            assert_ne!(t.trim(), "unlisted method", "{name}");
+        }
+        legend_labels.extend(
+            texts
+                .iter()
+                .map(|(_, t)| t.clone())
+                .filter(|t| labels.contains(&t.as_str())),
+        );
+    }
+    // every method of the file appears in a legend under its table label
+    for m in &methods {
+        let label = table.get(m).unwrap().label;
+        assert!(
+            legend_labels.contains(label),
+            "no legend entry `{label}` for {m}"
+        );
+    }
+    // the paper's figure holds the paper's variants only
+    let fig4 = tsbench::report::figures::svg_texts(
+        &std::fs::read_to_string(out.join("fig4_planar4r_hierarchy.svg")).unwrap(),
+    );
+    for (_, t) in &fig4 {
+        assert_ne!(
+            t,
+            table.get("qp_relax").unwrap().label,
+            "baselines belong to their own figure"
+        );
+    }
+}

@@ -17,10 +17,6 @@ const GREEN: RGBColor = RGBColor(30, 160, 60);
 
 type Res = Result<(), Box<dyn std::error::Error>>;
 
-fn method_of(c: &CaseResult) -> &str {
-    &c.key.method
-}
-
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
@@ -46,83 +42,178 @@ fn segment_window(c: &CaseResult, seg: usize) -> Vec<Sample> {
         .collect()
 }
 
-/// Fig. 3: for the chosen segments, H over σ with H_d, α over t and σ over t, every method.
-pub fn fig3(path: &Path, cases: &[CaseResult], segments: &[usize]) -> Res {
-    let root = SVGBackend::new(path, (1200, 900)).into_drawing_area();
+/// Width of every figure [px]; text sizes below are for this width (README width: ≥ 11 px).
+const WIDTH: u32 = 1600;
+/// Width of the legend panel beside the data [px].
+const LEGEND_WIDTH: u32 = 330;
+const CAPTION: u32 = 22;
+const AXIS: u32 = 17;
+const TICKS: u32 = 15;
+const LEGEND: u32 = 16;
+
+/// The paper's variants of Fig. 3 (LWR) and Fig. 4 (4R); every other method goes to the baselines figure.
+const PAPER_FIG3: [&str; 5] = ["nominal", "ns", "ts_g", "ts_gh", "ts_hd"];
+const PAPER_FIG4: [&str; 4] = ["nominal", "ns", "ts_hd", "ts_hd_weighted"];
+
+/// One legend line: a label with its colour, drawn as a line or a marker.
+struct Entry {
+    label: String,
+    colour: RGBColor,
+    marker: bool,
+}
+
+/// The legend panel outside the data: one entry per line.
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    entries: &[Entry],
+) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    let style = ("sans-serif", LEGEND).into_font().color(&BLACK);
+    area.draw(&Text::new(
+        "legend",
+        (12, 20),
+        ("sans-serif", AXIS).into_font(),
+    ))?;
+    for (i, e) in entries.iter().enumerate() {
+        let y = 50 + 26 * i as i32;
+        if e.marker {
+            area.draw(&Circle::new((24, y), 5, e.colour.filled()))?;
+        } else {
+            area.draw(&PathElement::new(
+                vec![(10, y), (40, y)],
+                e.colour.stroke_width(3),
+            ))?;
+        }
+        area.draw(&Text::new(e.label.clone(), (50, y - 8), style.clone()))?;
+    }
+    Ok(())
+}
+
+/// Legend entries of `cases` (one per method, in case order).
+fn method_entries(cases: &[&CaseResult], marker: bool) -> Vec<Entry> {
+    let mut seen = std::collections::BTreeSet::new();
+    cases
+        .iter()
+        .filter(|c| seen.insert(c.key.method.clone()))
+        .map(|c| {
+            let (colour, label) = method_style(c);
+            Entry {
+                label: label.to_string(),
+                colour,
+                marker,
+            }
+        })
+        .collect()
+}
+
+fn chart_on<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, plotters::coord::Shift>,
+    caption: String,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+) -> Result<
+    ChartContext<
+        'a,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    Box<dyn std::error::Error>,
+>
+where
+    DB::ErrorType: 'static,
+{
+    Ok(ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", CAPTION))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x, y)?)
+}
+
+fn mesh<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    x: &str,
+    y: &str,
+) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_mesh()
+        .x_desc(x)
+        .y_desc(y)
+        .axis_desc_style(("sans-serif", AXIS))
+        .label_style(("sans-serif", TICKS))
+        .draw()?;
+    Ok(())
+}
+
+/// Fig. 3 layout: for the chosen segments, H over σ with H_d (from `desired`), α over t and σ over t.
+pub fn fig3(
+    path: &Path,
+    cases: &[&CaseResult],
+    desired: Option<&CaseResult>,
+    segments: &[usize],
+) -> Res {
+    let root = SVGBackend::new(path, (WIDTH, 1150)).into_drawing_area();
     root.fill(&WHITE)?;
-    let areas = root.split_evenly((3, segments.len()));
+    let (plots, legend) = root.split_horizontally(WIDTH - LEGEND_WIDTH);
+    let areas = plots.split_evenly((3, segments.len()));
+    let moving = |w: &Vec<Sample>| w.iter().filter(|s| s.moving).copied().collect::<Vec<_>>();
     for (col, &seg) in segments.iter().enumerate() {
         let windows: Vec<(&CaseResult, Vec<Sample>)> =
-            cases.iter().map(|c| (c, segment_window(c, seg))).collect();
+            cases.iter().map(|c| (*c, segment_window(c, seg))).collect();
         let label = cases
             .first()
             .and_then(|c| c.segment_labels.get(seg))
             .cloned()
             .unwrap_or_default();
-        let moving = |w: &Vec<Sample>| w.iter().filter(|s| s.moving).copied().collect::<Vec<_>>();
-        // row 1: H over σ
+        let desired_window = desired.map(|d| moving(&segment_window(d, seg)));
         let (ylo, yhi) = range(
             windows
                 .iter()
-                .flat_map(|(_, w)| moving(w).into_iter().flat_map(|s| [s.h, s.hd])),
+                .flat_map(|(_, w)| moving(w).into_iter().map(|s| s.h))
+                .chain(desired_window.iter().flatten().map(|s| s.hd)),
         );
-        let mut chart = ChartBuilder::on(&areas[col])
-            .caption(
-                format!("motion {label}: reflected mass"),
-                ("sans-serif", 16),
-            )
-            .margin(8)
-            .x_label_area_size(30)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0.0..1.0, ylo..yhi)?;
-        chart
-            .configure_mesh()
-            .x_desc("path parameter σ")
-            .y_desc("m_u [kg]")
-            .draw()?;
+        let mut chart = chart_on(
+            &areas[col],
+            format!("{label}: reflected mass"),
+            0.0..1.0,
+            ylo..yhi,
+        )?;
+        mesh(&mut chart, "path parameter σ", "m_u [kg]")?;
         for (c, w) in &windows {
-            let (color, name) = method_style(c);
-            chart
-                .draw_series(LineSeries::new(
-                    moving(w).iter().map(|s| (s.sigma, s.h)),
-                    color.stroke_width(2),
-                ))?
-                .label(name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
-                });
+            let (color, _) = method_style(c);
+            chart.draw_series(LineSeries::new(
+                moving(w).iter().map(|s| (s.sigma, s.h)),
+                color.stroke_width(2),
+            ))?;
         }
-        if let Some((_, w)) = windows.iter().find(|(c, _)| method_of(c) == "ts_hd") {
-            chart
-                .draw_series(LineSeries::new(
-                    moving(w).iter().map(|s| (s.sigma, s.hd)),
-                    GREEN.stroke_width(2),
-                ))?
-                .label("m_u,d (TS_Hd run)")
-                .legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 16, y)], GREEN.stroke_width(2))
-                });
-        }
-        if col == 0 {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 11))
-                .draw()?;
+        if let Some(w) = &desired_window {
+            chart.draw_series(LineSeries::new(
+                w.iter()
+                    .filter(|s| s.hd.is_finite())
+                    .map(|s| (s.sigma, s.hd)),
+                GREEN.stroke_width(2),
+            ))?;
         }
         let t_max = windows
             .iter()
             .flat_map(|(_, w)| w.last().map(|s| s.t))
             .fold(0.1, f64::max);
-        // row 2: α over t
-        let mut chart = ChartBuilder::on(&areas[segments.len() + col])
-            .caption(format!("motion {label}: time scaling"), ("sans-serif", 16))
-            .margin(8)
-            .x_label_area_size(30)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0.0..t_max, 0.0..1.05)?;
-        chart.configure_mesh().x_desc("t [s]").y_desc("α").draw()?;
+        let mut chart = chart_on(
+            &areas[segments.len() + col],
+            format!("{label}: time scaling"),
+            0.0..t_max,
+            0.0..1.05,
+        )?;
+        mesh(&mut chart, "t [s]", "α")?;
         for (c, w) in &windows {
             let (color, _) = method_style(c);
             chart.draw_series(LineSeries::new(
@@ -130,17 +221,13 @@ pub fn fig3(path: &Path, cases: &[CaseResult], segments: &[usize]) -> Res {
                 color.stroke_width(2),
             ))?;
         }
-        // row 3: σ over t
-        let mut chart = ChartBuilder::on(&areas[2 * segments.len() + col])
-            .caption(
-                format!("motion {label}: path parameter"),
-                ("sans-serif", 16),
-            )
-            .margin(8)
-            .x_label_area_size(30)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0.0..t_max, -0.02..1.05)?;
-        chart.configure_mesh().x_desc("t [s]").y_desc("σ").draw()?;
+        let mut chart = chart_on(
+            &areas[2 * segments.len() + col],
+            format!("{label}: path parameter"),
+            0.0..t_max,
+            -0.02..1.05,
+        )?;
+        mesh(&mut chart, "t [s]", "σ")?;
         for (c, w) in &windows {
             let (color, _) = method_style(c);
             chart.draw_series(LineSeries::new(
@@ -149,6 +236,15 @@ pub fn fig3(path: &Path, cases: &[CaseResult], segments: &[usize]) -> Res {
             ))?;
         }
     }
+    let mut entries = method_entries(cases, false);
+    if let Some(d) = desired {
+        entries.push(Entry {
+            label: format!("m_u,d ({} run)", d.method.label),
+            colour: GREEN,
+            marker: false,
+        });
+    }
+    draw_legend(&legend, &entries)?;
     root.present()?;
     Ok(())
 }
@@ -168,23 +264,19 @@ fn planar_chain(model: &Model, q: &[f64], ee: usize) -> Vec<(f64, f64)> {
     pts
 }
 
-/// Fig. 4: the 4R at start and end, p_{3,y} and m_u over t with desired values, α over t.
-pub fn fig4(path: &Path, model: &Model, ee: usize, cases: &[CaseResult], plane_y: f64) -> Res {
-    let root = SVGBackend::new(path, (1600, 400)).into_drawing_area();
+/// Fig. 4 layout: the 4R at start and end, p_{3,y} and m_u over t with desired values, α over t.
+pub fn fig4(path: &Path, model: &Model, ee: usize, cases: &[&CaseResult], plane_y: f64) -> Res {
+    let root = SVGBackend::new(path, (WIDTH, 900)).into_drawing_area();
     root.fill(&WHITE)?;
-    let areas = root.split_evenly((1, 4));
-    // sketch
-    let mut chart = ChartBuilder::on(&areas[0])
-        .caption("planar 4R: start (thin) and end", ("sans-serif", 16))
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(40)
-        .build_cartesian_2d(-0.6..1.2, -0.4..1.1)?;
-    chart
-        .configure_mesh()
-        .x_desc("x0 [m]")
-        .y_desc("y0 [m]")
-        .draw()?;
+    let (plots, legend) = root.split_horizontally(WIDTH - LEGEND_WIDTH);
+    let areas = plots.split_evenly((2, 2));
+    let mut chart = chart_on(
+        &areas[0],
+        "planar 4R: start (thin) and end".into(),
+        -0.6..1.2,
+        -0.4..1.1,
+    )?;
+    mesh(&mut chart, "x0 [m]", "y0 [m]")?;
     chart.draw_series(LineSeries::new(
         vec![(-0.6, plane_y), (1.2, plane_y)],
         GREEN.stroke_width(1),
@@ -204,66 +296,42 @@ pub fn fig4(path: &Path, model: &Model, ee: usize, cases: &[CaseResult], plane_y
         .iter()
         .flat_map(|c| c.samples.last().map(|s| s.t))
         .fold(0.1, f64::max);
-    // p_{3,y}
     let (lo, hi) = range(
         cases
             .iter()
             .flat_map(|c| c.samples.iter().map(|s| s.x2))
             .chain([plane_y]),
     );
-    let mut chart = ChartBuilder::on(&areas[1])
-        .caption("level 2: height of joint 3", ("sans-serif", 16))
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0.0..t_max, lo..hi)?;
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .y_desc("p3,y [m]")
-        .draw()?;
+    let mut chart = chart_on(
+        &areas[1],
+        "level 2: height of joint 3".into(),
+        0.0..t_max,
+        lo..hi,
+    )?;
+    mesh(&mut chart, "t [s]", "p3,y [m]")?;
     for c in cases {
-        let (color, name) = method_style(c);
-        chart
-            .draw_series(LineSeries::new(
-                c.samples.iter().map(|s| (s.t, s.x2)),
-                color.stroke_width(2),
-            ))?
-            .label(name)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
-            });
+        let (color, _) = method_style(c);
+        chart.draw_series(LineSeries::new(
+            c.samples.iter().map(|s| (s.t, s.x2)),
+            color.stroke_width(2),
+        ))?;
     }
-    chart
-        .draw_series(LineSeries::new(
-            vec![(0.0, plane_y), (t_max, plane_y)],
-            GREEN.stroke_width(2),
-        ))?
-        .label("p3,y,d")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], GREEN.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 11))
-        .draw()?;
-    // m_u
+    chart.draw_series(LineSeries::new(
+        vec![(0.0, plane_y), (t_max, plane_y)],
+        GREEN.stroke_width(2),
+    ))?;
     let (lo, hi) = range(
         cases
             .iter()
             .flat_map(|c| c.samples.iter().flat_map(|s| [s.h, s.hd])),
     );
-    let mut chart = ChartBuilder::on(&areas[2])
-        .caption("level 3: reflected mass", ("sans-serif", 16))
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0.0..t_max, lo..hi)?;
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .y_desc("m_u [kg]")
-        .draw()?;
+    let mut chart = chart_on(
+        &areas[2],
+        "level 3: reflected mass".into(),
+        0.0..t_max,
+        lo..hi,
+    )?;
+    mesh(&mut chart, "t [s]", "m_u [kg]")?;
     for c in cases {
         let (color, _) = method_style(c);
         chart.draw_series(LineSeries::new(
@@ -278,14 +346,8 @@ pub fn fig4(path: &Path, model: &Model, ee: usize, cases: &[CaseResult], plane_y
             GREEN.mix(0.7).stroke_width(1),
         ))?;
     }
-    // α
-    let mut chart = ChartBuilder::on(&areas[3])
-        .caption("time scaling", ("sans-serif", 16))
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0.0..t_max, 0.0..1.05)?;
-    chart.configure_mesh().x_desc("t [s]").y_desc("α").draw()?;
+    let mut chart = chart_on(&areas[3], "time scaling".into(), 0.0..t_max, 0.0..1.05)?;
+    mesh(&mut chart, "t [s]", "α")?;
     for c in cases {
         let (color, _) = method_style(c);
         chart.draw_series(LineSeries::new(
@@ -293,12 +355,28 @@ pub fn fig4(path: &Path, model: &Model, ee: usize, cases: &[CaseResult], plane_y
             color.stroke_width(2),
         ))?;
     }
+    let mut entries = method_entries(cases, false);
+    entries.push(Entry {
+        label: "desired: p3,y,d and m_u,d".into(),
+        colour: GREEN,
+        marker: false,
+    });
+    draw_legend(&legend, &entries)?;
     root.present()?;
     Ok(())
 }
 
-/// Every figure of one experiment into `dir`: Fig. 3 for single-task path experiments (segments 1→2, 1→3,
-/// 3→4 if present, else the first three), Fig. 4 for hierarchy experiments.
+/// Axis title of a metric from its definition: "<what> [<unit>]".
+fn axis_title(key: &str, what: &str) -> String {
+    let unit = crate::run::metrics::definition_of(key)
+        .map(|d| d.unit)
+        .unwrap_or("–");
+    format!("{what} [{unit}]")
+}
+
+/// Every figure of one experiment into `dir`: the paper's Fig. 3 (single task: segments 1→2, 1→3, 3→4 if present,
+/// else the first three) or Fig. 4 (hierarchy) with the paper's variants only, the same layout for the
+/// baselines and ablations (`baselines_<name>.svg`), and the trade-off fronts.
 pub fn experiment_figures(
     dir: &Path,
     name: &str,
@@ -306,23 +384,44 @@ pub fn experiment_figures(
     model: &Model,
     cases: &[&CaseResult],
 ) -> Res {
-    // Fig. 3 / Fig. 4 show the methods at the file's own parameters, not the sweep points
-    let owned: Vec<CaseResult> = cases
+    // the figures show the methods at the file's own parameters, not the sweep points
+    let base: Vec<&CaseResult> = cases.iter().copied().filter(|c| c.is_base()).collect();
+    let paper: &[&str] = if settings.hierarchy.is_some() {
+        &PAPER_FIG4
+    } else {
+        &PAPER_FIG3
+    };
+    let of_paper: Vec<&CaseResult> = base
         .iter()
-        .filter(|c| c.is_base())
-        .map(|c| (*c).clone())
+        .copied()
+        .filter(|c| paper.contains(&c.key.method.as_str()))
         .collect();
+    // the baselines figure keeps NS as the reference
+    let others: Vec<&CaseResult> = base
+        .iter()
+        .copied()
+        .filter(|c| c.key.method == "ns" || !paper.contains(&c.key.method.as_str()))
+        .collect();
+    fn find<'a>(set: &[&'a CaseResult], m: &str) -> Option<&'a CaseResult> {
+        set.iter().copied().find(|c| c.key.method == m)
+    }
     if let Some(h) = &settings.hierarchy {
-        let ee = settings.frame;
         let plane = h.levels.first().map(|l| l.target).unwrap_or(0.0);
         fig4(
             &dir.join(format!("fig4_{name}.svg")),
             model,
-            ee,
-            &owned,
+            settings.frame,
+            &of_paper,
             plane,
         )?;
-    } else if let Some(first) = owned.first() {
+        fig4(
+            &dir.join(format!("baselines_{name}.svg")),
+            model,
+            settings.frame,
+            &others,
+            plane,
+        )?;
+    } else if let Some(first) = base.first() {
         let wanted = ["1→2", "1→3", "3→4"];
         let mut segs: Vec<usize> = wanted
             .iter()
@@ -331,77 +430,147 @@ pub fn experiment_figures(
         if segs.len() < wanted.len() {
             segs = (0..first.segment_labels.len().min(3)).collect();
         }
-        fig3(&dir.join(format!("fig3_{name}.svg")), &owned, &segs)?;
+        fig3(
+            &dir.join(format!("fig3_{name}.svg")),
+            &of_paper,
+            find(&of_paper, "ts_hd"),
+            &segs,
+        )?;
+        fig3(
+            &dir.join(format!("baselines_{name}.svg")),
+            &others,
+            find(&others, "ns"),
+            &segs,
+        )?;
     }
-    let key = if let Some(h) = &settings.hierarchy {
-        format!("h{}_mean_sigma", h.levels.len() + 2)
-    } else {
-        "h_mean_sigma".to_string()
+    let (key, what) = match &settings.hierarchy {
+        Some(h) => (
+            format!("h{}_mean_sigma", h.levels.len() + 2),
+            "mean m_u over σ (last level)",
+        ),
+        None => ("h_mean_sigma".to_string(), "mean m_u over σ"),
     };
-    fronts(&dir.join(format!("fronts_{name}.svg")), cases, &key)?;
+    let (what, unit) = if settings.criterion == "reflected_mass" {
+        (what.to_string(), "kg")
+    } else {
+        (what.replace("m_u", "H"), "units of H")
+    };
+    fronts(
+        &dir.join(format!("fronts_{name}.svg")),
+        cases,
+        &key,
+        &what,
+        unit,
+    )?;
     Ok(())
 }
 
-/// Trade-off fronts of one experiment: mean criterion over σ against cycle time and against geometric path
-/// deviation, one point per case, Pareto-optimal points ringed.
-pub fn fronts(path: &Path, cases: &[&CaseResult], criterion_key: &str) -> Res {
-    let root = SVGBackend::new(path, (1100, 450)).into_drawing_area();
+/// Trade-off fronts of one experiment: the mean criterion over σ against cycle time and against geometric path
+/// deviation. Each method's cases (its base run and sweep points) form a line ordered by the x value, points
+/// marked; the Pareto front of all cases is a black step line.
+pub fn fronts(
+    path: &Path,
+    cases: &[&CaseResult],
+    criterion_key: &str,
+    criterion_what: &str,
+    criterion_unit: &str,
+) -> Res {
+    let root = SVGBackend::new(path, (WIDTH, 650)).into_drawing_area();
     root.fill(&WHITE)?;
-    let areas = root.split_evenly((1, 2));
-    for (area, (xkey, xdesc)) in areas.iter().zip([
-        ("cycle_time", "cycle time [s]"),
-        ("path_dev_max", "max path deviation [m]"),
+    let (plots, legend) = root.split_horizontally(WIDTH - LEGEND_WIDTH);
+    let areas = plots.split_evenly((1, 2));
+    let y_title = format!("{criterion_what} [{criterion_unit}]");
+    for (area, (xkey, xwhat)) in areas.iter().zip([
+        ("cycle_time", "cycle time"),
+        ("path_dev_max", "max path deviation"),
     ]) {
         let pts: Vec<(f64, f64)> = cases
             .iter()
-            .map(|c| {
-                (
-                    c.metrics.get(xkey).copied().unwrap_or(f64::NAN),
-                    c.metrics.get(criterion_key).copied().unwrap_or(f64::NAN),
-                )
-            })
+            .map(|c| (c.metric(xkey), c.metric(criterion_key)))
             .collect();
         let (xlo, xhi) = range(pts.iter().map(|p| p.0));
         let (ylo, yhi) = range(pts.iter().map(|p| p.1));
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                format!("mean criterion over σ vs {xdesc}"),
-                ("sans-serif", 16),
-            )
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(60)
-            .build_cartesian_2d(xlo..xhi, ylo..yhi)?;
-        chart
-            .configure_mesh()
-            .x_desc(xdesc)
-            .y_desc(criterion_key)
-            .draw()?;
+        let x_title = axis_title(xkey, xwhat);
+        let mut chart = chart_on(
+            area,
+            format!("{criterion_what} vs {xwhat}"),
+            xlo..xhi,
+            ylo..yhi,
+        )?;
+        mesh(&mut chart, &x_title, &y_title)?;
+        let mut methods: Vec<&str> = cases.iter().map(|c| c.key.method.as_str()).collect();
+        methods.dedup();
         let mut seen = std::collections::BTreeSet::new();
-        for (c, p) in cases.iter().zip(&pts) {
-            let method = c.key.method.as_str();
-            let (color, name) = method_style(c);
-            let series = chart.draw_series(std::iter::once(Circle::new(*p, 4, color.filled())))?;
-            if seen.insert(method.to_string()) {
-                series
-                    .label(name)
-                    .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
+        methods.retain(|m| seen.insert(*m));
+        for m in methods {
+            let mut mine: Vec<(f64, f64, RGBColor)> = cases
+                .iter()
+                .zip(&pts)
+                .filter(|(c, p)| c.key.method == m && p.0.is_finite() && p.1.is_finite())
+                .map(|(c, p)| (p.0, p.1, method_style(c).0))
+                .collect();
+            mine.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let Some(&(_, _, color)) = mine.first() else {
+                continue;
+            };
+            chart.draw_series(LineSeries::new(
+                mine.iter().map(|p| (p.0, p.1)),
+                color.stroke_width(2),
+            ))?;
+            chart.draw_series(
+                mine.iter()
+                    .map(|p| Circle::new((p.0, p.1), 5, color.filled())),
+            )?;
+        }
+        let mut front: Vec<(f64, f64)> = crate::report::tables::pareto(&pts)
+            .into_iter()
+            .map(|i| pts[i])
+            .collect();
+        front.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut steps = Vec::new();
+        for (k, p) in front.iter().enumerate() {
+            if k > 0 {
+                steps.push((p.0, front[k - 1].1));
             }
+            steps.push(*p);
         }
-        for i in crate::report::tables::pareto(&pts) {
-            chart.draw_series(std::iter::once(Circle::new(
-                pts[i],
-                8,
-                BLACK.stroke_width(1),
-            )))?;
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 11))
-            .draw()?;
+        chart.draw_series(LineSeries::new(steps, BLACK.stroke_width(1)))?;
     }
+    let mut entries = method_entries(cases, true);
+    entries.push(Entry {
+        label: "Pareto front (all cases)".into(),
+        colour: BLACK,
+        marker: false,
+    });
+    draw_legend(&legend, &entries)?;
     root.present()?;
     Ok(())
+}
+
+/// Every text of an SVG with its font size (for the readability test).
+pub fn svg_texts(svg: &str) -> Vec<(f64, String)> {
+    let mut out = Vec::new();
+    let mut rest = svg;
+    while let Some(i) = rest.find("<text") {
+        rest = &rest[i..];
+        let Some(end_tag) = rest.find('>') else { break };
+        let tag = &rest[..end_tag];
+        let size = tag
+            .split("font-size=\"")
+            .nth(1)
+            .and_then(|s| s.split('"').next())
+            .and_then(|s| s.trim_end_matches("px").parse::<f64>().ok())
+            .unwrap_or(f64::NAN);
+        let Some(close) = rest.find("</text>") else {
+            break;
+        };
+        let text = rest[end_tag + 1..close]
+            .trim()
+            .replace("&amp;", "&")
+            .replace("&lt;", "<")
+            .replace("&gt;", ">");
+        out.push((size, text));
+        rest = &rest[close..];
+    }
+    out
 }

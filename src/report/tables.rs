@@ -245,10 +245,14 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
         let _ = writeln!(s, "\n## `{name}`\n");
         s.push_str(&table(&mine, &columns_for(first, *hierarchy)));
         if *hierarchy {
-            let _ = writeln!(s, "\n![Fig. 4](fig4_{name}.svg)\n");
+            let _ = writeln!(s, "\n![Fig. 4: the paper's variants](fig4_{name}.svg)\n");
         } else {
-            let _ = writeln!(s, "\n![Fig. 3](fig3_{name}.svg)\n");
+            let _ = writeln!(s, "\n![Fig. 3: the paper's variants](fig3_{name}.svg)\n");
         }
+        let _ = writeln!(
+            s,
+            "The same layout for the baselines and ablations (NS as the reference):\n\n![baselines](baselines_{name}.svg)\n"
+        );
         let _ = writeln!(
             s,
             "Trade-off fronts (Pareto-optimal points ringed):\n\n![fronts](fronts_{name}.svg)\n"
