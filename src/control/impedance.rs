@@ -9,7 +9,9 @@
 //! impedance τ = g + Jᵀ(K e + D ė) + Nᵀ τ_ns.
 
 use super::terms::TaskTerms;
-use nalgebra::{DVector, Matrix3, Matrix6, SymmetricEigen, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{
+    DVector, Matrix3, Matrix6, Rotation3, SymmetricEigen, UnitQuaternion, Vector3, Vector6,
+};
 
 /// Impedance parameters (all per experiment).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -35,14 +37,14 @@ impl Default for ImpedanceGains {
     }
 }
 
-/// World-frame rotation vector θ·a of R_d Rᵀ (log map), robust for small angles. Non-finite input gives NaN
-/// (the iterative matrix-to-quaternion conversion would never converge on it).
+/// World-frame rotation vector θ·a of R_d Rᵀ (log map), robust for small angles. Closed form: the quaternion of
+/// the (orthonormal) relative rotation by Shepperd's method, no iteration; non-finite input gives NaN.
 pub fn orientation_error(r_desired: &Matrix3<f64>, r: &Matrix3<f64>) -> Vector3<f64> {
     let relative = r_desired * r.transpose();
     if !relative.iter().all(|x| x.is_finite()) {
         return Vector3::repeat(f64::NAN);
     }
-    let q = UnitQuaternion::from_matrix(&relative);
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(relative));
     let (w, v) = (q.w, q.vector().into_owned());
     let (w, v) = if w < 0.0 { (-w, -v) } else { (w, v) };
     let s = v.norm();

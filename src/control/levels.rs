@@ -75,7 +75,7 @@ impl Levels {
     ) -> Result<(), NumericError> {
         match qd {
             Some(qd) => self.terms.update(model, q, qd)?,
-            None => self.terms.update_configuration(model, q)?,
+            None => self.terms.update_mass_and_jacobian(model, q)?,
         }
         self.hier.jac[0].copy_from(&self.terms.jac);
         for (k, lvl) in self.aux.iter().enumerate() {

@@ -103,18 +103,9 @@ impl TaskTerms {
         model: &Model,
         q: &DVector<f64>,
     ) -> Result<(), NumericError> {
-        self.configuration.copy_from(q);
+        self.update_mass_and_jacobian(model, q)?;
         let d = &mut self.data;
-        algorithms::crba(model, d, q);
-        algorithms::factor_mass_matrix(d)?;
-        frame_jacobian(model, d, self.frame, &mut self.jac_full);
-        self.pose = frame_placement(model, d, self.frame);
         let rows = self.task.rows();
-        for (r, &row) in rows.iter().enumerate() {
-            for j in 0..model.nv {
-                self.jac[(r, j)] = self.jac_full[(row, j)];
-            }
-        }
         for r in 0..rows.len() {
             for j in 0..model.nv {
                 self.col[j] = self.jac[(r, j)];
@@ -139,6 +130,27 @@ impl TaskTerms {
             return Err(NumericError::NonFinite {
                 what: "operational-space inertia",
             });
+        }
+        Ok(())
+    }
+
+    /// M and its factor, the pose and J at q, without M⁻¹Jᵀ and Λ: what a criterion and a null-space basis need
+    /// at a probe point (the searches' trial points). Fails if M is not positive definite.
+    pub fn update_mass_and_jacobian(
+        &mut self,
+        model: &Model,
+        q: &DVector<f64>,
+    ) -> Result<(), NumericError> {
+        self.configuration.copy_from(q);
+        let d = &mut self.data;
+        algorithms::crba(model, d, q);
+        algorithms::factor_mass_matrix(d)?;
+        frame_jacobian(model, d, self.frame, &mut self.jac_full);
+        self.pose = frame_placement(model, d, self.frame);
+        for (r, &row) in self.task.rows().iter().enumerate() {
+            for j in 0..model.nv {
+                self.jac[(r, j)] = self.jac_full[(row, j)];
+            }
         }
         Ok(())
     }

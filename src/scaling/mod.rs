@@ -210,7 +210,7 @@ impl MinimalCurvature {
                     value: 0.0,
                 });
             }
-            self.probe.update_configuration(model, &self.q[k])?;
+            // the converged projection left the probe's terms at q[k]
             hv[k] = crit.evaluate(model, &mut self.probe, u, &mut self.grad)?;
         }
         let chord: f64 = (0..q.len())

@@ -293,7 +293,7 @@ impl Probe for PoseProbe {
         q: &DVector<f64>,
         u: &Vector3<f64>,
     ) -> Result<f64, NumericError> {
-        self.terms.update_configuration(model, q)?;
+        self.terms.update_mass_and_jacobian(model, q)?;
         let hv = crit.evaluate(model, &mut self.terms, u, &mut self.grad)?;
         self.ns.update(&self.terms)?;
         self.ns.minimal_gradient(&self.grad, &mut self.h);
