@@ -28,6 +28,40 @@ enum Command {
     List,
     /// Print a robot's dynamics terms at one state (angles in rad).
     Model(ModelArgs),
+    /// List the case ids of experiment files in run order (with --only/--shard applied).
+    Cases(CasesArgs),
+}
+
+#[derive(Args)]
+struct CasesArgs {
+    /// experiment files (TOML)
+    #[arg(required = true)]
+    experiments: Vec<PathBuf>,
+    /// override a key of every experiment file: dotted.key=value (TOML value), repeatable
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<study::Override>,
+    /// only the cases matching these ids or globs (`*`, `?`)
+    #[arg(long, num_args = 1..)]
+    only: Vec<String>,
+    /// the k-th of N cost-balanced parts, e.g. 1/2
+    #[arg(long)]
+    shard: Option<study::Shard>,
+    /// print JSON (id, experiment, expected cost) instead of one id per line
+    #[arg(long)]
+    json: bool,
+}
+
+fn cases(a: &CasesArgs) -> Result<(), Failure> {
+    let mut loaded = study::load_with(&a.experiments, &Default::default(), &a.set)?;
+    study::select(&mut loaded, &a.only, a.shard)?;
+    if a.json {
+        println!("{}", study::cases_json(&loaded));
+    } else {
+        for c in loaded.iter().flat_map(|l| l.cases.iter()) {
+            println!("{}", c.id());
+        }
+    }
+    Ok(())
 }
 
 #[derive(Args)]
@@ -35,6 +69,12 @@ struct RunArgs {
     /// experiment files (TOML)
     #[arg(required = true)]
     experiments: Vec<PathBuf>,
+    /// only the cases matching these ids or globs (`*`, `?`)
+    #[arg(long, num_args = 1..)]
+    only: Vec<String>,
+    /// the k-th of N cost-balanced parts of the study, e.g. 1/2
+    #[arg(long)]
+    shard: Option<study::Shard>,
     /// output directory
     #[arg(long, default_value = "reports")]
     out: PathBuf,
@@ -102,6 +142,8 @@ impl From<String> for Failure {
 /// What `run` and `all` share.
 struct RunRequest<'a> {
     files: &'a [PathBuf],
+    only: &'a [String],
+    shard: Option<study::Shard>,
     overrides: &'a [study::Override],
     allow_large: bool,
     out: &'a std::path::Path,
@@ -112,13 +154,16 @@ struct RunRequest<'a> {
 fn run_and_report(r: RunRequest) -> Result<(), Failure> {
     let RunRequest {
         files,
+        only,
+        shard,
         overrides,
         allow_large,
         out,
         quiet,
         command,
     } = r;
-    let loaded = study::load_with(files, &Default::default(), overrides)?;
+    let mut loaded = study::load_with(files, &Default::default(), overrides)?;
+    study::select(&mut loaded, only, shard)?;
     study::check_study_size(&loaded, allow_large)?;
     let _lock = tsbench::report::write::claim_output(out)?;
     let started = std::time::Instant::now();
@@ -324,6 +369,8 @@ fn main() -> ExitCode {
     let result: Result<(), Failure> = match &cli.command {
         Command::Run(a) => run_and_report(RunRequest {
             files: &a.experiments,
+            only: &a.only,
+            shard: a.shard,
             overrides: &a.set,
             allow_large: a.allow_large,
             out: &a.out,
@@ -335,6 +382,8 @@ fn main() -> ExitCode {
             .and_then(|files| {
                 run_and_report(RunRequest {
                     files: &files,
+                    only: &[],
+                    shard: None,
                     overrides: &a.set,
                     allow_large: a.allow_large,
                     out: &a.out,
@@ -345,6 +394,7 @@ fn main() -> ExitCode {
         Command::Check(a) => check(a),
         Command::List => list(),
         Command::Model(a) => run_model(a).map_err(Failure::Input),
+        Command::Cases(a) => cases(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

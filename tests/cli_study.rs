@@ -381,3 +381,54 @@ fn figures_are_readable_and_label_every_method_from_the_method_table() {
         );
     }
 }
+
+#[test]
+fn shards_partition_the_study_and_reproduce_the_full_run() {
+    let dir = tmp("shards");
+    let exp = experiment("planar4r_hierarchy.toml");
+    let e = exp.to_str().unwrap();
+    let sets = [
+        "--set",
+        "sweeps=[]",
+        "--set",
+        r#"methods=["nominal","ns","ts_hd","constant"]"#,
+    ];
+    let ids = |extra: &[&str]| -> Vec<String> {
+        let mut args = vec!["cases", e];
+        args.extend_from_slice(&sets);
+        args.extend_from_slice(extra);
+        let (code, out, err) = tsbench(&args, None);
+        assert_eq!(code, 0, "{err}");
+        out.lines().map(String::from).collect()
+    };
+    let all = ids(&[]);
+    let (a, b) = (ids(&["--shard", "1/2"]), ids(&["--shard", "2/2"]));
+    let mut joined: Vec<String> = a.iter().chain(&b).cloned().collect();
+    joined.sort();
+    let mut sorted = all.clone();
+    sorted.sort();
+    assert_eq!(joined, sorted, "the shards partition the cases");
+    assert!(!a.is_empty() && !b.is_empty());
+    assert_eq!(
+        ids(&["--only", "planar4r_hierarchy/ts_*"]),
+        vec!["planar4r_hierarchy/ts_hd"]
+    );
+    let (code, _, err) = tsbench(&["cases", e, "--shard", "3/2"], None);
+    assert!(code == 2 && err.contains("allowed: k/N"), "{err}");
+    // a shard's metrics are the full run's metrics of those cases, bit for bit
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["run", e, "--out", out.to_str().unwrap(), "--quiet"];
+        args.extend_from_slice(&sets);
+        args.extend_from_slice(extra);
+        let (code, _, err) = tsbench(&args, None);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap())
+                .unwrap();
+        v.as_object().unwrap().clone()
+    };
+    let full = run(&dir.join("full"), &[]);
+    let mut merged = run(&dir.join("s1"), &["--shard", "1/2"]);
+    merged.extend(run(&dir.join("s2"), &["--shard", "2/2"]));
+    assert_eq!(merged, full);
+}

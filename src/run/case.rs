@@ -141,9 +141,8 @@ impl Case {
         self.key.id()
     }
 
-    /// Upper bound of the physics steps this case simulates (control steps × substeps; a matched constant runs
-    /// up to 32 whole runs): the study-size estimate and the cost used to schedule cases.
-    pub fn expected_cost(&self) -> f64 {
+    /// Physics steps of one run at most (control steps × substeps, the clock at α_min throughout).
+    fn run_bound(&self) -> f64 {
         let st = &self.settings;
         let p = &st.path;
         let nominal: f64 = p
@@ -152,10 +151,25 @@ impl Case {
             .map(|w| p.rest + 1.875 * (w[1].1 - w[0].1).norm() / p.peak_speed)
             .sum();
         let steps = ((nominal / st.scaling.alpha_min + st.settle_time) / st.dt).ceil() + 10.0;
+        steps * st.substeps as f64
+    }
+
+    /// Upper bound of the physics steps this case simulates (a matched constant runs up to 32 whole runs): the
+    /// study-size estimate.
+    pub fn cost_bound(&self) -> f64 {
         let runs = match self.driver {
             Driver::Matched { .. } => 32.0,
             _ => 1.0,
         };
-        steps * st.substeps as f64 * runs
+        self.run_bound() * runs
+    }
+
+    /// Expected cost in the same unit, for scheduling and sharding: a matched constant typically needs 8 runs.
+    pub fn expected_cost(&self) -> f64 {
+        let runs = match self.driver {
+            Driver::Matched { .. } => 8.0,
+            _ => 1.0,
+        };
+        self.run_bound() * runs
     }
 }

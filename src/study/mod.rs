@@ -201,7 +201,7 @@ pub fn check_study_size(loaded: &[LoadedExperiment], allow_large: bool) -> Resul
     let total: f64 = loaded
         .iter()
         .flat_map(|l| l.cases.iter())
-        .map(|c| c.expected_cost())
+        .map(|c| c.cost_bound())
         .sum();
     if allow_large || total <= MAX_STUDY_STEPS {
         return Ok(());
@@ -209,7 +209,7 @@ pub fn check_study_size(loaded: &[LoadedExperiment], allow_large: bool) -> Resul
     let (file, worst) = loaded
         .iter()
         .flat_map(|l| l.cases.iter().map(move |c| (l, c)))
-        .max_by(|a, b| a.1.expected_cost().total_cmp(&b.1.expected_cost()))
+        .max_by(|a, b| a.1.cost_bound().total_cmp(&b.1.cost_bound()))
         .map(|(l, c)| (l.path.display().to_string(), c.id()))
         .unwrap_or_default();
     Err(format!(
@@ -217,6 +217,115 @@ pub fn check_study_size(loaded: &[LoadedExperiment], allow_large: bool) -> Resul
          largest case is `{worst}`): allowed: at most {MAX_STUDY_STEPS:e} without --allow-large (check `dt`, \
          `substeps`, `scaling.alpha_min` and the sweeps)"
     ))
+}
+
+/// `--shard k/N`: the k-th (1-based) of N parts of a study.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("--shard {s}: allowed: k/N with 1 ≤ k ≤ N, e.g. 1/2");
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count): (usize, usize) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+/// Whether `id` matches a pattern: the id itself, or a glob with `*` (any run) and `?` (one character).
+pub fn matches(pattern: &str, id: &str) -> bool {
+    fn go(p: &[char], s: &[char]) -> bool {
+        match p.split_first() {
+            None => s.is_empty(),
+            Some(('*', rest)) => (0..=s.len()).any(|k| go(rest, &s[k..])),
+            Some(('?', rest)) => !s.is_empty() && go(rest, &s[1..]),
+            Some((c, rest)) => s.first() == Some(c) && go(rest, &s[1..]),
+        }
+    }
+    let p: Vec<char> = pattern.chars().collect();
+    let s: Vec<char> = id.chars().collect();
+    go(&p, &s)
+}
+
+/// Keep the cases selected by `--only` patterns (every pattern must match a case) and by `--shard`: cases are
+/// dealt to the N shards longest first (expected cost, ties in run order) onto the least loaded shard, so the
+/// split is balanced and the same on every machine; run order is kept inside each shard.
+pub fn select(
+    loaded: &mut [LoadedExperiment],
+    only: &[String],
+    shard: Option<Shard>,
+) -> Result<(), String> {
+    if !only.is_empty() {
+        for p in only {
+            if !loaded
+                .iter()
+                .any(|l| l.cases.iter().any(|c| matches(p, &c.id())))
+            {
+                return Err(format!(
+                    "--only {p}: matches no case (`tsbench cases` lists them)"
+                ));
+            }
+        }
+        for l in loaded.iter_mut() {
+            l.cases.retain(|c| {
+                let id = c.id();
+                only.iter().any(|p| matches(p, &id))
+            });
+        }
+    }
+    if let Some(sh) = shard {
+        let mut all: Vec<(usize, usize, f64)> = loaded
+            .iter()
+            .enumerate()
+            .flat_map(|(e, l)| {
+                l.cases
+                    .iter()
+                    .enumerate()
+                    .map(move |(i, c)| (e, i, c.expected_cost()))
+            })
+            .collect();
+        all.sort_by(|a, b| b.2.total_cmp(&a.2).then((a.0, a.1).cmp(&(b.0, b.1))));
+        let mut load: Vec<f64> = vec![0.0; sh.count];
+        let mut mine = std::collections::BTreeSet::new();
+        for (e, i, cost) in all {
+            let target = (0..sh.count)
+                .min_by(|&a, &b| load[a].total_cmp(&load[b]).then(a.cmp(&b)))
+                .expect("count ≥ 1");
+            load[target] += cost;
+            if target + 1 == sh.index {
+                mine.insert((e, i));
+            }
+        }
+        for (e, l) in loaded.iter_mut().enumerate() {
+            let mut i = 0;
+            l.cases.retain(|_| {
+                let keep = mine.contains(&(e, i));
+                i += 1;
+                keep
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The case ids in run order with their expected cost, as `tsbench cases --json` prints them.
+pub fn cases_json(loaded: &[LoadedExperiment]) -> String {
+    let rows: Vec<serde_json::Value> = loaded
+        .iter()
+        .flat_map(|l| l.cases.iter())
+        .map(|c| serde_json::json!({"id": c.id(), "experiment": c.key.experiment, "cost": c.expected_cost()}))
+        .collect();
+    serde_json::to_string_pretty(&rows).unwrap_or_else(|_| "[]".into())
 }
 
 /// Run every case of every experiment (parallel over cases, deterministic order).
