@@ -432,3 +432,86 @@ fn shards_partition_the_study_and_reproduce_the_full_run() {
     merged.extend(run(&dir.join("s2"), &["--shard", "2/2"]));
     assert_eq!(merged, full);
 }
+
+#[test]
+fn scenario_studies_are_pure_functions_of_seed_and_index_for_any_thread_count() {
+    let dir = tmp("scenarios");
+    let exp = experiment("planar4r_scenarios.toml");
+    let e = exp.to_str().unwrap();
+    let sets = [
+        "--set",
+        "scenarios.count=3",
+        "--set",
+        r#"methods=["ns","ts_hd"]"#,
+    ];
+    let run = |out: &Path, threads: &str| {
+        let mut args = vec!["run", e, "--out", out.to_str().unwrap(), "--quiet"];
+        args.extend_from_slice(&sets);
+        let (code, _, err) = tsbench(&args, Some(threads));
+        assert_eq!(code, 0, "{err}");
+        (
+            std::fs::read_to_string(out.join("metrics.json")).unwrap(),
+            std::fs::read_to_string(out.join("comparisons.json")).unwrap(),
+        )
+    };
+    let (m1, c1) = run(&dir.join("one"), "1");
+    let (m2, c2) = run(&dir.join("two"), "2");
+    assert_eq!(m1, m2, "metrics differ between 1 and 2 threads");
+    assert_eq!(c1, c2, "comparisons differ between 1 and 2 threads");
+    let comparisons: serde_json::Value = serde_json::from_str(&c1).unwrap();
+    let pairs = comparisons["planar4r_scenarios"]["pairs"]
+        .as_array()
+        .unwrap();
+    assert_eq!(pairs.len(), 4, "one pair, four headline metrics");
+    for p in pairs {
+        assert_eq!(p["n"], 3);
+        let (lo, hi) = (
+            p["ci95"][0].as_f64().unwrap(),
+            p["ci95"][1].as_f64().unwrap(),
+        );
+        assert!(lo <= p["mean_diff"].as_f64().unwrap() && p["mean_diff"].as_f64().unwrap() <= hi);
+    }
+    // scenario k does not depend on how many scenarios are drawn: the first two of a 2-scenario study are the
+    // same tasks as in the 3-scenario one
+    let metrics: serde_json::Value = serde_json::from_str(&m1).unwrap();
+    let mut args = vec![
+        "run",
+        e,
+        "--out",
+        dir.join("fewer").to_str().unwrap().to_string().leak(),
+        "--quiet",
+    ];
+    args.extend_from_slice(&[
+        "--set",
+        "scenarios.count=2",
+        "--set",
+        r#"methods=["ns","ts_hd"]"#,
+    ]);
+    let (code, _, err) = tsbench(&args, None);
+    assert_eq!(code, 0, "{err}");
+    let fewer: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("fewer/metrics.json")).unwrap())
+            .unwrap();
+    for (id, m) in fewer.as_object().unwrap() {
+        assert_eq!(&metrics[id], m, "{id}");
+    }
+    let (code, out, _) = tsbench(
+        &[
+            "cases",
+            e,
+            "--set",
+            "scenarios.count=2",
+            "--set",
+            r#"methods=["ns"]"#,
+        ],
+        None,
+    );
+    assert_eq!(code, 0);
+    assert_eq!(
+        out.lines().collect::<Vec<_>>(),
+        vec![
+            "planar4r_scenarios/ns/scenario=0",
+            "planar4r_scenarios/ns/scenario=1"
+        ]
+    );
+}

@@ -574,3 +574,72 @@ pub fn svg_texts(svg: &str) -> Vec<(f64, String)> {
     }
     out
 }
+
+/// Forest plot of a scenario study: for each headline metric, the mean difference `lead` − other with its 95 %
+/// interval, one row per other method.
+pub fn forest(path: &Path, pairs: &[crate::report::comparisons::Pair], lead: &str) -> Res {
+    let root = SVGBackend::new(path, (WIDTH, 700)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let metrics = crate::report::comparisons::HEADLINE;
+    let areas = root.split_evenly((2, 2));
+    for (area, metric) in areas.iter().zip(metrics) {
+        let rows: Vec<(String, f64, f64, f64)> = pairs
+            .iter()
+            .filter(|p| p.metric == metric && (p.a == lead || p.b == lead))
+            .map(|p| {
+                if p.a == lead {
+                    (p.b.clone(), p.mean_diff, p.ci95[0], p.ci95[1])
+                } else {
+                    (p.a.clone(), -p.mean_diff, -p.ci95[1], -p.ci95[0])
+                }
+            })
+            .collect();
+        if rows.is_empty() {
+            continue;
+        }
+        let (lo, hi) = range(rows.iter().flat_map(|r| [r.2, r.3, 0.0]));
+        let unit = crate::run::metrics::definition_of(metric)
+            .map(|d| d.unit)
+            .unwrap_or("–");
+        let n = rows.len() as f64;
+        let mut chart = ChartBuilder::on(area)
+            .caption(
+                format!("{lead} − other: {metric} [{unit}]"),
+                ("sans-serif", CAPTION),
+            )
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(230)
+            .build_cartesian_2d(lo..hi, -0.5..n - 0.5)?;
+        let names: Vec<String> = rows.iter().map(|r| r.0.clone()).collect();
+        chart
+            .configure_mesh()
+            .y_labels(rows.len())
+            .y_label_formatter(&|y: &f64| {
+                let i = y.round();
+                if (y - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < names.len() {
+                    names[i as usize].clone()
+                } else {
+                    String::new()
+                }
+            })
+            .x_desc(format!("difference [{unit}] (negative: {lead} lower)"))
+            .axis_desc_style(("sans-serif", AXIS))
+            .label_style(("sans-serif", TICKS))
+            .draw()?;
+        chart.draw_series(LineSeries::new(
+            vec![(0.0, -0.5), (0.0, n - 0.5)],
+            BLACK.stroke_width(1),
+        ))?;
+        for (i, r) in rows.iter().enumerate() {
+            let y = i as f64;
+            chart.draw_series(LineSeries::new(
+                vec![(r.2, y), (r.3, y)],
+                BLUE.stroke_width(3),
+            ))?;
+            chart.draw_series(std::iter::once(Circle::new((r.1, y), 6, BLUE.filled())))?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}

@@ -184,6 +184,8 @@ pub struct ExperimentInfo {
     pub claims: Option<claims::ClaimSet>,
     /// its `scaling.alpha_min`
     pub alpha_min: f64,
+    /// whether it is a scenario study (paired comparisons)
+    pub scenarios: bool,
 }
 
 /// What `reports/README.md` needs besides the cases.
@@ -191,6 +193,24 @@ pub struct ReportContext<'a> {
     pub command: &'a str,
     pub revision: String,
     pub experiments: Vec<ExperimentInfo>,
+}
+
+/// The paired comparisons of every scenario study, by experiment name.
+pub fn evaluate_comparisons(
+    ctx: &ReportContext,
+    cases: &[CaseResult],
+) -> std::collections::BTreeMap<String, Vec<super::comparisons::Pair>> {
+    ctx.experiments
+        .iter()
+        .filter(|e| e.scenarios)
+        .map(|e| {
+            let mine: Vec<&CaseResult> = cases
+                .iter()
+                .filter(|c| c.key.experiment == e.name)
+                .collect();
+            (e.name.clone(), super::comparisons::compare(&mine))
+        })
+        .collect()
 }
 
 /// The claims of every experiment that declares some, by experiment name.
@@ -225,6 +245,31 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
         let _ = writeln!(s, "- `{}` ({}): {n} cases", e.name, e.file);
     }
     let _ = writeln!(s, "\nFiles: `metrics.json` (deterministic metrics, gated by `tsbench check`), `metrics.csv` (the same, flat), `claims.json` (the verdicts below), `timings.json` (per-step controller cost, machine dependent, never gated), `traces/` (per-case CSV, not committed), figures below.\n");
+    let comparisons = evaluate_comparisons(ctx, cases);
+    if !comparisons.is_empty() {
+        let _ = writeln!(
+            s,
+            "## Scenario study: time scaling against the alternatives over many tasks\n"
+        );
+        let _ = writeln!(
+            s,
+            "Paired over the scenarios of each study (the same random task for both methods): mean difference \
+             a − b with its 95 % confidence interval (percentile bootstrap of the scenarios, {} resamples, fixed \
+             seed), the share of scenarios where a is lower (better: every metric here is lower-is-better) and n. \
+             All pairs are in `comparisons.json`.\n",
+            super::comparisons::RESAMPLES
+        );
+        for (name, pairs) in &comparisons {
+            let lead = if pairs.iter().any(|p| p.a == "ts_hd" || p.b == "ts_hd") {
+                "ts_hd"
+            } else {
+                pairs.first().map(|p| p.a.as_str()).unwrap_or("")
+            };
+            let _ = writeln!(s, "### `{name}` (`{lead}` against every other method)\n");
+            s.push_str(&super::comparisons::markdown(pairs, lead));
+            let _ = writeln!(s, "\n![forest plot](forest_{name}.svg)\n");
+        }
+    }
     let _ = writeln!(s, "## The paper's claims\n");
     let _ = writeln!(
         s,
@@ -242,6 +287,11 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
         let (name, hierarchy) = (&e.name, &e.hierarchy);
         let mine: Vec<&CaseResult> = cases.iter().filter(|c| &c.key.experiment == name).collect();
         let Some(first) = mine.first() else { continue };
+        if e.scenarios {
+            // a scenario study is summarised by its comparisons; its per-case metrics are in metrics.json
+            let _ = writeln!(s, "\n## `{name}`\n\n{} cases over scenarios; see the scenario study above and `metrics.json`.\n", mine.len());
+            continue;
+        }
         let _ = writeln!(s, "\n## `{name}`\n");
         s.push_str(&table(&mine, &columns_for(first, *hierarchy)));
         if *hierarchy {

@@ -16,13 +16,17 @@ pub struct Case {
     pub driver: Driver,
     /// the method's resolved parameters (recorded with the result)
     pub params: serde_json::Value,
+    /// draws rejected before this case's scenario (metric `scenario_redraws`), if it has one
+    pub scenario_redraws: Option<usize>,
 }
 
-/// What identifies a case: `<experiment>/<method>[/<param>=<value>…]`.
+/// What identifies a case: `<experiment>/<method>[/scenario=<k>][/<param>=<value>…]`.
 #[derive(Clone, Debug, PartialEq, PartialOrd)]
 pub struct CaseKey {
     pub experiment: String,
     pub method: String,
+    /// scenario index k of a `[scenarios]` study
+    pub scenario: Option<usize>,
     /// sweep axes (dotted key, value), sorted by key; empty for the file's own parameters
     pub sweep: Vec<(String, f64)>,
 }
@@ -31,6 +35,9 @@ impl CaseKey {
     /// The case id of metrics.json (`{value:?}` keeps every digit of a sweep value).
     pub fn id(&self) -> String {
         let mut s = format!("{}/{}", self.experiment, self.method);
+        if let Some(k) = self.scenario {
+            s.push_str(&format!("/scenario={k}"));
+        }
         for (axis, v) in &self.sweep {
             let short = axis.rsplit('.').next().unwrap_or(axis);
             s.push_str(&format!("/{short}={v:?}"));

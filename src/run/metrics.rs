@@ -59,6 +59,7 @@ pub const DEFINITIONS: &[MetricDef] = &[
     def("qp_fail_count", "–", "QPs that did not return Solved", false),
     def("qp_fallback_count", "–", "steps at which a QP method held its previous decision (the shared fallback policy)", false),
     def("qp_iters_mean", "–", "mean interior-point iterations per QP solve (0 without QPs)", false),
+    def("scenario_redraws", "–", "scenario studies: draws of this scenario rejected (too close, unreachable, near a limit) before it", false),
     def("cycle_time_budget", "s", "ts_deadline only: the cycle-time budget the law must meet", false),
     def("constant_c", "–", "constant_matched only: the constant c of the run", false),
     def("matched_c", "–", "constant_matched only: the matched constant c", false),

@@ -403,6 +403,9 @@ pub fn run_driver(
         metrics.insert("concave_time".into(), concave_steps * st.dt);
     }
     crate::methods::insert_metrics(&mut metrics, decider.method_state.as_ref(), constant);
+    if let Some(r) = case.scenario_redraws {
+        metrics.insert("scenario_redraws".into(), r as f64);
+    }
     if let Some(law) = &decider.law {
         for (k, v) in law.metrics() {
             metrics.insert(k.into(), v);

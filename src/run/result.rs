@@ -67,9 +67,9 @@ pub struct CaseResult {
 }
 
 impl CaseResult {
-    /// A run at the experiment file's own parameters (not a sweep point).
+    /// A run at the experiment file's own parameters (not a sweep point, not a scenario).
     pub fn is_base(&self) -> bool {
-        self.key.sweep.is_empty()
+        self.key.sweep.is_empty() && self.key.scenario.is_none()
     }
     /// The value of `metric`, NaN if the run has none.
     pub fn metric(&self, metric: &str) -> f64 {

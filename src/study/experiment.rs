@@ -71,6 +71,9 @@ pub struct ExperimentFile {
     /// parameter tables of the baselines, `[baselines.<table>]` (owned and validated by the methods)
     #[serde(default)]
     pub baselines: BTreeMap<String, toml::Value>,
+    /// random tasks: `count` paths drawn in a workspace box, one case per method and scenario
+    #[serde(default)]
+    pub scenarios: Option<super::scenarios::ScenarioConfig>,
     /// which of the paper's claims this experiment tests: "single_task" (1–6) or "hierarchy" (5, 7)
     #[serde(default)]
     pub claims: Option<crate::report::claims::ClaimSet>,

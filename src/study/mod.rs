@@ -6,6 +6,7 @@
 pub mod experiment;
 pub mod golden;
 pub mod resolve;
+pub mod scenarios;
 pub mod validate;
 
 use crate::methods::table::{Driver, MethodTable};
@@ -410,22 +411,32 @@ pub fn write_reports(
                 hierarchy: l.base.hierarchy.is_some(),
                 claims: l.base.claims,
                 alpha_min: l.settings.scaling.alpha_min,
+                scenarios: l.base.scenarios.is_some(),
             })
             .collect(),
     };
     let claims = crate::report::tables::evaluate_claims(&ctx, cases);
+    let comparisons = crate::report::tables::evaluate_comparisons(&ctx, cases);
     crate::report::write::write_run(out, cases, |dir| {
         let w = |name: &str, text: String| {
             std::fs::write(dir.join(name), text).map_err(|e| format!("{name}: {e}"))
         };
         w("metrics.csv", crate::report::tables::metrics_csv(cases))?;
         w("claims.json", crate::report::claims::json(&claims))?;
+        w(
+            "comparisons.json",
+            crate::report::comparisons::json(&comparisons),
+        )?;
+        for (name, pairs) in &comparisons {
+            crate::report::figures::forest(&dir.join(format!("forest_{name}.svg")), pairs, "ts_hd")
+                .map_err(|e| format!("forest plot of {name}: {e}"))?;
+        }
         w("timings.json", crate::report::tables::timings_json(cases))?;
         w(
             "README.md",
             crate::report::tables::render_readme(&ctx, cases),
         )?;
-        for l in loaded {
+        for l in loaded.iter().filter(|l| l.base.scenarios.is_none()) {
             let mine: Vec<&CaseResult> = cases
                 .iter()
                 .filter(|c| c.key.experiment == l.base.name)

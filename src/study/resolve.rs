@@ -309,12 +309,14 @@ pub fn cases(
             key: CaseKey {
                 experiment: base.name.clone(),
                 method: m.clone(),
+                scenario: None,
                 sweep: vec![],
             },
             settings: base_settings.clone(),
             method: info,
             driver,
             params,
+            scenario_redraws: None,
         });
     }
     for (si, sweep) in base.sweeps.iter().enumerate() {
@@ -339,6 +341,7 @@ pub fn cases(
                 key: CaseKey {
                     experiment: base.name.clone(),
                     method: sweep.method.clone(),
+                    scenario: None,
                     sweep: axes
                         .iter()
                         .zip(values)
@@ -349,8 +352,39 @@ pub fn cases(
                 method: info,
                 driver,
                 params,
+                scenario_redraws: None,
             });
         }
+    }
+    if let Some(cfg) = &base.scenarios {
+        if total.checked_mul(cfg.count).is_none_or(|t| t > MAX_CASES) {
+            return Err(bad(
+                path,
+                "scenarios.count",
+                format!(
+                    "{} × {total} cases: allowed: at most {MAX_CASES} cases",
+                    cfg.count
+                ),
+            ));
+        }
+        let drawn: Vec<super::scenarios::Scenario> = (0..cfg.count)
+            .map(|k| super::scenarios::draw(model, &base_settings, cfg, k))
+            .collect::<Result<_, _>>()
+            .map_err(|m| bad(path, "scenarios", m))?;
+        out = out
+            .into_iter()
+            .flat_map(|c| {
+                drawn.iter().enumerate().map(move |(k, s)| Case {
+                    key: CaseKey {
+                        scenario: Some(k),
+                        ..c.key.clone()
+                    },
+                    settings: super::scenarios::apply(&c.settings, s),
+                    scenario_redraws: Some(s.redraws),
+                    ..c.clone()
+                })
+            })
+            .collect();
     }
     let mut seen = std::collections::BTreeSet::new();
     for c in &out {

@@ -143,6 +143,20 @@ pub fn validate_file(
         .validate()
         .map_err(|m| bad(path, "hd_search", m))?;
     validate_path(path, f)?;
+    if let Some(sc) = &f.scenarios {
+        sc.validate().map_err(|m| bad(path, "scenarios", m))?;
+        let shortest = 1.875 * sc.min_segment.max(MIN_SEGMENT) / f.path.peak_speed;
+        if sc.min_segment < MIN_SEGMENT || f.dt > shortest {
+            return Err(bad(
+                path,
+                "scenarios.min_segment",
+                format!(
+                    "{} m: allowed: ≥ {:e} m and long enough that dt = {} s fits into its duration",
+                    sc.min_segment, MIN_SEGMENT, f.dt
+                ),
+            ));
+        }
+    }
     for (k, t) in &f.tolerances {
         if k != "default" && definition_of(k).is_none() {
             return Err(bad(

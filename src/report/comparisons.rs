@@ -1,0 +1,191 @@
+//! Paired comparisons over a scenario study: for every pair of methods (a, b) and each headline metric, the
+//! per-scenario differences d_k = a_k − b_k, their mean, a 95 % confidence interval of the mean by the paired
+//! percentile bootstrap (fixed seed, [`RESAMPLES`] resamples of the scenarios), the win rate (fraction of scenarios
+//! with d_k < 0: lower is better for every headline metric) and n. Only scenarios where both runs have a finite
+//! value count.
+
+use crate::run::CaseResult;
+use crate::study::scenarios::Stream;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Bootstrap resamples per interval.
+pub const RESAMPLES: usize = 2000;
+/// Seed of the bootstrap streams (one stream per pair and metric).
+pub const BOOTSTRAP_SEED: u64 = 20_261_215;
+/// The metrics compared: mean m_u over σ, gap to H_d, cycle time, path deviation.
+pub const HEADLINE: [&str; 4] = [
+    "h_mean_sigma",
+    "hd_gap_mean_sigma",
+    "cycle_time",
+    "path_dev_max",
+];
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Pair {
+    pub a: String,
+    pub b: String,
+    pub metric: String,
+    pub mean_diff: f64,
+    pub ci95: [f64; 2],
+    pub win_rate: f64,
+    pub n: usize,
+}
+
+/// Mean and percentile-bootstrap 95 % interval of the mean of `d`.
+pub fn bootstrap_mean(d: &[f64], stream: &mut Stream) -> (f64, [f64; 2]) {
+    let n = d.len();
+    let mean = d.iter().sum::<f64>() / n as f64;
+    let mut means: Vec<f64> = (0..RESAMPLES)
+        .map(|_| {
+            (0..n)
+                .map(|_| d[(stream.next_u64() % n as u64) as usize])
+                .sum::<f64>()
+                / n as f64
+        })
+        .collect();
+    means.sort_by(|a, b| a.total_cmp(b));
+    let at = |p: f64| means[((RESAMPLES - 1) as f64 * p).round() as usize];
+    (mean, [at(0.025), at(0.975)])
+}
+
+/// Every pair of the methods of one scenario study (methods in run order; sweep points left out).
+pub fn compare(cases: &[&CaseResult]) -> Vec<Pair> {
+    let runs: Vec<&CaseResult> = cases
+        .iter()
+        .copied()
+        .filter(|c| c.key.scenario.is_some() && c.key.sweep.is_empty())
+        .collect();
+    let mut methods: Vec<&str> = Vec::new();
+    for c in &runs {
+        if !methods.contains(&c.key.method.as_str()) {
+            methods.push(&c.key.method);
+        }
+    }
+    let by: BTreeMap<(&str, usize), &CaseResult> = runs
+        .iter()
+        .map(|c| {
+            (
+                (c.key.method.as_str(), c.key.scenario.expect("filtered")),
+                *c,
+            )
+        })
+        .collect();
+    let scenarios: Vec<usize> = {
+        let mut v: Vec<usize> = runs.iter().filter_map(|c| c.key.scenario).collect();
+        v.sort();
+        v.dedup();
+        v
+    };
+    let mut out = Vec::new();
+    let mut stream_id = 0u64;
+    for (i, a) in methods.iter().enumerate() {
+        for b in &methods[i + 1..] {
+            for metric in HEADLINE {
+                stream_id += 1;
+                let d: Vec<f64> = scenarios
+                    .iter()
+                    .filter_map(|k| {
+                        let (x, y) = (by.get(&(*a, *k))?, by.get(&(*b, *k))?);
+                        let diff = x.metric(metric) - y.metric(metric);
+                        diff.is_finite().then_some(diff)
+                    })
+                    .collect();
+                if d.is_empty() {
+                    continue;
+                }
+                let mut stream = Stream::new(BOOTSTRAP_SEED, stream_id);
+                let (mean, ci) = bootstrap_mean(&d, &mut stream);
+                out.push(Pair {
+                    a: a.to_string(),
+                    b: b.to_string(),
+                    metric: metric.into(),
+                    mean_diff: mean,
+                    ci95: ci,
+                    win_rate: d.iter().filter(|x| **x < 0.0).count() as f64 / d.len() as f64,
+                    n: d.len(),
+                });
+            }
+        }
+    }
+    out
+}
+
+/// `comparisons.json`: `{"<experiment>": {"pairs": [...]}}`.
+pub fn json(all: &BTreeMap<String, Vec<Pair>>) -> String {
+    let wrapped: BTreeMap<&String, serde_json::Value> = all
+        .iter()
+        .map(|(k, v)| (k, serde_json::json!({ "pairs": v })))
+        .collect();
+    serde_json::to_string_pretty(&wrapped).unwrap_or_else(|_| "{}".into()) + "\n"
+}
+
+/// The README table of the pairs whose first method is `lead` (the main comparison).
+pub fn markdown(pairs: &[Pair], lead: &str) -> String {
+    let mut s = String::from(
+        "| a | b | metric | mean a − b [95 % CI] | a better in | n |\n|---|---|---|---|---|---|\n",
+    );
+    for p in pairs.iter().filter(|p| p.a == lead || p.b == lead) {
+        // always show the lead method as a
+        let (a, b, sign) = if p.a == lead {
+            (&p.a, &p.b, 1.0)
+        } else {
+            (&p.b, &p.a, -1.0)
+        };
+        let (lo, hi) = if sign > 0.0 {
+            (p.ci95[0], p.ci95[1])
+        } else {
+            (-p.ci95[1], -p.ci95[0])
+        };
+        let win = if sign > 0.0 {
+            p.win_rate
+        } else {
+            1.0 - p.win_rate
+        };
+        let scale = lo.abs().max(hi.abs()).max(p.mean_diff.abs());
+        let f = |x: f64| {
+            if scale < 1e-2 && scale > 0.0 {
+                format!("{x:+.2e}")
+            } else {
+                format!("{x:+.4}")
+            }
+        };
+        s.push_str(&format!(
+            "| `{a}` | `{b}` | `{}` | {} [{}, {}] | {:.0} % | {} |\n",
+            p.metric,
+            f(sign * p.mean_diff),
+            f(lo),
+            f(hi),
+            100.0 * win,
+            p.n
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bootstrap_covers_the_mean_and_is_reproducible() {
+        let d: Vec<f64> = (0..40).map(|k| 1.0 + ((k * 7) % 11) as f64 * 0.1).collect();
+        let (m1, ci1) = bootstrap_mean(&d, &mut Stream::new(1, 2));
+        let (m2, ci2) = bootstrap_mean(&d, &mut Stream::new(1, 2));
+        assert_eq!((m1, ci1), (m2, ci2));
+        assert!(ci1[0] < m1 && m1 < ci1[1]);
+        // the interval of the mean is about ±2 standard errors
+        let sd = (d.iter().map(|x| (x - m1).powi(2)).sum::<f64>() / 39.0).sqrt();
+        let half = 0.5 * (ci1[1] - ci1[0]);
+        let se = sd / (40f64).sqrt();
+        assert!(
+            (1.5 * se..2.5 * se).contains(&half),
+            "half width {half}, se {se}"
+        );
+        // a constant difference has a zero-width interval
+        assert_eq!(
+            bootstrap_mean(&[0.5; 5], &mut Stream::new(3, 4)).1,
+            [0.5, 0.5]
+        );
+    }
+}
