@@ -171,14 +171,7 @@ fn level2_acceleration(compensate: bool, v3: f64) -> f64 {
         qd += &lv.hier.jbar_pinv[i] * DVector::from_vec(vi.clone());
     }
     let mut stack = Stack::new(model, &st);
-    let mut inputs = [LawInputs {
-        h: 0.0,
-        h_d: f64::NAN,
-        minimal_gradient_norm: 0.0,
-        e_hdot: 0.0,
-        curvature: 0.0,
-        ..Default::default()
-    }; MAX_LEVELS];
+    let mut inputs = [LawInputs::default(); MAX_LEVELS];
     stack
         .evaluate(
             model,

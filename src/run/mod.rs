@@ -324,11 +324,7 @@ pub fn run_driver(
     // steps at which a law saw a constrained maximum (h′_n < 0)
     let mut concave_steps = 0.0;
     let mut inputs = [LawInputs {
-        h: 0.0,
         h_d: f64::NAN,
-        minimal_gradient_norm: 0.0,
-        e_hdot: 0.0,
-        curvature: 0.0,
         ..Default::default()
     }; MAX_LEVELS];
     for _ in 0..max_steps {
