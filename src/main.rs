@@ -30,6 +30,18 @@ enum Command {
     Model(ModelArgs),
     /// List the case ids of experiment files in run order (with --only/--shard applied).
     Cases(CasesArgs),
+    /// Combine the output directories of partial runs (--only/--shard) into what one run writes.
+    Merge(MergeArgs),
+}
+
+#[derive(Args)]
+struct MergeArgs {
+    /// output directories of `tsbench run --only/--shard`
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// output directory of the merged study
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -84,6 +96,9 @@ struct RunArgs {
     /// run a study larger than the documented limit (see README "Reliability")
     #[arg(long)]
     allow_large: bool,
+    /// reuse finished cases from this directory and store new ones there (keyed by their resolved parameters)
+    #[arg(long)]
+    cache: Option<PathBuf>,
     /// no progress bar
     #[arg(long)]
     quiet: bool,
@@ -100,6 +115,9 @@ struct AllArgs {
     /// run a study larger than the documented limit (see README "Reliability")
     #[arg(long)]
     allow_large: bool,
+    /// reuse finished cases from this directory and store new ones there (keyed by their resolved parameters)
+    #[arg(long)]
+    cache: Option<PathBuf>,
     /// no progress bar
     #[arg(long)]
     quiet: bool,
@@ -118,6 +136,9 @@ struct CheckArgs {
     /// run a study larger than the documented limit (see README "Reliability")
     #[arg(long)]
     allow_large: bool,
+    /// reuse finished cases from this directory and store new ones there (keyed by their resolved parameters)
+    #[arg(long)]
+    cache: Option<PathBuf>,
     /// no progress bar
     #[arg(long)]
     quiet: bool,
@@ -141,6 +162,7 @@ impl From<String> for Failure {
 
 /// What `run` and `all` share.
 struct RunRequest<'a> {
+    cache: Option<&'a std::path::Path>,
     files: &'a [PathBuf],
     only: &'a [String],
     shard: Option<study::Shard>,
@@ -153,6 +175,7 @@ struct RunRequest<'a> {
 
 fn run_and_report(r: RunRequest) -> Result<(), Failure> {
     let RunRequest {
+        cache,
         files,
         only,
         shard,
@@ -166,9 +189,14 @@ fn run_and_report(r: RunRequest) -> Result<(), Failure> {
     study::select(&mut loaded, only, shard)?;
     study::check_study_size(&loaded, allow_large)?;
     let _lock = tsbench::report::write::claim_output(out)?;
+    // a partial run keeps what `tsbench merge` needs
+    let manifest = (!only.is_empty() || shard.is_some()).then(|| study::Manifest {
+        files: files.to_vec(),
+        overrides: overrides.iter().map(study::override_text).collect(),
+    });
     let started = std::time::Instant::now();
-    let cases = study::run_cases(&loaded, !quiet)?;
-    study::write_reports(out, &loaded, &cases, command)
+    let cases = study::run_cases_cached(&loaded, !quiet, cache)?;
+    study::write_reports(out, &loaded, &cases, command, manifest.as_ref())
         .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
     if !quiet {
         eprintln!(
@@ -190,7 +218,7 @@ fn check(a: &CheckArgs) -> Result<(), Failure> {
     };
     let loaded = study::load_with(&files, &Default::default(), &a.set)?;
     study::check_study_size(&loaded, a.allow_large)?;
-    let cases = study::run_cases(&loaded, !a.quiet)?;
+    let cases = study::run_cases_cached(&loaded, !a.quiet, a.cache.as_deref())?;
     let tolerance = |case: &str, metric: &str| {
         loaded
             .iter()
@@ -368,6 +396,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), Failure> = match &cli.command {
         Command::Run(a) => run_and_report(RunRequest {
+            cache: a.cache.as_deref(),
             files: &a.experiments,
             only: &a.only,
             shard: a.shard,
@@ -381,6 +410,7 @@ fn main() -> ExitCode {
             .map_err(Failure::from)
             .and_then(|files| {
                 run_and_report(RunRequest {
+                    cache: a.cache.as_deref(),
                     files: &files,
                     only: &[],
                     shard: None,
@@ -395,6 +425,7 @@ fn main() -> ExitCode {
         Command::List => list(),
         Command::Model(a) => run_model(a).map_err(Failure::Input),
         Command::Cases(a) => cases(a),
+        Command::Merge(a) => study::merge(&a.dirs, &a.out).map_err(Failure::Input),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

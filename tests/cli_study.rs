@@ -515,3 +515,131 @@ fn scenario_studies_are_pure_functions_of_seed_and_index_for_any_thread_count() 
         ]
     );
 }
+
+#[test]
+fn merge_rebuilds_one_run_and_a_killed_cached_run_resumes() {
+    let dir = tmp("merge");
+    let exp = experiment("planar4r_scenarios.toml");
+    let e = exp.to_str().unwrap().to_string();
+    let sets: Vec<String> = [
+        "--set",
+        "scenarios.count=2",
+        "--set",
+        r#"methods=["ns","ts_hd","constant"]"#,
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let run = |out: &str, extra: &[&str]| {
+        let mut args: Vec<String> = vec![
+            "run".into(),
+            e.clone(),
+            "--out".into(),
+            dir.join(out).display().to_string(),
+            "--quiet".into(),
+        ];
+        args.extend(sets.iter().cloned());
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let refs: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+        let (code, _, err) = tsbench(&refs, None);
+        assert_eq!(code, 0, "{err}");
+    };
+    run("full", &[]);
+    run("s1", &["--shard", "1/2"]);
+    run("s2", &["--shard", "2/2"]);
+    let merged = dir.join("merged");
+    let (code, _, err) = tsbench(
+        &[
+            "merge",
+            dir.join("s1").to_str().unwrap(),
+            dir.join("s2").to_str().unwrap(),
+            "--out",
+            merged.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    for f in [
+        "metrics.json",
+        "comparisons.json",
+        "claims.json",
+        "README.md",
+    ] {
+        assert_eq!(
+            std::fs::read(dir.join("full").join(f)).unwrap(),
+            std::fs::read(merged.join(f)).unwrap(),
+            "{f} differs from the single run"
+        );
+    }
+    // a shard alone is incomplete, a shard twice is a duplicate: both named
+    let (code, _, err) = tsbench(
+        &[
+            "merge",
+            dir.join("s1").to_str().unwrap(),
+            "--out",
+            dir.join("bad").to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(
+        code == 2 && err.contains("missing from the directories"),
+        "{err}"
+    );
+    let s1 = dir.join("s1");
+    let (code, _, err) = tsbench(
+        &[
+            "merge",
+            s1.to_str().unwrap(),
+            s1.to_str().unwrap(),
+            "--out",
+            dir.join("bad").to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(code == 2 && err.contains("is in both"), "{err}");
+    // a run killed after some cases finished loses only the cases in flight; the rerun reuses the rest
+    let cache = dir.join("cache");
+    let mut args: Vec<String> = vec![
+        "run".into(),
+        e.clone(),
+        "--out".into(),
+        dir.join("killed").display().to_string(),
+        "--quiet".into(),
+        "--cache".into(),
+        cache.display().to_string(),
+    ];
+    args.extend(sets.iter().cloned());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tsbench"))
+        .args(&args)
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    loop {
+        let records = std::fs::read_dir(&cache)
+            .map(|d| {
+                d.filter_map(|e| e.ok())
+                    .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
+                    .count()
+            })
+            .unwrap_or(0);
+        if records >= 1 || started.elapsed().as_secs() > 120 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    let kept = std::fs::read_dir(&cache).unwrap().count();
+    assert!(kept >= 2, "at least one finished record survives the kill");
+    run("resumed", &["--cache", cache.to_str().unwrap()]);
+    assert_eq!(
+        std::fs::read(dir.join("full/metrics.json")).unwrap(),
+        std::fs::read(dir.join("resumed/metrics.json")).unwrap()
+    );
+    // a second rerun reads everything from the cache
+    run("cached", &["--cache", cache.to_str().unwrap()]);
+    assert_eq!(
+        std::fs::read(dir.join("full/metrics.json")).unwrap(),
+        std::fs::read(dir.join("cached/metrics.json")).unwrap()
+    );
+}

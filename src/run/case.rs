@@ -18,6 +18,8 @@ pub struct Case {
     pub params: serde_json::Value,
     /// draws rejected before this case's scenario (metric `scenario_redraws`), if it has one
     pub scenario_redraws: Option<usize>,
+    /// the experiment's parameter tables as resolved (part of the cache key)
+    pub fingerprint: String,
 }
 
 /// What identifies a case: `<experiment>/<method>[/scenario=<k>][/<param>=<value>…]`.

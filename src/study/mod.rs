@@ -5,6 +5,7 @@
 
 pub mod experiment;
 pub mod golden;
+pub mod records;
 pub mod resolve;
 pub mod scenarios;
 pub mod validate;
@@ -15,6 +16,7 @@ use crate::run::case::{Case, CaseSettings};
 use crate::run::CaseResult;
 use experiment::{ExperimentError, ExperimentFile};
 use rayon::prelude::*;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 pub use golden::{compare, read_golden, violation_table, Violation};
@@ -331,6 +333,17 @@ pub fn cases_json(loaded: &[LoadedExperiment]) -> String {
 
 /// Run every case of every experiment (parallel over cases, deterministic order).
 pub fn run_cases(loaded: &[LoadedExperiment], progress: bool) -> Result<Vec<CaseResult>, String> {
+    run_cases_cached(loaded, progress, None)
+}
+
+/// [`run_cases`] with a cache directory: a case whose record (keyed by [`records::cache_key`]) is there is
+/// read instead of simulated, and every simulated case is stored as soon as it finishes.
+pub fn run_cases_cached(
+    loaded: &[LoadedExperiment],
+    progress: bool,
+    cache: Option<&Path>,
+) -> Result<Vec<CaseResult>, String> {
+    let table = MethodTable::default();
     let jobs: Vec<(&LoadedExperiment, &Case)> = loaded
         .iter()
         .flat_map(|l| l.cases.iter().map(move |c| (l, c)))
@@ -355,8 +368,22 @@ pub fn run_cases(loaded: &[LoadedExperiment], progress: bool) -> Result<Vec<Case
         .with_max_len(1)
         .map(|&i| {
             let (l, case) = jobs[i];
-            let r = crate::run::run(&l.model, case)
-                .map_err(|e| format!("{}: {}: {e}", case.id(), l.path.display()));
+            let key = cache.map(|_| records::cache_key(case));
+            let cached = match (cache, &key) {
+                (Some(dir), Some(k)) => records::read(dir, k, &table).ok().flatten(),
+                _ => None,
+            };
+            let r = match cached {
+                Some(r) => Ok(r),
+                None => crate::run::run(&l.model, case)
+                    .map_err(|e| format!("{}: {}: {e}", case.id(), l.path.display()))
+                    .and_then(|r| {
+                        if let (Some(dir), Some(k)) = (cache, &key) {
+                            records::write(dir, k, &r)?;
+                        }
+                        Ok(r)
+                    }),
+            };
             bar.inc(1);
             (i, r)
         })
@@ -393,12 +420,98 @@ fn git_revision() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
+/// What a partial run (`--only`, `--shard`) records so that `tsbench merge` can rebuild the whole study.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Manifest {
+    pub files: Vec<PathBuf>,
+    /// the `--set` overrides, `key=value`
+    pub overrides: Vec<String>,
+}
+
+impl Manifest {
+    pub fn overrides(&self) -> Result<Vec<Override>, String> {
+        self.overrides.iter().map(|s| s.parse()).collect()
+    }
+}
+
+/// `override` back as `key=value`.
+pub fn override_text(o: &Override) -> String {
+    format!("{}={}", o.key, o.value)
+}
+
+/// `tsbench merge`: combine the outputs of partial runs of one study into exactly what one run writes.
+/// Every directory must hold a manifest of the same files and overrides; a case found twice or not at all is an
+/// error that names it.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(), String> {
+    let table = MethodTable::default();
+    let mut manifest: Option<Manifest> = None;
+    for d in dirs {
+        let path = d.join("study.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            format!(
+                "{}: {e} (not the output of `tsbench run --only/--shard`)",
+                path.display()
+            )
+        })?;
+        let m: Manifest =
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        match &manifest {
+            None => manifest = Some(m),
+            Some(first) if *first == m => {}
+            Some(_) => {
+                return Err(format!(
+                    "{}: a different study (files or --set) than {}",
+                    path.display(),
+                    dirs[0].join("study.json").display()
+                ))
+            }
+        }
+    }
+    let manifest = manifest.ok_or("merge: no directories given")?;
+    let loaded = load_with(&manifest.files, &table, &manifest.overrides()?)?;
+    let mut found: BTreeMap<String, (PathBuf, CaseResult)> = BTreeMap::new();
+    for d in dirs {
+        let results = d.join("results");
+        for case in loaded.iter().flat_map(|l| l.cases.iter()) {
+            let id = case.id();
+            if let Some(r) = records::read(&results, &records::file_name(&id), &table)? {
+                if let Some((other, _)) = found.get(&id) {
+                    return Err(format!(
+                        "case `{id}` is in both {} and {}",
+                        other.display(),
+                        d.display()
+                    ));
+                }
+                found.insert(id, (d.clone(), r));
+            }
+        }
+    }
+    let mut cases = Vec::new();
+    let mut missing = Vec::new();
+    for case in loaded.iter().flat_map(|l| l.cases.iter()) {
+        match found.remove(&case.id()) {
+            Some((_, r)) => cases.push(r),
+            None => missing.push(case.id()),
+        }
+    }
+    if !missing.is_empty() {
+        return Err(format!(
+            "merge: {} case(s) missing from the directories: {}",
+            missing.len(),
+            missing.join(", ")
+        ));
+    }
+    let _lock = crate::report::write::claim_output(out)?;
+    write_reports(out, &loaded, &cases, "tsbench run", None)
+}
+
 /// Write metrics, traces, figures, fronts, metrics.csv, timings.json and README.md into `out` atomically.
 pub fn write_reports(
     out: &Path,
     loaded: &[LoadedExperiment],
     cases: &[CaseResult],
     command: &str,
+    manifest: Option<&Manifest>,
 ) -> Result<(), String> {
     let ctx = crate::report::tables::ReportContext {
         command,
@@ -422,6 +535,16 @@ pub fn write_reports(
             std::fs::write(dir.join(name), text).map_err(|e| format!("{name}: {e}"))
         };
         w("metrics.csv", crate::report::tables::metrics_csv(cases))?;
+        if let Some(m) = manifest {
+            // a partial run keeps lossless records for `tsbench merge`
+            w(
+                "study.json",
+                serde_json::to_string_pretty(m).map_err(|e| e.to_string())? + "\n",
+            )?;
+            for c in cases {
+                records::write(&dir.join("results"), &records::file_name(&c.id), c)?;
+            }
+        }
         w("claims.json", crate::report::claims::json(&claims))?;
         w(
             "comparisons.json",

@@ -224,6 +224,11 @@ pub fn method(
     Ok((info, resolved.driver, resolved.params))
 }
 
+/// The parameter tables of a file (laws, baselines, hierarchy) as text: what a case may read beyond its settings.
+fn fingerprint(f: &ExperimentFile) -> String {
+    format!("{:?}|{:?}|{:?}", f.scaling.laws, f.baselines, f.hierarchy)
+}
+
 /// Nominal duration of a (validated) file's path: Σ (rest + 1.875 L / v_peak) [s].
 pub fn nominal_duration(f: &ExperimentFile) -> f64 {
     let pos = |name: &str| {
@@ -317,6 +322,7 @@ pub fn cases(
             driver,
             params,
             scenario_redraws: None,
+            fingerprint: fingerprint(base),
         });
     }
     for (si, sweep) in base.sweeps.iter().enumerate() {
@@ -353,6 +359,7 @@ pub fn cases(
                 driver,
                 params,
                 scenario_redraws: None,
+                fingerprint: fingerprint(&f),
             });
         }
     }

@@ -1,0 +1,217 @@
+//! Lossless storage of finished cases, for `merge` (shard outputs keep `results/`) and for `--cache`.
+//!
+//! A record is two files: `<name>.json` (identity, parameters, metrics as f64 bit patterns, labels, start and end
+//! configuration) and `<name>.samples` (the samples as little-endian f64, [`FIELDS`] per step). Bit patterns
+//! keep NaN and ±∞ exact, so a merged or cached result writes byte-identical reports. Files are written to a
+//! temporary name and renamed, so a killed run leaves no half-written record and concurrent runs may share a
+//! cache.
+
+use crate::methods::table::MethodTable;
+use crate::run::case::{Case, CaseKey};
+use crate::run::{CaseResult, Sample};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// f64 fields of a sample.
+pub const FIELDS: usize = 21;
+
+fn to_row(s: &Sample) -> [f64; FIELDS] {
+    [
+        s.t,
+        s.clock,
+        s.segment as f64,
+        if s.moving { 1.0 } else { 0.0 },
+        s.sigma,
+        s.alpha,
+        s.h,
+        s.hd,
+        s.hdot,
+        s.path_dev,
+        s.orient_dev,
+        s.track_err,
+        s.lag,
+        s.tau_frac,
+        s.qmargin,
+        s.h2,
+        s.hd2,
+        s.x2,
+        s.curvature,
+        s.ref_speed,
+        0.0,
+    ]
+}
+
+fn from_row(r: &[f64]) -> Sample {
+    Sample {
+        t: r[0],
+        clock: r[1],
+        segment: r[2] as usize,
+        moving: r[3] != 0.0,
+        sigma: r[4],
+        alpha: r[5],
+        h: r[6],
+        hd: r[7],
+        hdot: r[8],
+        path_dev: r[9],
+        orient_dev: r[10],
+        track_err: r[11],
+        lag: r[12],
+        tau_frac: r[13],
+        qmargin: r[14],
+        h2: r[15],
+        hd2: r[16],
+        x2: r[17],
+        curvature: r[18],
+        ref_speed: r[19],
+    }
+}
+
+#[derive(Serialize, Deserialize)]
+struct Header {
+    version: String,
+    id: String,
+    experiment: String,
+    method: String,
+    scenario: Option<usize>,
+    sweep: Vec<(String, u64)>,
+    params: serde_json::Value,
+    metrics: BTreeMap<String, u64>,
+    segment_labels: Vec<String>,
+    q_start: Vec<u64>,
+    q_end: Vec<u64>,
+    step_cost_us: [f64; 2],
+    samples: usize,
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+fn unbits(v: &[u64]) -> Vec<f64> {
+    v.iter().map(|x| f64::from_bits(*x)).collect()
+}
+
+fn atomic_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = path.with_extension(format!(
+        "tmp-{}-{:?}",
+        std::process::id(),
+        std::thread::current().id()
+    ));
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path)
+}
+
+/// Write the record of `r` as `<dir>/<name>.json` + `.samples`.
+pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
+    let io = |e: std::io::Error| format!("{}: {e}", dir.display());
+    std::fs::create_dir_all(dir).map_err(io)?;
+    let mut raw = Vec::with_capacity(r.samples.len() * FIELDS * 8);
+    for s in &r.samples {
+        for x in to_row(s) {
+            raw.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    atomic_write(&dir.join(format!("{name}.samples")), &raw).map_err(io)?;
+    let header = Header {
+        version: env!("CARGO_PKG_VERSION").into(),
+        id: r.id.clone(),
+        experiment: r.key.experiment.clone(),
+        method: r.key.method.clone(),
+        scenario: r.key.scenario,
+        sweep: r
+            .key
+            .sweep
+            .iter()
+            .map(|(k, v)| (k.clone(), v.to_bits()))
+            .collect(),
+        params: r.params.clone(),
+        metrics: r
+            .metrics
+            .iter()
+            .map(|(k, v)| (k.clone(), v.to_bits()))
+            .collect(),
+        segment_labels: r.segment_labels.clone(),
+        q_start: bits(&r.q_start),
+        q_end: bits(&r.q_end),
+        step_cost_us: r.step_cost_us,
+        samples: r.samples.len(),
+    };
+    let json = serde_json::to_vec(&header).map_err(|e| e.to_string())?;
+    // the header last: a record counts only once both files are complete
+    atomic_write(&dir.join(format!("{name}.json")), &json).map_err(io)
+}
+
+/// Read the record `<dir>/<name>`; None if it does not exist (or is incomplete).
+pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseResult>, String> {
+    let head = dir.join(format!("{name}.json"));
+    let Ok(text) = std::fs::read(&head) else {
+        return Ok(None);
+    };
+    let h: Header = serde_json::from_slice(&text)
+        .map_err(|e| format!("{}: not a tsbench record: {e}", head.display()))?;
+    let raw = std::fs::read(dir.join(format!("{name}.samples")))
+        .map_err(|e| format!("{}: {e}", head.display()))?;
+    if raw.len() != h.samples * FIELDS * 8 {
+        return Err(format!(
+            "{}: samples file has the wrong length",
+            head.display()
+        ));
+    }
+    let values: Vec<f64> = raw
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect();
+    let method = *table
+        .get(&h.method)
+        .ok_or_else(|| format!("{}: unknown method `{}`", head.display(), h.method))?;
+    Ok(Some(CaseResult {
+        id: h.id,
+        key: CaseKey {
+            experiment: h.experiment,
+            method: h.method,
+            scenario: h.scenario,
+            sweep: h
+                .sweep
+                .into_iter()
+                .map(|(k, v)| (k, f64::from_bits(v)))
+                .collect(),
+        },
+        method,
+        params: h.params,
+        samples: values.chunks_exact(FIELDS).map(from_row).collect(),
+        metrics: h
+            .metrics
+            .into_iter()
+            .map(|(k, v)| (k, f64::from_bits(v)))
+            .collect(),
+        segment_labels: h.segment_labels,
+        q_start: unbits(&h.q_start),
+        q_end: unbits(&h.q_end),
+        step_cost_us: h.step_cost_us,
+    }))
+}
+
+/// File name of a case's record in an output directory.
+pub fn file_name(id: &str) -> String {
+    id.replace('/', "__")
+}
+
+/// Cache key of a case: FNV-1a (64 bit) over the tsbench version, the case id, every resolved setting, the
+/// method's parameters and the experiment's parameter tables (which a matched constant's reference reads).
+pub fn cache_key(case: &Case) -> String {
+    let text = format!(
+        "{}\n{}\n{:?}\n{}\n{}",
+        env!("CARGO_PKG_VERSION"),
+        case.id(),
+        case.settings,
+        case.params,
+        case.fingerprint
+    );
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
