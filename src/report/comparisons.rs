@@ -111,6 +111,92 @@ pub fn compare(cases: &[&CaseResult]) -> Vec<Pair> {
     out
 }
 
+/// Linear interpolation on a front sorted by cycle time; None outside it (no extrapolation).
+fn on_front(front: &[(f64, f64)], t: f64) -> Option<f64> {
+    if front.len() < 2 || t < front[0].0 || t > front[front.len() - 1].0 {
+        return None;
+    }
+    let i = front.partition_point(|p| p.0 < t).clamp(1, front.len() - 1);
+    let (a, b) = (front[i - 1], front[i]);
+    Some(if b.0 == a.0 {
+        a.1
+    } else {
+        a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0)
+    })
+}
+
+/// Equal-cost comparisons: for every method F with a gain sweep in the study, per scenario its front (cycle
+/// time → metric over its base run and sweep points) is interpolated at each other method's cycle time, and
+/// d_k = F(T_b,k) − b_k; pairs are named `F@equal_time`. Scenarios where T_b,k lies outside F's front are left
+/// out (no extrapolation), so n says how many tasks the front covers.
+pub fn compare_equal_time(cases: &[&CaseResult]) -> Vec<Pair> {
+    let in_study: Vec<&CaseResult> = cases
+        .iter()
+        .copied()
+        .filter(|c| c.key.scenario.is_some())
+        .collect();
+    let mut swept: Vec<&str> = Vec::new();
+    let mut others: Vec<&str> = Vec::new();
+    for c in &in_study {
+        let m = c.key.method.as_str();
+        if !c.key.sweep.is_empty() && !swept.contains(&m) {
+            swept.push(m);
+        }
+        if c.key.sweep.is_empty() && !others.contains(&m) {
+            others.push(m);
+        }
+    }
+    let scenarios: Vec<usize> = {
+        let mut v: Vec<usize> = in_study.iter().filter_map(|c| c.key.scenario).collect();
+        v.sort();
+        v.dedup();
+        v
+    };
+    let mut out = Vec::new();
+    let mut stream_id = 1u64 << 32;
+    for f in &swept {
+        for b in others.iter().filter(|b| *b != f) {
+            for metric in ["h_mean_sigma", "hd_gap_mean_sigma"] {
+                stream_id += 1;
+                let d: Vec<f64> = scenarios
+                    .iter()
+                    .filter_map(|k| {
+                        let mut front: Vec<(f64, f64)> = in_study
+                            .iter()
+                            .filter(|c| c.key.method == *f && c.key.scenario == Some(*k))
+                            .map(|c| (c.metric("cycle_time"), c.metric(metric)))
+                            .filter(|p| p.0.is_finite() && p.1.is_finite())
+                            .collect();
+                        front.sort_by(|x, y| x.0.total_cmp(&y.0));
+                        let other = in_study.iter().find(|c| {
+                            c.key.method == *b
+                                && c.key.scenario == Some(*k)
+                                && c.key.sweep.is_empty()
+                        })?;
+                        let at = on_front(&front, other.metric("cycle_time"))?;
+                        let diff = at - other.metric(metric);
+                        diff.is_finite().then_some(diff)
+                    })
+                    .collect();
+                if d.is_empty() {
+                    continue;
+                }
+                let (mean, ci) = bootstrap_mean(&d, &mut Stream::new(BOOTSTRAP_SEED, stream_id));
+                out.push(Pair {
+                    a: format!("{f}@equal_time"),
+                    b: b.to_string(),
+                    metric: metric.into(),
+                    mean_diff: mean,
+                    ci95: ci,
+                    win_rate: d.iter().filter(|x| **x < 0.0).count() as f64 / d.len() as f64,
+                    n: d.len(),
+                });
+            }
+        }
+    }
+    out
+}
+
 /// `comparisons.json`: `{"<experiment>": {"pairs": [...]}}`.
 pub fn json(all: &BTreeMap<String, Vec<Pair>>) -> String {
     let wrapped: BTreeMap<&String, serde_json::Value> = all
@@ -182,6 +268,11 @@ mod tests {
             (1.5 * se..2.5 * se).contains(&half),
             "half width {half}, se {se}"
         );
+        // fronts interpolate inside and never extrapolate
+        let front = [(1.0, 10.0), (3.0, 6.0)];
+        assert_eq!(on_front(&front, 2.0), Some(8.0));
+        assert_eq!(on_front(&front, 0.5), None);
+        assert_eq!(on_front(&front, 3.5), None);
         // a constant difference has a zero-width interval
         assert_eq!(
             bootstrap_mean(&[0.5; 5], &mut Stream::new(3, 4)).1,

@@ -208,7 +208,9 @@ pub fn evaluate_comparisons(
                 .iter()
                 .filter(|c| c.key.experiment == e.name)
                 .collect();
-            (e.name.clone(), super::comparisons::compare(&mine))
+            let mut pairs = super::comparisons::compare(&mine);
+            pairs.extend(super::comparisons::compare_equal_time(&mine));
+            (e.name.clone(), pairs)
         })
         .collect()
 }
@@ -267,6 +269,15 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
             };
             let _ = writeln!(s, "### `{name}` (`{lead}` against every other method)\n");
             s.push_str(&super::comparisons::markdown(pairs, lead));
+            let equal = format!("{lead}@equal_time");
+            if pairs.iter().any(|p| p.a == equal) {
+                let _ = writeln!(
+                    s,
+                    "\nAt equal cycle time: `{lead}`'s gain sweep interpolated, per scenario, at the other method's \
+                     cycle time (n = scenarios whose cycle time the front covers):\n"
+                );
+                s.push_str(&super::comparisons::markdown(pairs, &equal));
+            }
             let _ = writeln!(s, "\n![forest plot](forest_{name}.svg)\n");
         }
     }
