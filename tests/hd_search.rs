@@ -11,7 +11,7 @@ use tsbench::error::NumericError;
 use tsbench::robot::spatial::Se3;
 use tsbench::scaling::laws::{ts_g, ts_gh, LawInputs, TimeScalingLaw};
 use tsbench::scaling::search::{HdSearch, HdSettings, HdStatus};
-use tsbench::scaling::{MinimalCurvature, ScalingParams};
+use tsbench::scaling::{CurvatureProbe, MinimalCurvature, ScalingParams};
 use tsbench::Model;
 
 /// −H: turns minima into maxima.
@@ -185,7 +185,17 @@ fn gradient_hessian_law_commands_alpha_min_at_a_constrained_maximum() {
     let mut curvature = MinimalCurvature::new(&model, &terms);
     let at_q = terms.pose;
     let hess = curvature
-        .evaluate(&model, &ReflectedMass, &ns, &h_n, &q, &at_q, h, 1e-3, &u)
+        .evaluate(
+            &model,
+            &ReflectedMass,
+            &ns,
+            &h_n,
+            &q,
+            &at_q,
+            h,
+            CurvatureProbe::Fixed(1e-3),
+            &u,
+        )
         .unwrap();
     assert!(hess < 0.0, "h'_n = {hess} at a maximum");
     let p = ScalingParams::default();
@@ -228,7 +238,7 @@ fn gradient_hessian_law_commands_alpha_min_at_a_constrained_maximum() {
                 &q_min,
                 &at_min,
                 h,
-                1e-3,
+                CurvatureProbe::Fixed(1e-3),
                 &u
             )
             .unwrap()

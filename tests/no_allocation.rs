@@ -11,7 +11,7 @@ use tsbench::control::{ImpedanceGains, TaskSpace, TaskTerms};
 use tsbench::robot::algorithms;
 use tsbench::scaling::laws::{ts_g, ts_gh, ts_hd, LawInputs, TimeScalingLaw};
 use tsbench::scaling::search::{HdSearch, HdSettings};
-use tsbench::scaling::{sync_error, AlphaFilter, MinimalCurvature, ScalingParams};
+use tsbench::scaling::{sync_error, AlphaFilter, CurvatureProbe, MinimalCurvature, ScalingParams};
 use tsbench::sim::{SimSettings, Simulator};
 
 struct Counting;
@@ -125,7 +125,17 @@ fn the_paper_laws_step_does_not_allocate() {
         let pose = terms.pose;
         let hd = search.find(&model, &ReflectedMass, &q, &pose, &u);
         let c = curvature
-            .evaluate(&model, &ReflectedMass, &ns, &h_n, &q, &pose, h, 0.01, &u)
+            .evaluate(
+                &model,
+                &ReflectedMass,
+                &ns,
+                &h_n,
+                &q,
+                &pose,
+                h,
+                CurvatureProbe::Fixed(0.01),
+                &u,
+            )
             .unwrap();
         let x = LawInputs {
             h,

@@ -338,13 +338,9 @@ impl SingleStack {
         let hd = self.search.find(model, crit, q, &pose, u);
         counts.record(&hd);
         let curvature = match curvature_step {
-            Some(CurvatureProbe::Fixed(step)) => self
+            Some(probe) => self
                 .curvature
-                .evaluate(model, crit, &self.ns, &self.h_n, q, &pose, h, step, u)
-                .map_err(StackError::Curvature)?,
-            Some(CurvatureProbe::Paper(dt)) => self
-                .curvature
-                .evaluate_paper(model, crit, &self.ns, &self.h_n, q, &pose, h, dt, u)
+                .evaluate(model, crit, &self.ns, &self.h_n, q, &pose, h, probe, u)
                 .map_err(StackError::Curvature)?,
             None => 0.0,
         };

@@ -128,15 +128,15 @@ impl MinimalCurvature {
         }
     }
 
-    /// h′_n = (H(q₋) − 2H(q) + H(q₊)) / |q₊ − q₋|² with q∓ = Π(q ∓ δ d), d = Zᵀh_n / |Zᵀh_n|, δ = `step` [rad]
-    /// and Π the projection back onto the task pose `target` (the pose at q): the curvature of H along the
-    /// self-motion manifold, not along the straight joint-space line, which leaves the manifold at O(δ²) — the
-    /// order a second difference measures.
+    /// h′_n = (H(q₋) − 2H(q) + H(q₊)) / |q₊ − q₋|² with q∓ = Π(q ∓ Δq) and Π the projection back onto the task
+    /// pose `target` (the pose at q): the curvature of H along the self-motion manifold, not along the straight
+    /// joint-space line, which leaves the manifold at O(δ²) — the order a second difference measures.
     ///
-    /// Deviation from eq. 14–15 (q∓ = q ∓ Zᵀh_n Δt): there the probe distance is proportional to |h_n| and
-    /// vanishes at an extremum, exactly where the test matters, so the quotient becomes rounding noise. The
-    /// direction is the same; at h_n = 0 the first null-space direction is used (a second difference does not
-    /// depend on the sign of its direction). `h` = H(q), `ns` evaluated at q.
+    /// `probe` chooses Δq. [`CurvatureProbe::Fixed`]`(δ)`: Δq = δ·Zᵀh_n/|Zᵀh_n| (at h_n = 0 the first null-space
+    /// direction; a second difference does not depend on its sign) — a deviation from eq. 14–15, whose probe
+    /// length is proportional to |h_n| and vanishes at an extremum, exactly where the test matters.
+    /// [`CurvatureProbe::Paper`]`(Δt)`: the paper's Δq = Zᵀh_n Δt, kept for the fidelity comparison.
+    /// `h` = H(q), `ns` evaluated at q.
     #[allow(clippy::too_many_arguments)]
     pub fn evaluate(
         &mut self,
@@ -147,39 +147,24 @@ impl MinimalCurvature {
         q: &DVector<f64>,
         target: &Se3,
         h: f64,
-        step: f64,
+        probe: CurvatureProbe,
         u: &Vector3<f64>,
     ) -> Result<f64, NumericError> {
         ns.lift(h_n, &mut self.dq);
-        let norm = self.dq.norm();
-        if norm > 1e-12 {
-            self.dq /= norm;
-        } else {
-            for i in 0..self.dq.len() {
-                self.dq[i] = ns.z[(0, i)];
+        match probe {
+            CurvatureProbe::Fixed(step) => {
+                let norm = self.dq.norm();
+                if norm > 1e-12 {
+                    self.dq /= norm;
+                } else {
+                    for i in 0..self.dq.len() {
+                        self.dq[i] = ns.z[(0, i)];
+                    }
+                }
+                self.dq *= step;
             }
+            CurvatureProbe::Paper(dt) => self.dq *= dt,
         }
-        self.dq *= step;
-        self.second_difference(model, crit, q, target, h, u)
-    }
-
-    /// h′_n with the paper's probe q∓ = Π(q ∓ Zᵀh_n Δt) (eq. 14–15, projected onto the task pose): its length
-    /// Δt·|Zᵀh_n| vanishes at an extremum. Kept for the fidelity comparison (`scaling.hess_probe = "paper"`).
-    #[allow(clippy::too_many_arguments)]
-    pub fn evaluate_paper(
-        &mut self,
-        model: &Model,
-        crit: &dyn Criterion,
-        ns: &NullSpace,
-        h_n: &DVector<f64>,
-        q: &DVector<f64>,
-        target: &Se3,
-        h: f64,
-        dt: f64,
-        u: &Vector3<f64>,
-    ) -> Result<f64, NumericError> {
-        ns.lift(h_n, &mut self.dq);
-        self.dq *= dt;
         self.second_difference(model, crit, q, target, h, u)
     }
 
