@@ -90,18 +90,8 @@ struct RunArgs {
     /// output directory
     #[arg(long, default_value = "reports")]
     out: PathBuf,
-    /// override a key of every experiment file: dotted.key=value (TOML value), repeatable
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    set: Vec<study::Override>,
-    /// run a study larger than the documented limit (see README "Reliability")
-    #[arg(long)]
-    allow_large: bool,
-    /// reuse finished cases from this directory and store new ones there (keyed by their resolved parameters)
-    #[arg(long)]
-    cache: Option<PathBuf>,
-    /// no progress bar
-    #[arg(long)]
-    quiet: bool,
+    #[command(flatten)]
+    study: StudyOptions,
 }
 
 #[derive(Args)]
@@ -109,18 +99,8 @@ struct AllArgs {
     /// output directory
     #[arg(long, default_value_os_t = root().join("reports"))]
     out: PathBuf,
-    /// override a key of every experiment file: dotted.key=value (TOML value), repeatable
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    set: Vec<study::Override>,
-    /// run a study larger than the documented limit (see README "Reliability")
-    #[arg(long)]
-    allow_large: bool,
-    /// reuse finished cases from this directory and store new ones there (keyed by their resolved parameters)
-    #[arg(long)]
-    cache: Option<PathBuf>,
-    /// no progress bar
-    #[arg(long)]
-    quiet: bool,
+    #[command(flatten)]
+    study: StudyOptions,
 }
 
 #[derive(Args)]
@@ -130,6 +110,13 @@ struct CheckArgs {
     golden: PathBuf,
     /// experiment files (default: every file in experiments/)
     experiments: Vec<PathBuf>,
+    #[command(flatten)]
+    study: StudyOptions,
+}
+
+/// What `run`, `all` and `check` share.
+#[derive(Args)]
+struct StudyOptions {
     /// override a key of every experiment file: dotted.key=value (TOML value), repeatable
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<study::Override>,
@@ -216,9 +203,9 @@ fn check(a: &CheckArgs) -> Result<(), Failure> {
     } else {
         a.experiments.clone()
     };
-    let loaded = study::load_with(&files, &Default::default(), &a.set)?;
-    study::check_study_size(&loaded, a.allow_large)?;
-    let cases = study::run_cases_cached(&loaded, !a.quiet, a.cache.as_deref())?;
+    let loaded = study::load_with(&files, &Default::default(), &a.study.set)?;
+    study::check_study_size(&loaded, a.study.allow_large)?;
+    let cases = study::run_cases_cached(&loaded, !a.study.quiet, a.study.cache.as_deref())?;
     let tolerance = |case: &str, metric: &str| {
         loaded
             .iter()
@@ -396,28 +383,28 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), Failure> = match &cli.command {
         Command::Run(a) => run_and_report(RunRequest {
-            cache: a.cache.as_deref(),
+            cache: a.study.cache.as_deref(),
             files: &a.experiments,
             only: &a.only,
             shard: a.shard,
-            overrides: &a.set,
-            allow_large: a.allow_large,
+            overrides: &a.study.set,
+            allow_large: a.study.allow_large,
             out: &a.out,
-            quiet: a.quiet,
+            quiet: a.study.quiet,
             command: "tsbench run",
         }),
         Command::All(a) => study::experiment_files(&root().join("experiments"))
             .map_err(Failure::from)
             .and_then(|files| {
                 run_and_report(RunRequest {
-                    cache: a.cache.as_deref(),
+                    cache: a.study.cache.as_deref(),
                     files: &files,
                     only: &[],
                     shard: None,
-                    overrides: &a.set,
-                    allow_large: a.allow_large,
+                    overrides: &a.study.set,
+                    allow_large: a.study.allow_large,
                     out: &a.out,
-                    quiet: a.quiet,
+                    quiet: a.study.quiet,
                     command: "cargo run --release -- all",
                 })
             }),
