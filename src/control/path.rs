@@ -73,6 +73,19 @@ pub enum DirectionSwitch {
     RestStart,
 }
 
+/// Nominal motion duration of a straight segment of `length` [m] at peak speed `v_peak` [m/s]: T = 1.875 L / v.
+pub fn segment_duration(length: f64, v_peak: f64) -> f64 {
+    1.875 * length / v_peak
+}
+
+/// Nominal duration of the path through `points` [s]: Σ (rest + T) over the segments (the cycle time at α ≡ 1).
+pub fn nominal_duration(points: &[(String, Vector3<f64>)], v_peak: f64, rest: f64) -> f64 {
+    points
+        .windows(2)
+        .map(|w| rest + segment_duration((w[1].1 - w[0].1).norm(), v_peak))
+        .sum()
+}
+
 /// Constant-orientation path through segments.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Path {
@@ -123,7 +136,7 @@ impl Path {
                 Segment {
                     start: w[0].1,
                     end: w[1].1,
-                    duration: 1.875 * l / v_peak,
+                    duration: segment_duration(l, v_peak),
                     rest,
                     label: format!("{}→{}", w[0].0, w[1].0),
                 }

@@ -150,17 +150,17 @@ impl Case {
         self.key.id()
     }
 
-    /// Physics steps of one run at most (control steps × substeps, the clock at α_min throughout).
-    fn run_bound(&self) -> f64 {
+    /// Control steps of one run at most: the whole path at α_min plus the settling time (and 10 to spare).
+    pub fn max_steps(&self) -> usize {
         let st = &self.settings;
         let p = &st.path;
-        let nominal: f64 = p
-            .points
-            .windows(2)
-            .map(|w| p.rest + 1.875 * (w[1].1 - w[0].1).norm() / p.peak_speed)
-            .sum();
-        let steps = ((nominal / st.scaling.alpha_min + st.settle_time) / st.dt).ceil() + 10.0;
-        steps * st.substeps as f64
+        let nominal = crate::control::path::nominal_duration(&p.points, p.peak_speed, p.rest);
+        ((nominal / st.scaling.alpha_min + st.settle_time) / st.dt).ceil() as usize + 10
+    }
+
+    /// Physics steps of one run at most (control steps × substeps).
+    fn run_bound(&self) -> f64 {
+        self.max_steps() as f64 * self.settings.substeps as f64
     }
 
     /// Upper bound of the physics steps this case simulates (a matched constant runs up to 32 whole runs): the

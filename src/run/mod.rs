@@ -314,7 +314,7 @@ pub fn run_driver(
     let nominal = path.nominal_duration();
     let alpha_min = st.scaling.alpha_min;
     let (mut clock, mut cycle_time) = (0.0, f64::NAN);
-    let max_steps = ((nominal / alpha_min + st.settle_time) / st.dt).ceil() as usize + 10;
+    let max_steps = case.max_steps();
     let reserve = max_steps.min(RESERVE_LIMIT);
     let mut samples: Vec<Sample> = Vec::with_capacity(reserve);
     let mut level_log: Vec<LevelRecord> = Vec::new();

@@ -231,19 +231,19 @@ fn fingerprint(f: &ExperimentFile) -> String {
 
 /// Nominal duration of a (validated) file's path: Σ (rest + 1.875 L / v_peak) [s].
 pub fn nominal_duration(f: &ExperimentFile) -> f64 {
-    let pos = |name: &str| {
-        f.path
-            .points
-            .iter()
-            .find(|p| p.name == name)
-            .map(|p| Vector3::new(p.position[0], p.position[1], p.position[2]))
-            .unwrap_or_else(Vector3::zeros)
-    };
-    f.path
+    let points: Vec<(String, Vector3<f64>)> = f
+        .path
         .sequence
-        .windows(2)
-        .map(|w| f.path.rest + 1.875 * (pos(&w[1]) - pos(&w[0])).norm() / f.path.peak_speed)
-        .sum()
+        .iter()
+        .filter_map(|name| {
+            let p = f.path.points.iter().find(|p| &p.name == name)?;
+            Some((
+                name.clone(),
+                Vector3::new(p.position[0], p.position[1], p.position[2]),
+            ))
+        })
+        .collect();
+    crate::control::path::nominal_duration(&points, f.path.peak_speed, f.path.rest)
 }
 
 /// Parse a raw table into the schema, with the line and column of a syntax or type error where known.
