@@ -118,7 +118,7 @@ fn hold_pose(model: &Model, gains: ImpedanceGains, d_ns: f64, seconds: f64) -> H
                     .sum::<f64>();
         }
         let e = gains.torque(&terms, &goal, &mut tau_ns, &mut tau);
-        r.final_err = e.norm();
+        r.final_err = e.error_full.norm();
         r.max_err = r.max_err.max(r.final_err);
         r.max_speed = r.max_speed.max(sim.state.qd.amax());
         if sim.step(&tau).is_err() || r.max_speed > 1e3 {

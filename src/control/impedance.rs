@@ -65,6 +65,25 @@ pub struct TaskReference {
     pub acceleration: Vector6<f64>,
 }
 
+/// The task wrench of one step and its parts, in task coordinates (entry a is task row a; entries ≥ m are 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wrench {
+    /// F = K e + D ė (+ Λ(ẍ_d − J̇q̇) with feed-forward) [N; N·m]
+    pub total: Vector6<f64>,
+    /// K e
+    pub spring: Vector6<f64>,
+    /// D ė
+    pub damper: Vector6<f64>,
+    /// Λ(ẍ_d − J̇q̇) (zero without feed-forward)
+    pub feedforward: Vector6<f64>,
+    /// e in task coordinates [m; rad]
+    pub error: Vector6<f64>,
+    /// ė = ẋ_d − J q̇ in task coordinates [m/s; rad/s]
+    pub error_rate: Vector6<f64>,
+    /// the full 6-D pose error [p_d − p; log(R_d Rᵀ)]
+    pub error_full: Vector6<f64>,
+}
+
 impl ImpedanceGains {
     pub fn validate(&self) -> Result<(), String> {
         for (k, v) in [
@@ -79,8 +98,8 @@ impl ImpedanceGains {
         Ok(())
     }
 
-    /// Task wrench F (first m entries) and the full-6 error e, for reference `r` at the state in `terms`.
-    pub fn wrench(&self, terms: &TaskTerms, r: &TaskReference) -> (Vector6<f64>, Vector6<f64>) {
+    /// Task wrench F and its parts (task coordinates, first m entries) for reference `r` at the state in `terms`.
+    pub fn wrench(&self, terms: &TaskTerms, r: &TaskReference) -> Wrench {
         let rows = terms.task.rows();
         let m = rows.len();
         let ep = r.position - terms.pose.translation;
@@ -97,14 +116,27 @@ impl ImpedanceGains {
             k[a] = if row < 3 { self.k_pos } else { self.k_rot };
         }
         let d = self.damping(&terms.lambda, &k);
-        let mut f = Vector6::from_fn(|i, _| k[i] * e[i]) + d * ed;
+        let spring = Vector6::from_fn(|i, _| k[i] * e[i]);
+        let damper = d * ed;
+        let mut total = spring + damper;
+        let mut feedforward = Vector6::zeros();
         if self.feedforward {
-            f += terms.lambda * acc;
+            feedforward = terms.lambda * acc;
+            total += feedforward;
         }
         for i in m..6 {
-            f[i] = 0.0;
+            total[i] = 0.0;
+            feedforward[i] = 0.0;
         }
-        (f, e_full)
+        Wrench {
+            total,
+            spring,
+            damper,
+            feedforward,
+            error: e,
+            error_rate: ed,
+            error_full: e_full,
+        }
     }
 
     /// D = A D_ζ K½ + K½ D_ζ A with A = Λ^{½} (symmetric square root; unused rows have K = 0).
@@ -125,8 +157,9 @@ impl ImpedanceGains {
         r: &TaskReference,
         tau_ns: &mut DVector<f64>,
         tau: &mut DVector<f64>,
-    ) -> Vector6<f64> {
-        let (f, e) = self.wrench(terms, r);
+    ) -> Wrench {
+        let w = self.wrench(terms, r);
+        let f = &w.total;
         terms.project_null_space(tau_ns);
         let n = tau.len();
         let m = terms.task.dim();
@@ -139,6 +172,6 @@ impl ImpedanceGains {
             };
             tau[j] = comp + jt_f + tau_ns[j];
         }
-        e
+        w
     }
 }

@@ -9,7 +9,7 @@
 //! methods from outside.
 
 pub use super::spec::*;
-use crate::scaling::laws::{ts_g, ts_gh, ts_hd, ts_sync, Combine, LawGains};
+use crate::scaling::laws::{ts_g, ts_gh, ts_hd, ts_hd_tank, ts_sync, Combine, LawGains};
 use std::sync::Arc;
 
 /// The methods a study may run.
@@ -250,6 +250,17 @@ fn references_and_laws() -> Vec<MethodInfo> {
                 runs: Runs::Everywhere,
                 resolve: deadline,
                 defaults: || "k_h, k_hdot (required); budget [s] or budget_pct [%] over nominal (one of the two)".into(),
+            },
+            MethodInfo {
+                name: "ts_hd_tank",
+                family: Family::Clock,
+                label: "TS_Hd, energy tank",
+                colour: (0, 110, 60),
+                doc: "beyond the paper: TS_Hd with α̇ limited so the tank of the scaling's port P_α = α̇ẋᵀΛx′ never empties (initial energy scaling.tank_initial)",
+                params_key: Some("scaling.laws.ts_hd_tank"),
+                runs: Runs::Everywhere,
+                resolve: |r| law(r, Arc::new(ts_hd_tank::TankLimited), None),
+                defaults: law_gains,
             },
             MethodInfo {
                 name: "ts_sync",

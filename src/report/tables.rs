@@ -36,6 +36,10 @@ const KNOWN_LIMITATIONS: &str = "\
 - TS_GH probes the second difference at a fixed distance along Zᵀh_n/|Zᵀh_n| (the paper's Δt·|h_n| vanishes at an
   extremum). Its verdict \"concave\" fires on the whole concave flank of H, not only near a maximum.
 - Gains are the ones in the experiment files; the comparison is only as fair as the shared controller allows.
+- The energy tank (`run::energy`) is charged only through the scaling's own port P_α = α̇ ẋᵀΛx′ (slowing down
+  while moving); it is not refilled from the impedance's dissipation as in Ferraguti et al., and it is integrated
+  causally with the velocity at the start of each step (the trapezoid ledger of the same energy differs by the
+  change of ẋ within a step, < 1 % of the injected energy here).
 - Timings (`timings.json`) depend on the machine and are never gated.
 ";
 

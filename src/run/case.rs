@@ -110,6 +110,8 @@ pub struct ScalingSettings {
     pub hess_step: f64,
     /// how h′_n probes the manifold
     pub hess_probe: crate::scaling::HessProbe,
+    /// initial energy of the scaling's energy tank [J]
+    pub tank_initial: f64,
 }
 
 /// Priority levels between the primary task and the criterion (paper Sec. V).

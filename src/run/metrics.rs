@@ -61,6 +61,8 @@ pub const DEFINITIONS: &[MetricDef] = &[
     def("qp_iters_mean", "–", "mean interior-point iterations per QP solve (0 without QPs)", false),
     def("scenario_redraws", "–", "scenario studies: draws of this scenario rejected (too close, unreachable, near a limit) before it", false),
     def("cycle_time_budget", "s", "ts_deadline only: the cycle-time budget the law must meet", false),
+    def("energy_injected_scaling", "J", "clock methods: energy the scaling's feed-forward Λα̇x′ injects into the robot, ∫ max(P_α, 0) dt with P_α = α̇ ẋᵀΛx′ (run::energy)", false),
+    def("tank_energy_min", "J", "clock methods: smallest energy of the tank E = scaling.tank_initial − ∫ P_α dt; negative means the scaling injected more than slowing down returned (only ts_hd_tank enforces E ≥ 0)", false),
     def("constant_c", "–", "constant_matched only: the constant c of the run", false),
     def("matched_c", "–", "constant_matched only: the matched constant c", false),
     def("matched_cycle_error", "s", "constant_matched only: cycle time minus the reference's", false),

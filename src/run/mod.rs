@@ -5,6 +5,7 @@
 //! every baseline goes through this loop on every experiment the method table allows.
 
 pub mod case;
+pub mod energy;
 pub mod matched;
 pub mod metrics;
 pub mod result;
@@ -78,11 +79,19 @@ fn path_reference(path: &Path, clock: f64, alpha: f64, alpha_dot: f64) -> TaskRe
 }
 
 /// One step's decision: the clock scaling (α, α̇), the impedance reference and the null-space blend S.
-struct Decision {
+pub(crate) struct Decision {
     alpha: f64,
     alpha_dot: f64,
     reference: TaskReference,
     blend: f64,
+    /// the reference comes from the path clock (false for set-point methods)
+    on_clock: bool,
+}
+
+/// x′ = dx_p/dτ at clock τ as a twist (the path is translational).
+fn path_tangent(path: &Path, clock: f64) -> Vector6<f64> {
+    let v = path.reference(clock, 1.0, 0.0).velocity;
+    Vector6::new(v.x, v.y, v.z, 0.0, 0.0, 0.0)
 }
 
 /// The method side of the loop: a law with its α filter, or a baseline with its snapshot, or neither.
@@ -152,6 +161,7 @@ impl Decider {
         clock: f64,
         q: &DVector<f64>,
         qd: &DVector<f64>,
+        tank: f64,
     ) -> Decision {
         let dt = case.settings.dt;
         let on_path = |alpha: f64, alpha_dot: f64, blend: f64| Decision {
@@ -159,6 +169,7 @@ impl Decider {
             alpha_dot,
             reference: path_reference(path, clock, alpha, alpha_dot),
             blend,
+            on_clock: true,
         };
         if let Some(ms) = self.method_state.as_mut() {
             let (h, hd, grad) = stack.criterion();
@@ -180,6 +191,7 @@ impl Decider {
                         acceleration,
                     },
                     blend: 0.0,
+                    on_clock: false,
                 },
                 Input::NullSpaceBlend(b) => on_path(1.0, 0.0, b),
             };
@@ -189,7 +201,18 @@ impl Decider {
             Some(l) => {
                 let command =
                     law_command(case, stack, l.as_ref(), &self.params, self.combine, inputs);
-                self.filter.step(command, dt, self.params.alpha_min, 1.0)
+                let previous = self.filter.alpha;
+                let filtered = self.filter.step(command, dt, self.params.alpha_min, 1.0);
+                if l.tank_limited() {
+                    let c =
+                        energy::scaling_port_coefficient(stack.terms(), &path_tangent(path, clock));
+                    let (a, ad) = energy::limit_to_tank(tank, c, dt, previous, filtered);
+                    self.filter.alpha = a;
+                    self.filter.alpha_dot = ad;
+                    (a, ad)
+                } else {
+                    filtered
+                }
             }
         };
         on_path(alpha, alpha_dot, 0.0)
@@ -244,6 +267,7 @@ fn sample(
     qd: &DVector<f64>,
     tau: &DVector<f64>,
     curvature: f64,
+    tank: f64,
 ) -> Sample {
     let (h, hd, grad) = stack.criterion();
     let r = path.reference(clock, d.alpha, d.alpha_dot);
@@ -280,6 +304,7 @@ fn sample(
         x2,
         curvature,
         ref_speed: r.velocity.norm(),
+        tank: if d.on_clock { tank } else { f64::NAN },
     }
 }
 
@@ -321,6 +346,7 @@ pub fn run_driver(
     let mut durations: Vec<f32> = Vec::with_capacity(reserve);
     let mut last_segment = usize::MAX;
     let mut counts = SearchCounts::default();
+    let mut energy = energy::EnergyMonitor::new(n, st.scaling.tank_initial);
     // steps at which a law saw a constrained maximum (h′_n < 0)
     let mut concave_steps = 0.0;
     let mut inputs = [LawInputs {
@@ -363,8 +389,8 @@ pub fn run_driver(
             x.time = t;
             x.clock_remaining = (nominal - clock).max(0.0);
         }
-        let d = decider.decide(case, &stack, &inputs, &path, clock, q, qd);
-        stack.torque(
+        let d = decider.decide(case, &stack, &inputs, &path, clock, q, qd, energy.tank);
+        let wrench = stack.torque(
             &st.impedance,
             &d.reference,
             d.blend,
@@ -372,12 +398,33 @@ pub fn run_driver(
             criterion_on,
             &mut tau,
         );
+        energy.record(
+            stack.terms(),
+            &wrench,
+            &d,
+            &path_tangent(&path, clock),
+            qd,
+            &tau,
+            st.impedance.feedforward,
+            st.dt,
+        );
         let curvature = match curvature_step {
             Some(_) => inputs[0].curvature,
             None => f64::NAN,
         };
         samples.push(sample(
-            model, st.task, &stack, &path, &d, t, clock, q, qd, &tau, curvature,
+            model,
+            st.task,
+            &stack,
+            &path,
+            &d,
+            t,
+            clock,
+            q,
+            qd,
+            &tau,
+            curvature,
+            energy.tank,
         ));
         if let Stack::Levels(s) = &stack {
             let last = s.levels.criterion_level();
@@ -399,6 +446,10 @@ pub fn run_driver(
         metrics.insert("concave_time".into(), concave_steps * st.dt);
     }
     crate::methods::insert_metrics(&mut metrics, decider.method_state.as_ref(), constant);
+    if energy.off_clock_steps == 0 {
+        metrics.insert("energy_injected_scaling".into(), energy.injected);
+        metrics.insert("tank_energy_min".into(), energy.tank_min);
+    }
     if let Some(r) = case.scenario_redraws {
         metrics.insert("scenario_redraws".into(), r as f64);
     }
@@ -425,5 +476,6 @@ pub fn run_driver(
         q_start,
         q_end: sim.state.q.iter().copied().collect(),
         step_cost_us: result::percentiles(durations),
+        energy: Some(energy),
     })
 }

@@ -43,6 +43,8 @@ pub struct Sample {
     pub curvature: f64,
     /// reference speed |ẋ_d| = α |dx_p/dτ| [m/s]
     pub ref_speed: f64,
+    /// energy tank E of the scaling's port after this step [J] (NaN off the path clock; see `run::energy`)
+    pub tank: f64,
 }
 
 /// Everything one case produced, with what identifies it (never parsed back out of the id string).
@@ -64,6 +66,8 @@ pub struct CaseResult {
     /// per-step controller cost (everything but the plant integration), p50 and p99 [µs]; machine dependent,
     /// never part of `metrics`
     pub step_cost_us: [f64; 2],
+    /// the energy bookkeeping of the run (`run::energy`); None for a result read back from a record
+    pub energy: Option<super::energy::EnergyMonitor>,
 }
 
 impl CaseResult {

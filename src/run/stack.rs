@@ -8,7 +8,7 @@
 
 use super::case::CaseSettings;
 use crate::control::criteria::Criterion;
-use crate::control::impedance::TaskReference;
+use crate::control::impedance::{TaskReference, Wrench};
 use crate::control::levels::{AuxLevel, LevelProbe, Levels, MAX_LEVELS};
 use crate::control::redundancy::NullSpace;
 use crate::control::{ImpedanceGains, TaskTerms};
@@ -258,7 +258,7 @@ impl Stack {
         qd: &DVector<f64>,
         criterion_on: bool,
         tau: &mut DVector<f64>,
-    ) {
+    ) -> Wrench {
         match self {
             Stack::Single(s) => s.torque(gains, reference, blend, qd, criterion_on, tau),
             Stack::Levels(s) => s.torque(gains, reference, blend, qd, criterion_on, tau),
@@ -365,7 +365,7 @@ impl SingleStack {
         qd: &DVector<f64>,
         criterion_on: bool,
         tau: &mut DVector<f64>,
-    ) {
+    ) -> Wrench {
         let (k_ns, d_ns) = (self.k_ns, self.d_ns);
         let n = tau.len();
         let mm = &self.terms.data.mass_matrix;
@@ -379,13 +379,14 @@ impl SingleStack {
                 };
         }
         self.tau_crit.copy_from(&self.tau_ns);
-        gains.torque(&self.terms, reference, &mut self.tau_ns, tau);
+        let w = gains.torque(&self.terms, reference, &mut self.tau_ns, tau);
         if blend > 0.0 {
             // projector blend N_H = (1 − S) Nᵀ + S I: add back S times the part the projector removed
             for j in 0..n {
                 tau[j] += blend * (self.tau_crit[j] - self.tau_ns[j]);
             }
         }
+        w
     }
 }
 
@@ -478,7 +479,7 @@ impl LevelStack {
         qd: &DVector<f64>,
         criterion_on: bool,
         tau: &mut DVector<f64>,
-    ) {
+    ) -> Wrench {
         let n = tau.len();
         let last = self.levels.criterion_level();
         self.tau_aux.fill(0.0);
@@ -531,9 +532,10 @@ impl LevelStack {
             }
         }
         // tau_aux lies in the range of the primary's Nᵀ already, so the projection inside is a no-op for it
-        gains.torque(&self.levels.terms, reference, &mut self.tau_aux, tau);
+        let w = gains.torque(&self.levels.terms, reference, &mut self.tau_aux, tau);
         if blend > 0.0 {
             tau.axpy(blend, &self.tau_free, 1.0);
         }
+        w
     }
 }

@@ -230,6 +230,10 @@ pub struct ScalingConfig {
     /// how h′_n probes the manifold: "fixed" (default, a distance `hess_step`) or "paper" (Δt·Zᵀh_n)
     #[serde(default)]
     pub hess_probe: crate::scaling::HessProbe,
+    /// initial energy of the scaling's energy tank [J] (default 0: the scaling may only re-inject what slowing
+    /// down returned; see `run::energy`)
+    #[serde(default)]
+    pub tank_initial: f64,
     /// gains of the laws, `[scaling.laws.<name>]` (owned and validated by the laws)
     #[serde(default)]
     pub laws: BTreeMap<String, toml::Value>,

@@ -38,7 +38,7 @@ fn to_row(s: &Sample) -> [f64; FIELDS] {
         s.x2,
         s.curvature,
         s.ref_speed,
-        0.0,
+        s.tank,
     ]
 }
 
@@ -64,6 +64,7 @@ fn from_row(r: &[f64]) -> Sample {
         x2: r[17],
         curvature: r[18],
         ref_speed: r[19],
+        tank: r[20],
     }
 }
 
@@ -189,6 +190,7 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
         q_start: unbits(&h.q_start),
         q_end: unbits(&h.q_end),
         step_cost_us: h.step_cost_us,
+        energy: None,
     }))
 }
 

@@ -178,6 +178,7 @@ pub fn settings(
             filter_time_constant: f.scaling.filter_time_constant,
             hess_step: f.scaling.hess_step,
             hess_probe: f.scaling.hess_probe,
+            tank_initial: f.scaling.tank_initial,
         },
         search: f.hd_search,
         hierarchy,

@@ -188,6 +188,7 @@ fn validate_scaling(path: &Path, f: &ExperimentFile) -> Result<(), ExperimentErr
         "[s]",
     )?;
     finite_positive(path, "scaling.hess_step", s.hess_step, "[rad]")?;
+    finite_nonneg(path, "scaling.tank_initial", s.tank_initial)?;
     Ok(())
 }
 

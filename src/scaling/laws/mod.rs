@@ -9,6 +9,7 @@ pub mod ts_deadline;
 pub mod ts_g;
 pub mod ts_gh;
 pub mod ts_hd;
+pub mod ts_hd_tank;
 pub mod ts_sync;
 
 use crate::scaling::ScalingParams;
@@ -46,6 +47,11 @@ pub trait TimeScalingLaw: Send + Sync {
     /// Unfiltered α: eq. 5 clipped to [α_min, 1].
     fn command(&self, p: &ScalingParams, x: &LawInputs) -> f64 {
         (1.0 - (p.k_h * self.criterion_error(x) + p.k_hdot * x.e_hdot)).clamp(p.alpha_min, 1.0)
+    }
+
+    /// Whether α̇ is limited so that the scaling's energy tank never empties (`run::energy`).
+    fn tank_limited(&self) -> bool {
+        false
     }
 
     /// Metrics the law reports about itself (e.g. its budget), added to every run that uses it.
