@@ -284,7 +284,9 @@ fn a_law_with_its_own_parameters_is_one_table_line() {
     .err()
     .unwrap();
     assert!(
-        err.contains("unknown table; allowed: ts_deadline, ts_g, ts_gh, ts_hd, ts_hd_tank, ts_sync"),
+        err.contains(
+            "unknown table; allowed: ts_deadline, ts_g, ts_gh, ts_hd, ts_hd_tank, ts_sync"
+        ),
         "{err}"
     );
 }

@@ -40,11 +40,11 @@ pub fn metrics_json(cases: &[CaseResult]) -> String {
 
 fn trace_csv(c: &CaseResult) -> String {
     let mut s = String::from(
-        "t,clock,segment,moving,sigma,alpha,h,hd,hdot,path_dev,orient_dev,track_err,h2,hd2,curvature\n",
+        "t,clock,segment,moving,sigma,alpha,h,hd,hdot,path_dev,orient_dev,track_err,h2,hd2,curvature,tank\n",
     );
     for x in &c.samples {
         s.push_str(&format!(
-            "{:.4},{:.6},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3e},{:.3e},{:.3e},{:.6e},{:.6e},{:.6e}\n",
+            "{:.4},{:.6},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3e},{:.3e},{:.3e},{:.6e},{:.6e},{:.6e},{:.6e}\n",
             x.t,
             x.clock,
             x.segment + 1,
@@ -59,7 +59,8 @@ fn trace_csv(c: &CaseResult) -> String {
             x.track_err,
             x.h2,
             x.hd2,
-            x.curvature
+            x.curvature,
+            x.tank
         ));
     }
     s
