@@ -315,167 +315,269 @@ pub fn run_driver(
     driver: &Driver,
     constant: Option<f64>,
 ) -> Result<CaseResult, RunError> {
-    let st = &case.settings;
-    let n = model.nv;
-    let crit: Box<dyn Criterion> = criterion_by_name(&st.criterion).expect("validated at load");
-    let path = setup::build_path(st, model);
-    let mut stack = Stack::new(model, st);
-    let q0 = setup::start_configuration(model, st, crit.as_ref(), &path, &stack).map_err(|e| {
-        RunError::Setup {
-            key: e.key,
-            message: e.message,
+    let mut runner = Runner::new(model, case, driver)?;
+    while runner.step()? == StepStatus::Running {}
+    runner.finish(constant)
+}
+
+/// Whether a case goes on after a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepStatus {
+    Running,
+    /// the settle time after the clock reached the end of the path has passed
+    Finished,
+}
+
+/// One case in progress: the state of the step loop between steps. [`run_driver`] steps it to the end; the
+/// benches step it to time exactly what a run's control step computes.
+pub struct Runner<'a> {
+    model: &'a Model,
+    case: &'a Case,
+    crit: Box<dyn Criterion>,
+    path: Path,
+    stack: Stack,
+    decider: Decider,
+    criterion_on: bool,
+    curvature_step: Option<CurvatureProbe>,
+    q_start: Vec<f64>,
+    sim: Simulator<'a>,
+    tau: DVector<f64>,
+    nominal: f64,
+    clock: f64,
+    cycle_time: f64,
+    steps: usize,
+    max_steps: usize,
+    samples: Vec<Sample>,
+    level_log: Vec<LevelRecord>,
+    durations: Vec<f32>,
+    last_segment: usize,
+    counts: SearchCounts,
+    /// steps at which a law saw a constrained maximum (h′_n < 0)
+    concave_steps: f64,
+    inputs: [LawInputs; MAX_LEVELS],
+    energy: energy::EnergyMonitor,
+    last_step_cost: std::time::Duration,
+}
+
+impl<'a> Runner<'a> {
+    /// Set up `case` run by `driver`: path, start configuration, stack, method state.
+    pub fn new(model: &'a Model, case: &'a Case, driver: &Driver) -> Result<Self, RunError> {
+        let st = &case.settings;
+        let n = model.nv;
+        let crit: Box<dyn Criterion> = criterion_by_name(&st.criterion).expect("validated at load");
+        let path = setup::build_path(st, model);
+        let stack = Stack::new(model, st);
+        let q0 =
+            setup::start_configuration(model, st, crit.as_ref(), &path, &stack).map_err(|e| {
+                RunError::Setup {
+                    key: e.key,
+                    message: e.message,
+                }
+            })?;
+        let decider = Decider::new(model, case, driver, &path);
+        let curvature_step = decider.curvature_probe(st);
+        let settings = SimSettings {
+            control_dt: st.dt,
+            substeps: st.substeps,
+        };
+        let max_steps = case.max_steps();
+        let reserve = max_steps.min(RESERVE_LIMIT);
+        Ok(Self {
+            model,
+            case,
+            criterion_on: !matches!(driver, Driver::Reference { criterion: false }),
+            curvature_step,
+            q_start: q0.iter().copied().collect(),
+            sim: Simulator::new(model, settings, q0, DVector::zeros(n)),
+            tau: DVector::zeros(n),
+            nominal: path.nominal_duration(),
+            clock: 0.0,
+            cycle_time: f64::NAN,
+            steps: 0,
+            max_steps,
+            samples: Vec::with_capacity(reserve),
+            level_log: Vec::new(),
+            durations: Vec::with_capacity(reserve),
+            last_segment: usize::MAX,
+            counts: SearchCounts::default(),
+            concave_steps: 0.0,
+            inputs: [LawInputs {
+                h_d: f64::NAN,
+                ..Default::default()
+            }; MAX_LEVELS],
+            energy: energy::EnergyMonitor::new(n, st.scaling.tank_initial),
+            last_step_cost: std::time::Duration::ZERO,
+            crit,
+            path,
+            stack,
+            decider,
+        })
+    }
+
+    /// The controller cost of the last step (everything but the plant integration).
+    pub fn last_step_cost(&self) -> std::time::Duration {
+        self.last_step_cost
+    }
+
+    /// One control step: terms → levels → decision → torque → energy → sample, then the plant over Δt.
+    pub fn step(&mut self) -> Result<StepStatus, RunError> {
+        let st = &self.case.settings;
+        let t = self.sim.state.t;
+        if self.steps >= self.max_steps {
+            return if self.cycle_time.is_nan() {
+                Err(RunError::ClockStalled {
+                    steps: self.max_steps,
+                })
+            } else {
+                Ok(StepStatus::Finished)
+            };
         }
-    })?;
-    let criterion_on = !matches!(driver, Driver::Reference { criterion: false });
-    let mut decider = Decider::new(model, case, driver, &path);
-    let curvature_step = decider.curvature_probe(st);
-    let q_start: Vec<f64> = q0.iter().copied().collect();
-    let settings = SimSettings {
-        control_dt: st.dt,
-        substeps: st.substeps,
-    };
-    let mut sim = Simulator::new(model, settings, q0, DVector::zeros(n));
-    let mut tau = DVector::zeros(n);
-    let nominal = path.nominal_duration();
-    let alpha_min = st.scaling.alpha_min;
-    let (mut clock, mut cycle_time) = (0.0, f64::NAN);
-    let max_steps = case.max_steps();
-    let reserve = max_steps.min(RESERVE_LIMIT);
-    let mut samples: Vec<Sample> = Vec::with_capacity(reserve);
-    let mut level_log: Vec<LevelRecord> = Vec::new();
-    let mut durations: Vec<f32> = Vec::with_capacity(reserve);
-    let mut last_segment = usize::MAX;
-    let mut counts = SearchCounts::default();
-    let mut energy = energy::EnergyMonitor::new(n, st.scaling.tank_initial);
-    // steps at which a law saw a constrained maximum (h′_n < 0)
-    let mut concave_steps = 0.0;
-    let mut inputs = [LawInputs {
-        h_d: f64::NAN,
-        ..Default::default()
-    }; MAX_LEVELS];
-    for _ in 0..max_steps {
         let step_start = std::time::Instant::now();
-        let t = sim.state.t;
         let numeric = |message: String| RunError::Numeric { t, message };
-        if clock >= nominal && cycle_time.is_nan() {
-            cycle_time = t;
+        if self.clock >= self.nominal && self.cycle_time.is_nan() {
+            self.cycle_time = t;
         }
-        if !cycle_time.is_nan() && t >= cycle_time + st.settle_time {
-            break;
+        if !self.cycle_time.is_nan() && t >= self.cycle_time + st.settle_time {
+            return Ok(StepStatus::Finished);
         }
+        self.steps += 1;
+        let (model, path, clock) = (self.model, &self.path, self.clock);
         let u_segment = path.direction_segment(&path.locate(clock), st.path.u_switch);
         let u = path.segments[u_segment].direction();
-        if u_segment != last_segment {
-            stack.reset_searches();
-            last_segment = u_segment;
+        if u_segment != self.last_segment {
+            self.stack.reset_searches();
+            self.last_segment = u_segment;
         }
-        let (q, qd) = (&sim.state.q, &sim.state.qd);
-        stack
+        let (q, qd) = (&self.sim.state.q, &self.sim.state.qd);
+        self.stack
             .evaluate(
                 model,
-                crit.as_ref(),
+                self.crit.as_ref(),
                 q,
                 qd,
                 &u,
-                curvature_step,
-                &mut counts,
-                &mut inputs,
+                self.curvature_step,
+                &mut self.counts,
+                &mut self.inputs,
             )
             .map_err(|e| numeric(e.to_string()))?;
-        if inputs[0].curvature < 0.0 {
-            concave_steps += 1.0;
+        if self.inputs[0].curvature < 0.0 {
+            self.concave_steps += 1.0;
         }
-        for x in inputs.iter_mut().take(stack.aux_levels()) {
+        for x in self.inputs.iter_mut().take(self.stack.aux_levels()) {
             x.time = t;
-            x.clock_remaining = (nominal - clock).max(0.0);
+            x.clock_remaining = (self.nominal - clock).max(0.0);
         }
-        let d = decider.decide(case, &stack, &inputs, &path, clock, q, qd, energy.tank);
-        let wrench = stack.torque(
+        let d = self.decider.decide(
+            self.case,
+            &self.stack,
+            &self.inputs,
+            path,
+            clock,
+            q,
+            qd,
+            self.energy.tank,
+        );
+        let wrench = self.stack.torque(
             &st.impedance,
             &d.reference,
             d.blend,
             qd,
-            criterion_on,
-            &mut tau,
+            self.criterion_on,
+            &mut self.tau,
         );
-        energy.record(
-            stack.terms(),
+        self.energy.record(
+            self.stack.terms(),
             &wrench,
             &d,
-            &path_tangent(&path, clock),
+            &path_tangent(path, clock),
             qd,
-            &tau,
+            &self.tau,
             st.impedance.feedforward,
             st.dt,
         );
-        let curvature = match curvature_step {
-            Some(_) => inputs[0].curvature,
+        let curvature = match self.curvature_step {
+            Some(_) => self.inputs[0].curvature,
             None => f64::NAN,
         };
-        samples.push(sample(
+        self.samples.push(sample(
             model,
             st.task,
-            &stack,
-            &path,
+            &self.stack,
+            path,
             &d,
             t,
             clock,
             q,
             qd,
-            &tau,
+            &self.tau,
             curvature,
-            energy.tank,
+            self.energy.tank,
         ));
-        if let Stack::Levels(s) = &stack {
+        if let Stack::Levels(s) = &self.stack {
             let last = s.levels.criterion_level();
             let mut values = [f64::NAN; MAX_LEVELS];
             values[..=last].copy_from_slice(&s.levels.values);
-            level_log.push((t, values, s.hd));
+            self.level_log.push((t, values, s.hd));
         }
-        durations.push(step_start.elapsed().as_secs_f32() * 1e6);
-        sim.step(&tau).map_err(|e| numeric(e.to_string()))?;
-        clock += d.alpha * st.dt;
+        self.last_step_cost = step_start.elapsed();
+        self.durations.push(self.last_step_cost.as_secs_f32() * 1e6);
+        self.sim
+            .step(&self.tau)
+            .map_err(|e| numeric(e.to_string()))?;
+        self.clock += d.alpha * st.dt;
+        Ok(StepStatus::Running)
     }
-    if cycle_time.is_nan() {
-        return Err(RunError::ClockStalled { steps: max_steps });
-    }
-    let mut metrics = compute_metrics(&samples, &path, cycle_time, alpha_min);
-    metrics.insert("hd_fail_count".into(), counts.failed);
-    metrics.insert("hd_not_converged_count".into(), counts.not_converged);
-    if curvature_step.is_some() {
-        metrics.insert("concave_time".into(), concave_steps * st.dt);
-    }
-    crate::methods::insert_metrics(&mut metrics, decider.method_state.as_ref(), constant);
-    if energy.off_clock_steps == 0 {
-        metrics.insert("energy_injected_scaling".into(), energy.injected);
-        metrics.insert("tank_energy_min".into(), energy.tank_min);
-    }
-    if let Some(r) = case.scenario_redraws {
-        metrics.insert("scenario_redraws".into(), r as f64);
-    }
-    if let Some(law) = &decider.law {
-        for (k, v) in law.metrics() {
-            metrics.insert(k.into(), v);
+
+    /// The result of a finished case; `constant` is recorded as `constant_c` (the matching search).
+    pub fn finish(self, constant: Option<f64>) -> Result<CaseResult, RunError> {
+        let case = self.case;
+        let st = &case.settings;
+        if self.cycle_time.is_nan() {
+            return Err(RunError::ClockStalled {
+                steps: self.max_steps,
+            });
         }
+        let samples = self.samples;
+        let path = &self.path;
+        let mut metrics = compute_metrics(&samples, path, self.cycle_time, st.scaling.alpha_min);
+        metrics.insert("hd_fail_count".into(), self.counts.failed);
+        metrics.insert("hd_not_converged_count".into(), self.counts.not_converged);
+        if self.curvature_step.is_some() {
+            metrics.insert("concave_time".into(), self.concave_steps * st.dt);
+        }
+        crate::methods::insert_metrics(&mut metrics, self.decider.method_state.as_ref(), constant);
+        if self.energy.off_clock_steps == 0 {
+            metrics.insert("energy_injected_scaling".into(), self.energy.injected);
+            metrics.insert("tank_energy_min".into(), self.energy.tank_min);
+        }
+        if let Some(r) = case.scenario_redraws {
+            metrics.insert("scenario_redraws".into(), r as f64);
+        }
+        if let Some(law) = &self.decider.law {
+            for (k, v) in law.metrics() {
+                metrics.insert(k.into(), v);
+            }
+        }
+        if let (Stack::Levels(s), Some(h)) = (&self.stack, &st.hierarchy) {
+            let mut eps = vec![0.0];
+            eps.extend(h.levels.iter().map(|l| l.converge_eps));
+            eps.push(h.criterion_converge_eps);
+            debug_assert_eq!(eps.len(), s.levels.criterion_level() + 1);
+            level_metrics(&samples, &self.level_log, &eps, self.nominal, &mut metrics);
+        }
+        Ok(CaseResult {
+            id: case.key.id(),
+            key: case.key.clone(),
+            method: case.method,
+            params: case.params.clone(),
+            samples,
+            metrics,
+            segment_labels: path.segments.iter().map(|s| s.label.clone()).collect(),
+            q_start: self.q_start,
+            q_end: self.sim.state.q.iter().copied().collect(),
+            step_cost_us: result::percentiles(self.durations),
+            energy: Some(self.energy),
+        })
     }
-    if let (Stack::Levels(s), Some(h)) = (&stack, &st.hierarchy) {
-        let mut eps = vec![0.0];
-        eps.extend(h.levels.iter().map(|l| l.converge_eps));
-        eps.push(h.criterion_converge_eps);
-        debug_assert_eq!(eps.len(), s.levels.criterion_level() + 1);
-        level_metrics(&samples, &level_log, &eps, nominal, &mut metrics);
-    }
-    Ok(CaseResult {
-        id: case.key.id(),
-        key: case.key.clone(),
-        method: case.method,
-        params: case.params.clone(),
-        samples,
-        metrics,
-        segment_labels: path.segments.iter().map(|s| s.label.clone()).collect(),
-        q_start,
-        q_end: sim.state.q.iter().copied().collect(),
-        step_cost_us: result::percentiles(durations),
-        energy: Some(energy),
-    })
 }
