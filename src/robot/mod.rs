@@ -2,6 +2,7 @@
 //! rigid-body algorithms (one per file).
 
 pub mod algorithms;
+pub mod chains;
 pub mod data;
 pub mod inspect;
 pub mod model;
