@@ -2,7 +2,7 @@
 //! so that the per-step functions in [`crate::robot::algorithms`] never touch the heap.
 
 use crate::robot::model::Model;
-use crate::robot::spatial::{Force, Inertia, Motion, Se3};
+use crate::robot::spatial::{Force, Motion, OriginInertia, Se3};
 use nalgebra::{DMatrix, DVector};
 
 #[derive(Clone, Debug)]
@@ -17,8 +17,10 @@ pub struct Data {
     pub acceleration: Vec<Motion>,
     /// body forces (RNEA) or subtree momenta (gradients) in body frames
     pub force: Vec<Force>,
-    /// composite rigid-body inertias (CRBA)
-    pub composite: Vec<Inertia>,
+    /// composite rigid-body inertias of the subtrees at the world origin (CRBA)
+    pub composite_world: Vec<OriginInertia>,
+    /// joint motion subspaces S_i at the world origin (CRBA)
+    pub motion_world: Vec<Motion>,
     /// joint-space inertia matrix M(q) [kg·m²], full symmetric, armature included
     pub mass_matrix: DMatrix<f64>,
     /// lower Cholesky factor L of M (M = L Lᵀ), valid after [`crate::robot::algorithms::cholesky::factor_mass_matrix`]
@@ -44,7 +46,8 @@ impl Data {
             velocity: vec![Motion::zero(); n],
             acceleration: vec![Motion::zero(); n],
             force: vec![Force::zero(); n],
-            composite: vec![Inertia::zero(); n],
+            composite_world: vec![OriginInertia::default(); n],
+            motion_world: vec![Motion::zero(); n],
             mass_matrix: DMatrix::zeros(n, n),
             mass_factor: DMatrix::zeros(n, n),
             tau: DVector::zeros(n),

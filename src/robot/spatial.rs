@@ -268,6 +268,59 @@ impl Inertia {
     }
 }
 
+/// A spatial inertia about the world origin: mass m, first moment h = m c and rotational inertia I_O about the
+/// origin. Inertias of different bodies expressed at the same origin simply add.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct OriginInertia {
+    /// mass [kg]
+    pub mass: f64,
+    /// first moment m c [kg·m]
+    pub first_moment: Vector3<f64>,
+    /// rotational inertia about the origin [kg·m²]
+    pub rotational: Matrix3<f64>,
+}
+
+impl OriginInertia {
+    /// The inertia `y` of a body placed at `x` (body to world), about the world origin:
+    /// I_O = R I_c Rᵀ + m (|c|² 1 − c cᵀ) with c the world centre of mass.
+    #[inline]
+    pub fn from_body(y: &Inertia, x: &Se3) -> Self {
+        let c = x.transform_point(&y.com);
+        let i_c = x.rotation * y.inertia_com * x.rotation.transpose();
+        let m = y.mass;
+        let cc = c.dot(&c);
+        let mut i_o = i_c;
+        for r in 0..3 {
+            for k in 0..3 {
+                i_o[(r, k)] -= m * c[r] * c[k];
+            }
+            i_o[(r, r)] += m * cc;
+        }
+        Self {
+            mass: m,
+            first_moment: c * m,
+            rotational: i_o,
+        }
+    }
+
+    #[inline]
+    pub fn add_assign(&mut self, o: &OriginInertia) {
+        self.mass += o.mass;
+        self.first_moment += o.first_moment;
+        self.rotational += o.rotational;
+    }
+
+    /// `Y v` for a twist at the origin: [I_O ω + h × v; m v − h × ω].
+    #[inline]
+    pub fn mul_motion(&self, v: &Motion) -> Force {
+        let h = &self.first_moment;
+        Force {
+            angular: self.rotational * v.angular + h.cross(&v.linear),
+            linear: v.linear * self.mass - h.cross(&v.angular),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
