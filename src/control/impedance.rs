@@ -9,9 +9,7 @@
 //! impedance τ = g + Jᵀ(K e + D ė) + Nᵀ τ_ns.
 
 use super::terms::TaskTerms;
-use nalgebra::{
-    DVector, Matrix3, Matrix6, Rotation3, SymmetricEigen, UnitQuaternion, Vector3, Vector6,
-};
+use nalgebra::{DVector, Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 
 /// Impedance parameters (all per experiment).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -115,7 +113,7 @@ impl ImpedanceGains {
             acc[a] = r.acceleration[row] - terms.jdot_qdot[row];
             k[a] = if row < 3 { self.k_pos } else { self.k_rot };
         }
-        let d = self.damping(&terms.lambda, &k);
+        let d = self.damping(&terms.lambda, &k, m);
         let spring = Vector6::from_fn(|i, _| k[i] * e[i]);
         let damper = d * ed;
         let mut total = spring + damper;
@@ -139,12 +137,10 @@ impl ImpedanceGains {
         }
     }
 
-    /// D = A D_ζ K½ + K½ D_ζ A with A = Λ^{½} (symmetric square root; unused rows have K = 0).
-    pub fn damping(&self, lambda: &Matrix6<f64>, k: &Vector6<f64>) -> Matrix6<f64> {
-        let eig = SymmetricEigen::new(*lambda);
-        let sqrt_vals = eig.eigenvalues.map(|x| x.max(0.0).sqrt());
-        let a =
-            eig.eigenvectors * Matrix6::from_diagonal(&sqrt_vals) * eig.eigenvectors.transpose();
+    /// D = A D_ζ K½ + K½ D_ζ A with A = Λ^{½} (symmetric square root of the m×m task block; unused rows have
+    /// K = 0).
+    pub fn damping(&self, lambda: &Matrix6<f64>, k: &Vector6<f64>, m: usize) -> Matrix6<f64> {
+        let a = super::task_matrices::sqrt_psd(lambda, m);
         let k_half = Matrix6::from_diagonal(&k.map(|x| x.sqrt()));
         (a * k_half + k_half * a) * self.zeta
     }

@@ -7,6 +7,7 @@ pub mod impedance;
 pub mod levels;
 pub mod path;
 pub mod redundancy;
+pub mod task_matrices;
 pub mod terms;
 
 pub use impedance::{orientation_error, ImpedanceGains};

@@ -3,7 +3,8 @@
 //! M⁻¹Jᵀ, Λ = (J M⁻¹ Jᵀ)⁻¹, the frame pose, twist and J̇q̇. Allocation-free after construction.
 
 use crate::error::NumericError;
-use crate::robot::algorithms::{self, frame_jacobian, frame_jdot_qdot, frame_placement};
+use crate::robot::algorithms::jdot_qdot::frame_jdot_qdot_at_placements;
+use crate::robot::algorithms::{self, frame_jacobian, frame_placement};
 use crate::robot::data::Data;
 use crate::robot::model::Model;
 use crate::robot::spatial::Se3;
@@ -87,9 +88,10 @@ impl TaskTerms {
     ) -> Result<(), NumericError> {
         self.update_configuration(model, q)?;
         let d = &mut self.data;
-        algorithms::nonlinear_effects(model, d, q, qd);
-        algorithms::gravity(model, d, q);
-        self.jdot_qdot = frame_jdot_qdot(model, d, self.frame, q, qd);
+        // one kinematics pass: CRBA's (inside update_configuration) serves every term below
+        algorithms::gravity::gravity_from_composites(model, d);
+        algorithms::rnea::nonlinear_effects_at_placements(model, d, qd);
+        self.jdot_qdot = frame_jdot_qdot_at_placements(model, d, self.frame, qd);
         for i in 0..6 {
             self.twist[i] = (0..model.nv).map(|j| self.jac_full[(i, j)] * qd[j]).sum();
         }
@@ -121,11 +123,12 @@ impl TaskTerms {
                     .sum();
             }
         }
-        let chol = lambda_inv.cholesky().ok_or(NumericError::Singular {
-            what: "J M^-1 J^T",
-            value: 0.0,
-        })?;
-        self.lambda = chol.inverse();
+        self.lambda = super::task_matrices::inverse_spd(&lambda_inv, rows.len()).ok_or(
+            NumericError::Singular {
+                what: "J M^-1 J^T",
+                value: 0.0,
+            },
+        )?;
         if self.lambda.iter().any(|x| !x.is_finite()) {
             return Err(NumericError::NonFinite {
                 what: "operational-space inertia",

@@ -15,8 +15,18 @@ pub fn frame_jdot_qdot(
     q: &DVector<f64>,
     qd: &DVector<f64>,
 ) -> Vector6<f64> {
-    super::check_len("qd", qd.len(), model.nv);
     forward_kinematics(model, data, q);
+    frame_jdot_qdot_at_placements(model, data, frame, qd)
+}
+
+/// [`frame_jdot_qdot`] at the placements already in `data` (forward kinematics done at the current q).
+pub fn frame_jdot_qdot_at_placements(
+    model: &Model,
+    data: &mut Data,
+    frame: usize,
+    qd: &DVector<f64>,
+) -> Vector6<f64> {
+    super::check_len("qd", qd.len(), model.nv);
     for i in 0..model.nv {
         let s = Motion::new(model.axes[i].into_inner(), nalgebra::Vector3::zeros());
         let sqd = s.scale(qd[i]);

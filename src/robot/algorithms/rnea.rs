@@ -32,8 +32,17 @@ pub fn nonlinear_effects<'a>(
     q: &DVector<f64>,
     qd: &DVector<f64>,
 ) -> &'a DVector<f64> {
-    super::check_len("qd", qd.len(), model.nv);
     forward_kinematics(model, data, q);
+    nonlinear_effects_at_placements(model, data, qd)
+}
+
+/// [`nonlinear_effects`] at the placements already in `data` (forward kinematics done at the current q).
+pub fn nonlinear_effects_at_placements<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    qd: &DVector<f64>,
+) -> &'a DVector<f64> {
+    super::check_len("qd", qd.len(), model.nv);
     passes(model, data, |i| qd[i], |_| 0.0);
     data.nle.copy_from(&data.tau);
     &data.nle
