@@ -1,12 +1,20 @@
-//! Per-step cost on the LWR (SPEC §12): dynamics terms, a TS step, a warm-started H_d search, QP baseline steps.
-//! `cargo bench --bench step`; numbers go to the README, never into tests.
+//! Per-step cost (SPEC §12, issue "speed"): `cargo bench --bench step`, then `scripts/bench_ratios.sh` for the
+//! ratios against their targets. Numbers go to the README, never into tests.
+//!
+//! Fixed names: `lwr_terms` (every per-step dynamics term), `lwr_ts_hd_step`, `lwr_qp_scaling_step` and
+//! `r4_hierarchy_step` (the controller part of a real control step of a running case, stepped through
+//! `run::Runner` exactly as a run does, the plant integration excluded as in `timings.json`), `planar64_terms`
+//! (CRBA + RNEA + Jacobian + Cholesky on a 64-DOF planar chain); the rest are components.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{DVector, Vector3};
 use std::hint::black_box;
+use std::time::Duration;
 use tsbench::control::criteria::{Criterion as _, ReflectedMass};
 use tsbench::control::redundancy::NullSpace;
 use tsbench::control::{TaskSpace, TaskTerms};
+use tsbench::robot::algorithms;
+use tsbench::run::{Runner, StepStatus};
 use tsbench::scaling::laws::LawInputs;
 use tsbench::scaling::laws::TimeScalingLaw;
 use tsbench::scaling::search::{HdSearch, HdSettings};
@@ -30,16 +38,75 @@ fn q0() -> DVector<f64> {
     )
 }
 
+fn load(file: &str, method: &str) -> tsbench::study::LoadedExperiment {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("experiments")
+        .join(file);
+    let sets = [format!(r#"methods=["{method}"]"#), "sweeps=[]".to_string()];
+    let overrides: Vec<tsbench::study::Override> =
+        sets.iter().map(|s| s.parse().unwrap()).collect();
+    tsbench::study::load_with(&[path], &Default::default(), &overrides)
+        .unwrap()
+        .remove(0)
+}
+
+/// Time `iters` control steps of the case's run (restarting it, untimed, when it finishes).
+fn step_case(l: &tsbench::study::LoadedExperiment, iters: u64) -> Duration {
+    let case = &l.cases[0];
+    let start = || Runner::new(&l.model, case, &case.driver).unwrap();
+    let mut runner = start();
+    let mut total = Duration::ZERO;
+    let mut done = 0;
+    while done < iters {
+        if runner.step().unwrap() == StepStatus::Finished {
+            runner = start();
+            continue;
+        }
+        total += runner.last_step_cost();
+        done += 1;
+    }
+    total
+}
+
+fn whole_steps(c: &mut Criterion) {
+    for (name, file, method) in [
+        ("lwr_ts_hd_step", "lwr_pick_place.toml", "ts_hd"),
+        ("lwr_qp_scaling_step", "lwr_pick_place.toml", "qp_scaling"),
+        ("r4_hierarchy_step", "planar4r_hierarchy.toml", "ts_hd"),
+    ] {
+        let l = load(file, method);
+        c.bench_function(name, |b| b.iter_custom(|iters| step_case(&l, iters)));
+    }
+    let text = tsbench::robot::chains::planar_chain_urdf(64);
+    let model =
+        tsbench::robot::urdf::load_urdf_str(&text, std::path::Path::new("planar64.urdf")).unwrap();
+    let frame = model.frame_id("ee").unwrap();
+    let n = model.nv;
+    let q = DVector::from_fn(n, |i, _| 0.3 * (i as f64 + 1.0).sin());
+    let qd = DVector::from_fn(n, |i, _| 0.2 * (i as f64 + 1.0).cos());
+    let qdd = DVector::from_fn(n, |i, _| 0.1 * (2.0 * i as f64 + 1.0).sin());
+    let mut data = tsbench::Data::new(&model);
+    let mut jac = nalgebra::DMatrix::zeros(6, n);
+    c.bench_function("planar64_terms", |b| {
+        b.iter(|| {
+            algorithms::crba(&model, &mut data, black_box(&q));
+            algorithms::rnea(&model, &mut data, &q, &qd, &qdd);
+            algorithms::frame_jacobian(&model, &data, frame, &mut jac);
+            algorithms::factor_mass_matrix(&mut data).unwrap();
+            black_box(&data.mass_factor);
+        })
+    });
+}
+
 fn bench(c: &mut Criterion) {
     let model = lwr();
     let frame = model.frame_id("ee").unwrap();
     let q = q0();
     let qd = DVector::from_element(7, 0.3);
     let mut terms = TaskTerms::new(&model, frame, TaskSpace::Pose);
-    c.bench_function(
-        "dynamics terms (CRBA, Cholesky, RNEA, g, J, J̇q̇, Λ)",
-        |b| b.iter(|| terms.update(&model, black_box(&q), black_box(&qd)).unwrap()),
-    );
+    c.bench_function("lwr_terms", |b| {
+        b.iter(|| terms.update(&model, black_box(&q), black_box(&qd)).unwrap())
+    });
 
     let mut ns = NullSpace::new(7, 6);
     let mut grad = DVector::zeros(7);
@@ -121,5 +188,5 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+criterion_group!(benches, bench, whole_steps);
 criterion_main!(benches);

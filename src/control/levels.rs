@@ -109,9 +109,47 @@ pub struct LevelProbe {
     stationarity: f64,
     primary_target: Se3,
     aux_targets: Vec<f64>,
+    /// `levels` were last evaluated (successfully) at exactly this q and u
+    evaluated_q: DVector<f64>,
+    evaluated_u: Vector3<f64>,
+    evaluated: bool,
+    /// direction and stationarity of the search's current point while a trial is evaluated
+    saved_dq: DVector<f64>,
+    saved_stationarity: f64,
+}
+
+fn same_bits(a: &DVector<f64>, b: &DVector<f64>) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b.iter())
+            .all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 impl LevelProbe {
+    /// `levels.evaluate` at (q, u) unless that was the last evaluation (a projection that converged at q).
+    fn evaluate_levels(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        q: &DVector<f64>,
+        u: &Vector3<f64>,
+    ) -> Result<(), NumericError> {
+        let u_same = self
+            .evaluated_u
+            .iter()
+            .zip(u.iter())
+            .all(|(x, y)| x.to_bits() == y.to_bits());
+        if self.evaluated && u_same && same_bits(&self.evaluated_q, q) {
+            return Ok(());
+        }
+        self.evaluated = false;
+        self.levels.evaluate(model, crit, q, None, u)?;
+        self.evaluated_q.copy_from(q);
+        self.evaluated_u = *u;
+        self.evaluated = true;
+        Ok(())
+    }
+
     pub fn new(model: &Model, like: &Levels, level: usize) -> Self {
         let n = model.nv;
         let terms = TaskTerms::new(model, like.terms.frame, like.terms.task);
@@ -125,6 +163,11 @@ impl LevelProbe {
             stationarity: f64::INFINITY,
             primary_target: Se3::identity(),
             aux_targets: vec![0.0; like.aux.len() + 1],
+            evaluated_q: DVector::zeros(n),
+            evaluated_u: Vector3::zeros(),
+            evaluated: false,
+            saved_dq: DVector::zeros(n),
+            saved_stationarity: f64::INFINITY,
         }
     }
 }
@@ -137,7 +180,7 @@ impl Probe for LevelProbe {
         q: &DVector<f64>,
         u: &Vector3<f64>,
     ) -> Result<f64, NumericError> {
-        self.levels.evaluate(model, crit, q, None, u)?;
+        self.evaluate_levels(model, crit, q, u)?;
         let l = self.level;
         self.levels
             .hier
@@ -160,6 +203,17 @@ impl Probe for LevelProbe {
 
     fn stationarity(&self) -> f64 {
         self.stationarity
+    }
+
+    fn save_point(&mut self) -> bool {
+        self.saved_dq.copy_from(&self.dq);
+        self.saved_stationarity = self.stationarity;
+        true
+    }
+
+    fn restore_point(&mut self) {
+        self.dq.copy_from(&self.saved_dq);
+        self.stationarity = self.saved_stationarity;
     }
 
     fn fix_task(&mut self, target: &Se3) {
@@ -210,7 +264,7 @@ impl LevelTarget<'_> {
 impl TaskProjection for LevelTarget<'_> {
     fn error(&mut self, model: &Model, q: &DVector<f64>) -> Result<f64, NumericError> {
         let p = &mut *self.probe;
-        p.levels.evaluate(model, self.crit, q, None, self.u)?;
+        p.evaluate_levels(model, self.crit, q, self.u)?;
         let t = &p.levels.terms;
         let ep = p.primary_target.translation - t.pose.translation;
         let eo = orientation_error(&p.primary_target.rotation, &t.pose.rotation);

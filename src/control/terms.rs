@@ -56,6 +56,8 @@ pub struct TaskTerms {
     pub jdot_qdot: Vector6<f64>,
     /// the configuration q of the last update [rad]
     pub configuration: DVector<f64>,
+    /// M, its factor, the pose and J are those of `configuration` (see [`TaskTerms::ensure_mass_and_jacobian`])
+    mass_current: bool,
     col: DVector<f64>,
 }
 
@@ -75,6 +77,7 @@ impl TaskTerms {
             twist: Vector6::zeros(),
             jdot_qdot: Vector6::zeros(),
             configuration: DVector::zeros(n),
+            mass_current: false,
             col: DVector::zeros(n),
         }
     }
@@ -145,6 +148,7 @@ impl TaskTerms {
         q: &DVector<f64>,
     ) -> Result<(), NumericError> {
         self.configuration.copy_from(q);
+        self.mass_current = false;
         let d = &mut self.data;
         algorithms::crba(model, d, q);
         algorithms::factor_mass_matrix(d)?;
@@ -155,7 +159,27 @@ impl TaskTerms {
                 self.jac[(r, j)] = self.jac_full[(row, j)];
             }
         }
+        self.mass_current = true;
         Ok(())
+    }
+
+    /// [`TaskTerms::update_mass_and_jacobian`] unless the last configuration update was at exactly this `q`
+    /// (bitwise), as after a projection that converged there: the probe's evaluation then reuses it.
+    pub fn ensure_mass_and_jacobian(
+        &mut self,
+        model: &Model,
+        q: &DVector<f64>,
+    ) -> Result<(), NumericError> {
+        let same = self.configuration.len() == q.len()
+            && self
+                .configuration
+                .iter()
+                .zip(q.iter())
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+        if self.mass_current && same {
+            return Ok(());
+        }
+        self.update_mass_and_jacobian(model, q)
     }
 
     /// τ ← Nᵀ τ with the dynamically consistent projector Nᵀ = I − Jᵀ Λ J M⁻¹ (removes any task-space effect).

@@ -99,6 +99,13 @@ pub trait Probe {
     /// Fix the task values to keep (the primary pose `target`; a hierarchy probe also records its higher
     /// auxiliary levels at the last evaluated point).
     fn fix_task(&mut self, target: &Se3);
+    /// Keep the direction and stationarity of the last evaluated point, to restore them after a rejected trial
+    /// instead of evaluating that point again; false if the probe cannot (the search then re-evaluates).
+    fn save_point(&mut self) -> bool {
+        false
+    }
+    /// Restore what [`Probe::save_point`] kept.
+    fn restore_point(&mut self) {}
     /// Move `q` back onto the fixed task values.
     fn project(
         &mut self,
@@ -201,6 +208,7 @@ impl<P: Probe> ManifoldSearch<P> {
         self.probe.fix_task(target);
         if self.have_min {
             self.q_trial.copy_from(&self.q_min);
+            let saved = self.probe.save_point();
             self.probe.project(model, crit, u, &mut self.q_trial)?;
             let inside = within_limits(model, &self.q_trial);
             match self.eval_stored(model, crit, u, true) {
@@ -208,6 +216,7 @@ impl<P: Probe> ManifoldSearch<P> {
                     self.q.copy_from(&self.q_trial);
                     h_cur = hw;
                 }
+                _ if saved => self.probe.restore_point(),
                 _ => h_cur = self.eval_stored(model, crit, u, false)?,
             }
         }
@@ -227,6 +236,7 @@ impl<P: Probe> ManifoldSearch<P> {
                 .min(self.settings.max_step / dq_norm.max(f64::MIN_POSITIVE));
             self.q_trial.copy_from(&self.q);
             self.q_trial.axpy(self.step, self.probe.direction(), 1.0);
+            let saved = self.probe.save_point();
             self.probe.project(model, crit, u, &mut self.q_trial)?;
             let inside = within_limits(model, &self.q_trial);
             match self.eval_stored(model, crit, u, true) {
@@ -238,7 +248,11 @@ impl<P: Probe> ManifoldSearch<P> {
                 }
                 _ => {
                     // rejected: restore the direction at the current point and shrink the step
-                    self.eval_stored(model, crit, u, false)?;
+                    if saved {
+                        self.probe.restore_point();
+                    } else {
+                        self.eval_stored(model, crit, u, false)?;
+                    }
                     self.step *= 0.5;
                     if self.step * self.probe.direction().norm() < 1e-12 {
                         // no decrease possible at machine precision: stationary
@@ -266,6 +280,9 @@ pub struct PoseProbe {
     dq: DVector<f64>,
     stationarity: f64,
     target: Se3,
+    /// direction and stationarity of the search's current point while a trial is evaluated
+    saved_dq: DVector<f64>,
+    saved_stationarity: f64,
 }
 
 impl PoseProbe {
@@ -281,6 +298,8 @@ impl PoseProbe {
             dq: DVector::zeros(n),
             stationarity: f64::INFINITY,
             target: Se3::identity(),
+            saved_dq: DVector::zeros(n),
+            saved_stationarity: f64::INFINITY,
         }
     }
 }
@@ -293,7 +312,7 @@ impl Probe for PoseProbe {
         q: &DVector<f64>,
         u: &Vector3<f64>,
     ) -> Result<f64, NumericError> {
-        self.terms.update_mass_and_jacobian(model, q)?;
+        self.terms.ensure_mass_and_jacobian(model, q)?;
         let hv = crit.evaluate(model, &mut self.terms, u, &mut self.grad)?;
         self.ns.update(&self.terms)?;
         self.ns.minimal_gradient(&self.grad, &mut self.h);
@@ -329,6 +348,17 @@ impl Probe for PoseProbe {
 
     fn fix_task(&mut self, target: &Se3) {
         self.target = *target;
+    }
+
+    fn save_point(&mut self) -> bool {
+        self.saved_dq.copy_from(&self.dq);
+        self.saved_stationarity = self.stationarity;
+        true
+    }
+
+    fn restore_point(&mut self) {
+        self.dq.copy_from(&self.saved_dq);
+        self.stationarity = self.saved_stationarity;
     }
 
     fn project(
