@@ -86,13 +86,24 @@ impl Hierarchy {
         mass: &DMatrix<f64>,
         mass_factor: &DMatrix<f64>,
     ) -> Result<(), NumericError> {
-        let n = mass.nrows();
+        self.update_inverse_mass(mass_factor);
+        self.update_projections(mass)
+    }
+
+    /// The first part of [`Hierarchy::update`]: M⁻¹ from the factor (all a task projection needs).
+    pub fn update_inverse_mass(&mut self, mass_factor: &DMatrix<f64>) {
+        let n = mass_factor.nrows();
         for c in 0..n {
             self.col.fill(0.0);
             self.col[c] = 1.0;
             cholesky_solve_in_place(mass_factor, &mut self.col);
             self.minv.set_column(c, &self.col);
         }
+    }
+
+    /// The rest of [`Hierarchy::update`], after [`Hierarchy::update_inverse_mass`] at the same M.
+    pub fn update_projections(&mut self, mass: &DMatrix<f64>) -> Result<(), NumericError> {
+        let n = mass.nrows();
         let task_levels = self.jac.len();
         let mut row0 = 0;
         for i in 0..task_levels {

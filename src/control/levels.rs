@@ -77,6 +77,13 @@ impl Levels {
             Some(qd) => self.terms.update(model, q, qd)?,
             None => self.terms.update_mass_and_jacobian(model, q)?,
         }
+        self.evaluate_task_values(model);
+        self.evaluate_projections_and_criterion(model, crit, u)
+    }
+
+    /// The first part of [`Levels::evaluate`] after the terms: the auxiliary levels' values, Jacobians and
+    /// gradients, and M⁻¹ (what a projection onto the task values needs).
+    fn evaluate_task_values(&mut self, model: &Model) {
         self.hier.jac[0].copy_from(&self.terms.jac);
         for (k, lvl) in self.aux.iter().enumerate() {
             let l = k + 1;
@@ -90,8 +97,17 @@ impl Levels {
                 self.grads[l][c] = e * self.jac6[(lvl.axis, c)];
             }
         }
-        let d = &self.terms.data;
-        self.hier.update(&d.mass_matrix, &d.mass_factor)?;
+        self.hier.update_inverse_mass(&self.terms.data.mass_factor);
+    }
+
+    /// The rest of [`Levels::evaluate`]: the hierarchy's projections and the criterion.
+    fn evaluate_projections_and_criterion(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        u: &Vector3<f64>,
+    ) -> Result<(), NumericError> {
+        self.hier.update_projections(&self.terms.data.mass_matrix)?;
         let last = self.criterion_level();
         self.values[last] = crit.evaluate(model, &mut self.terms, u, &mut self.grads[last])?;
         Ok(())
@@ -109,13 +125,23 @@ pub struct LevelProbe {
     stationarity: f64,
     primary_target: Se3,
     aux_targets: Vec<f64>,
-    /// `levels` were last evaluated (successfully) at exactly this q and u
+    /// what `levels` hold for `evaluated_q` (and, when `Full`, for `evaluated_u`)
     evaluated_q: DVector<f64>,
     evaluated_u: Vector3<f64>,
-    evaluated: bool,
+    stage: Stage,
     /// direction and stationarity of the search's current point while a trial is evaluated
     saved_dq: DVector<f64>,
     saved_stationarity: f64,
+}
+
+/// How much of `Levels::evaluate` a probe's `levels` hold for its last configuration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Stage {
+    None,
+    /// terms, the auxiliary levels' values and Jacobians, M⁻¹
+    TaskValues,
+    /// everything, the criterion included
+    Full,
 }
 
 fn same_bits(a: &DVector<f64>, b: &DVector<f64>) -> bool {
@@ -126,7 +152,8 @@ fn same_bits(a: &DVector<f64>, b: &DVector<f64>) -> bool {
 }
 
 impl LevelProbe {
-    /// `levels.evaluate` at (q, u) unless that was the last evaluation (a projection that converged at q).
+    /// `levels.evaluate` at (q, u), reusing what the last evaluation at exactly this q (bitwise) left: the
+    /// whole evaluation, or the task values a converged projection computed there.
     fn evaluate_levels(
         &mut self,
         model: &Model,
@@ -139,14 +166,39 @@ impl LevelProbe {
             .iter()
             .zip(u.iter())
             .all(|(x, y)| x.to_bits() == y.to_bits());
-        if self.evaluated && u_same && same_bits(&self.evaluated_q, q) {
+        let at_q = self.stage != Stage::None && same_bits(&self.evaluated_q, q);
+        if at_q && self.stage == Stage::Full && u_same {
             return Ok(());
         }
-        self.evaluated = false;
-        self.levels.evaluate(model, crit, q, None, u)?;
-        self.evaluated_q.copy_from(q);
+        if !at_q {
+            self.stage = Stage::None;
+            self.levels.terms.update_mass_and_jacobian(model, q)?;
+            self.levels.evaluate_task_values(model);
+            self.evaluated_q.copy_from(q);
+            self.stage = Stage::TaskValues;
+        }
+        self.stage = Stage::TaskValues;
+        self.levels
+            .evaluate_projections_and_criterion(model, crit, u)?;
         self.evaluated_u = *u;
-        self.evaluated = true;
+        self.stage = Stage::Full;
+        Ok(())
+    }
+
+    /// The task values at q for a projection (reusing any evaluation at exactly this q).
+    fn evaluate_task_values(
+        &mut self,
+        model: &Model,
+        q: &DVector<f64>,
+    ) -> Result<(), NumericError> {
+        if self.stage != Stage::None && same_bits(&self.evaluated_q, q) {
+            return Ok(());
+        }
+        self.stage = Stage::None;
+        self.levels.terms.update_mass_and_jacobian(model, q)?;
+        self.levels.evaluate_task_values(model);
+        self.evaluated_q.copy_from(q);
+        self.stage = Stage::TaskValues;
         Ok(())
     }
 
@@ -165,7 +217,7 @@ impl LevelProbe {
             aux_targets: vec![0.0; like.aux.len() + 1],
             evaluated_q: DVector::zeros(n),
             evaluated_u: Vector3::zeros(),
-            evaluated: false,
+            stage: Stage::None,
             saved_dq: DVector::zeros(n),
             saved_stationarity: f64::INFINITY,
         }
@@ -225,14 +277,12 @@ impl Probe for LevelProbe {
     fn project(
         &mut self,
         model: &Model,
-        crit: &dyn Criterion,
-        u: &Vector3<f64>,
+        _crit: &dyn Criterion,
+        _u: &Vector3<f64>,
         q: &mut DVector<f64>,
     ) -> Result<(), NumericError> {
         let mut target = LevelTarget {
             probe: self,
-            crit,
-            u,
             e: Vector6::zeros(),
             rows: 0,
         };
@@ -243,8 +293,6 @@ impl Probe for LevelProbe {
 /// The primary pose and the task values of the levels above `probe.level`, stacked (at most 6 rows).
 struct LevelTarget<'a> {
     probe: &'a mut LevelProbe,
-    crit: &'a dyn Criterion,
-    u: &'a Vector3<f64>,
     e: Vector6<f64>,
     rows: usize,
 }
@@ -264,7 +312,7 @@ impl LevelTarget<'_> {
 impl TaskProjection for LevelTarget<'_> {
     fn error(&mut self, model: &Model, q: &DVector<f64>) -> Result<f64, NumericError> {
         let p = &mut *self.probe;
-        p.evaluate_levels(model, self.crit, q, self.u)?;
+        p.evaluate_task_values(model, q)?;
         let t = &p.levels.terms;
         let ep = p.primary_target.translation - t.pose.translation;
         let eo = orientation_error(&p.primary_target.rotation, &t.pose.rotation);
