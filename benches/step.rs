@@ -188,5 +188,133 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench, whole_steps);
+/// The joint-space inertia matrix of the generated planar chain with n joints at a fixed configuration.
+fn planar_mass(n: usize) -> (tsbench::Model, nalgebra::DMatrix<f64>) {
+    let text = tsbench::robot::chains::planar_chain_urdf(n);
+    let model =
+        tsbench::robot::urdf::load_urdf_str(&text, std::path::Path::new("planar.urdf")).unwrap();
+    let q = DVector::from_fn(n, |i, _| 0.3 * (i as f64 + 1.0).sin());
+    let mut data = tsbench::Data::new(&model);
+    let m = algorithms::crba(&model, &mut data, &q).clone();
+    (model, m)
+}
+
+/// Dense Cholesky of M: ours (scalar, nalgebra storage) against faer's in-place LLᵀ, per DOF, for the crossover.
+fn cholesky_crossover(c: &mut Criterion) {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
+    let mut g = c.benchmark_group("cholesky");
+    for n in [4usize, 8, 16, 32, 64, 96, 128] {
+        let (_, m) = planar_mass(n);
+        let mut l = nalgebra::DMatrix::zeros(n, n);
+        g.bench_function(format!("tsbench/{n}"), |b| {
+            b.iter(|| algorithms::cholesky::cholesky_into(black_box(&m), &mut l).unwrap())
+        });
+        let src = faer::Mat::<f64>::from_fn(n, n, |i, j| m[(i, j)]);
+        let mut a = src.clone();
+        let mut buf = MemBuffer::new(cholesky_in_place_scratch::<f64>(
+            n,
+            faer::Par::Seq,
+            Default::default(),
+        ));
+        g.bench_function(format!("faer/{n}"), |b| {
+            b.iter(|| {
+                a.copy_from(&src);
+                cholesky_in_place(
+                    a.as_mut(),
+                    Default::default(),
+                    faer::Par::Seq,
+                    MemStack::new(&mut buf),
+                    Default::default(),
+                )
+                .unwrap();
+                // back into the nalgebra factor the solves use: the cost a switch inside
+                // `factor_mass_matrix` would pay
+                for j in 0..n {
+                    for i in j..n {
+                        l[(i, j)] = a[(i, j)];
+                    }
+                }
+                black_box(&l);
+            })
+        });
+    }
+    g.finish();
+}
+
+/// Clarabel's KKT backends on the QP scaling problem: the LWR's and a 64-DOF planar chain's.
+fn kkt_backends(c: &mut Criterion) {
+    use tsbench_baselines::KktSolver;
+    let mut g = c.benchmark_group("qp_scaling_kkt");
+    for (robot, snap) in [("lwr", lwr_snapshot()), ("planar64", planar_snapshot(64))] {
+        let (n, m) = (snap.q.len(), snap.jac.nrows());
+        for (name, kkt) in [("qdldl", KktSolver::Qdldl), ("faer", KktSolver::Faer)] {
+            let settings = QpSettings {
+                kkt_solver: kkt,
+                ..QpSettings::default()
+            };
+            let mut qp = QpScaling::new(n, m, QpScalingParams::default(), &settings);
+            g.bench_function(format!("{name}/{robot}"), |b| {
+                b.iter(|| black_box(qp.solve(black_box(&snap))))
+            });
+        }
+    }
+    g.finish();
+}
+
+/// A QP-scaling snapshot of the LWR at the bench configuration.
+fn lwr_snapshot() -> Snapshot {
+    let model = lwr();
+    let frame = model.frame_id("ee").unwrap();
+    snapshot(&model, frame, TaskSpace::Pose, &q0(), &Vector3::y())
+}
+
+/// A QP-scaling snapshot of the planar chain with n joints (planar task, criterion along x).
+fn planar_snapshot(n: usize) -> Snapshot {
+    let (model, _) = planar_mass(n);
+    let frame = model.frame_id("ee").unwrap();
+    let q = DVector::from_fn(n, |i, _| 0.3 * (i as f64 + 1.0).sin());
+    snapshot(&model, frame, TaskSpace::PlanarXY, &q, &Vector3::x())
+}
+
+fn snapshot(
+    model: &tsbench::Model,
+    frame: usize,
+    task: TaskSpace,
+    q: &DVector<f64>,
+    u: &Vector3<f64>,
+) -> Snapshot {
+    let n = model.nv;
+    let m = task.dim();
+    let mut terms = TaskTerms::new(model, frame, task);
+    let qd = DVector::from_element(n, 0.3 / n as f64);
+    terms.update(model, q, &qd).unwrap();
+    let mut grad = DVector::zeros(n);
+    let h = ReflectedMass
+        .evaluate(model, &mut terms, u, &mut grad)
+        .unwrap();
+    let mut snap = Snapshot::zeros(n, m);
+    snap.mass.copy_from(&terms.data.mass_matrix);
+    snap.jac.copy_from(&terms.jac);
+    snap.grad_h.copy_from(&grad);
+    snap.h = h;
+    snap.h_d = 0.9 * h;
+    snap.q.copy_from(q);
+    snap.q_min = DVector::from_column_slice(&model.lower_limits);
+    snap.q_max = DVector::from_column_slice(&model.upper_limits);
+    snap.qd_max = DVector::from_column_slice(&model.velocity_limits);
+    snap.path_tangent = DVector::from_fn(m, |i, _| if i == 1 { 0.5 } else { 0.0 });
+    snap.task_velocity = snap.path_tangent.clone();
+    snap.task_error = DVector::from_fn(m, |i, _| 1e-4 * (i as f64 + 1.0));
+    snap.previous_scale = 0.8;
+    snap
+}
+
+criterion_group!(
+    benches,
+    bench,
+    whole_steps,
+    cholesky_crossover,
+    kkt_backends
+);
 criterion_main!(benches);

@@ -12,5 +12,5 @@ pub mod qp_relax;
 pub mod qp_scaling;
 pub mod snapshot;
 
-pub use qp::{ConeBlock, CscBuilder, QpOutcome, QpSettings, QpStatus, ReusableQp};
+pub use qp::{ConeBlock, CscBuilder, KktSolver, QpOutcome, QpSettings, QpStatus, ReusableQp};
 pub use snapshot::Snapshot;

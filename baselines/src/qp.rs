@@ -107,6 +107,29 @@ pub struct QpSettings {
     pub tol_gap_rel: f64,
     /// feasibility tolerance (default 1e-8)
     pub tol_feas: f64,
+    /// sparse factorisation of the KKT system (default QDLDL: faster on these small QPs, see the README's
+    /// performance table and `benches/step.rs`)
+    pub kkt_solver: KktSolver,
+}
+
+/// Clarabel's direct solver for the KKT system.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum KktSolver {
+    /// QDLDL (Clarabel's default)
+    #[default]
+    Qdldl,
+    /// faer's sparse LDLᵀ (Clarabel feature `faer-sparse`)
+    Faer,
+}
+
+impl KktSolver {
+    /// Clarabel's name of the method (`direct_solve_method`).
+    pub fn clarabel_name(self) -> &'static str {
+        match self {
+            KktSolver::Qdldl => "qdldl",
+            KktSolver::Faer => "faer",
+        }
+    }
 }
 
 impl Default for QpSettings {
@@ -116,6 +139,7 @@ impl Default for QpSettings {
             tol_gap_abs: 1e-8,
             tol_gap_rel: 1e-8,
             tol_feas: 1e-8,
+            kkt_solver: KktSolver::default(),
         }
     }
 }
@@ -147,6 +171,7 @@ impl QpSettings {
             tol_gap_abs: self.tol_gap_abs,
             tol_gap_rel: self.tol_gap_rel,
             tol_feas: self.tol_feas,
+            direct_solve_method: self.kkt_solver.clarabel_name().to_string(),
             ..DefaultSettings::default()
         }
     }

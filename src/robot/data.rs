@@ -35,6 +35,8 @@ pub struct Data {
     pub ddq: DVector<f64>,
     /// scratch vector of length n
     pub scratch: DVector<f64>,
+    /// faer workspace for M's factorisation, from `FAER_CHOLESKY_MIN_DOF` joints on
+    pub faer_cholesky: Option<crate::robot::algorithms::cholesky::FaerCholesky>,
 }
 
 impl Data {
@@ -55,6 +57,8 @@ impl Data {
             gravity: DVector::zeros(n),
             ddq: DVector::zeros(n),
             scratch: DVector::zeros(n),
+            faer_cholesky: (n >= crate::robot::algorithms::cholesky::FAER_CHOLESKY_MIN_DOF)
+                .then(|| crate::robot::algorithms::cholesky::FaerCholesky::new(n)),
         }
     }
 }

@@ -54,9 +54,85 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
     }
 }
 
-/// Factor `data.mass_matrix` into `data.mass_factor`.
+/// From this many joints on, [`factor_mass_matrix`] factors M with faer instead of [`cholesky_into`]. Measured
+/// by `benches/step.rs` (group `cholesky`, faer including the copy back into the factor the solves use; 2 cores,
+/// 2026-12-15): faer / ours = 13.4 at 4 DOF, 2.1 at 32, 1.09 at 64, 1.08 at 96, 0.28 at 128. Every robot of the
+/// shipped experiments stays on the fixed-size-friendly scalar code.
+pub const FAER_CHOLESKY_MIN_DOF: usize = 100;
+
+/// Preallocated faer storage and scratch for the factorisation of a large M (no allocation per call).
+pub struct FaerCholesky {
+    a: faer::Mat<f64>,
+    buffer: faer::dyn_stack::MemBuffer,
+}
+
+impl FaerCholesky {
+    pub fn new(n: usize) -> Self {
+        use faer::linalg::cholesky::llt::factor::cholesky_in_place_scratch;
+        Self {
+            a: faer::Mat::zeros(n, n),
+            buffer: faer::dyn_stack::MemBuffer::new(cholesky_in_place_scratch::<f64>(
+                n,
+                faer::Par::Seq,
+                Default::default(),
+            )),
+        }
+    }
+
+    /// Factor `a = L Lᵀ` into the lower triangle of `l` (its strict upper triangle is left as it is).
+    pub fn factor(&mut self, a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> Result<(), NumericError> {
+        use faer::linalg::cholesky::llt::factor::{cholesky_in_place, LltError};
+        let n = a.nrows();
+        if !a.iter().all(|x| x.is_finite()) {
+            return Err(NumericError::NonFinite {
+                what: "Cholesky pivot",
+            });
+        }
+        for j in 0..n {
+            for i in j..n {
+                self.a[(i, j)] = a[(i, j)];
+            }
+        }
+        cholesky_in_place(
+            self.a.as_mut(),
+            Default::default(),
+            faer::Par::Seq,
+            faer::dyn_stack::MemStack::new(&mut self.buffer),
+            Default::default(),
+        )
+        .map_err(|e| match e {
+            LltError::NonPositivePivot { index } => NumericError::NotPositiveDefinite {
+                pivot: index,
+                value: f64::NAN,
+            },
+        })?;
+        for j in 0..n {
+            for i in j..n {
+                l[(i, j)] = self.a[(i, j)];
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Clone for FaerCholesky {
+    fn clone(&self) -> Self {
+        Self::new(self.a.nrows())
+    }
+}
+
+impl std::fmt::Debug for FaerCholesky {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "FaerCholesky({}×{})", self.a.nrows(), self.a.ncols())
+    }
+}
+
+/// Factor `data.mass_matrix` into `data.mass_factor` (through faer from [`FAER_CHOLESKY_MIN_DOF`] joints on).
 pub fn factor_mass_matrix(data: &mut Data) -> Result<(), NumericError> {
-    cholesky_into(&data.mass_matrix, &mut data.mass_factor)
+    match data.faer_cholesky.as_mut() {
+        Some(f) => f.factor(&data.mass_matrix, &mut data.mass_factor),
+        None => cholesky_into(&data.mass_matrix, &mut data.mass_factor),
+    }
 }
 
 /// x ← M⁻¹ x using `data.mass_factor`.
@@ -68,6 +144,36 @@ pub fn solve_mass(data: &Data, x: &mut DVector<f64>) {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn the_faer_path_of_a_large_chain_matches_the_scalar_factor() {
+        let n = FAER_CHOLESKY_MIN_DOF + 20;
+        let text = crate::robot::chains::planar_chain_urdf(n);
+        let model =
+            crate::robot::urdf::load_urdf_str(&text, std::path::Path::new("planar.urdf")).unwrap();
+        let mut data = Data::new(&model);
+        assert!(data.faer_cholesky.is_some());
+        let q = DVector::from_fn(n, |i, _| 0.3 * (i as f64 + 1.0).sin());
+        crate::robot::algorithms::crba(&model, &mut data, &q);
+        factor_mass_matrix(&mut data).unwrap();
+        let mut scalar = DMatrix::zeros(n, n);
+        cholesky_into(&data.mass_matrix, &mut scalar).unwrap();
+        let scale = scalar.amax();
+        assert!((&data.mass_factor - &scalar).amax() < 1e-10 * scale);
+        // the factor reproduces M and solves with it
+        let back = &data.mass_factor * data.mass_factor.transpose();
+        assert!((back - &data.mass_matrix).amax() < 1e-10 * data.mass_matrix.amax());
+        let b = DVector::from_fn(n, |i, _| (i as f64).cos());
+        let mut x = b.clone();
+        solve_mass(&data, &mut x);
+        assert!((&data.mass_matrix * x - b).amax() < 1e-8);
+        // an indefinite matrix is refused with its pivot
+        data.mass_matrix[(3, 3)] = -1.0;
+        assert!(matches!(
+            factor_mass_matrix(&mut data),
+            Err(NumericError::NotPositiveDefinite { .. })
+        ));
+    }
 
     #[test]
     fn matches_nalgebra_and_rejects_indefinite() {
