@@ -163,6 +163,14 @@ impl TaskTerms {
         Ok(())
     }
 
+    /// Only the frame pose at q (forward kinematics): what a projection needs to see whether it has converged.
+    /// M and J are no longer those of `configuration` afterwards.
+    pub fn update_pose(&mut self, model: &Model, q: &DVector<f64>) {
+        self.mass_current = false;
+        algorithms::forward_kinematics(model, &mut self.data, q);
+        self.pose = frame_placement(model, &self.data, self.frame);
+    }
+
     /// [`TaskTerms::update_mass_and_jacobian`] unless the last configuration update was at exactly this `q`
     /// (bitwise), as after a projection that converged there: the probe's evaluation then reuses it.
     pub fn ensure_mass_and_jacobian(

@@ -195,7 +195,8 @@ impl MinimalCurvature {
                     value: 0.0,
                 });
             }
-            // the converged projection left the probe's terms at q[k]
+            // the converged projection left only the pose at q[k]: M and J for the criterion
+            self.probe.ensure_mass_and_jacobian(model, &self.q[k])?;
             hv[k] = crit.evaluate(model, &mut self.probe, u, &mut self.grad)?;
         }
         let chord: f64 = (0..q.len())

@@ -379,7 +379,8 @@ impl Probe for PoseProbe {
 
 /// Task error and Newton correction of one projection problem (see [`project_to_task`]).
 pub trait TaskProjection {
-    /// Evaluate at `q`; return |e| of the stacked task error.
+    /// Evaluate at `q`; return |e| of the stacked task error. An implementation may skip what only
+    /// [`TaskProjection::correct`] needs when |e| < [`CONVERGED_TASK_ERROR`].
     fn error(&mut self, model: &Model, q: &DVector<f64>) -> Result<f64, NumericError>;
     /// q ← q + scale · M⁻¹Jᵀ(JM⁻¹Jᵀ)⁻¹ e at the last evaluated point.
     fn correct(&mut self, q: &mut DVector<f64>, scale: f64) -> Result<(), NumericError>;
@@ -404,7 +405,8 @@ impl<'a> PoseTarget<'a> {
 
 impl TaskProjection for PoseTarget<'_> {
     fn error(&mut self, model: &Model, q: &DVector<f64>) -> Result<f64, NumericError> {
-        self.terms.update_configuration(model, q)?;
+        // the pose first: a converged projection needs neither M⁻¹Jᵀ nor Λ at its last point
+        self.terms.update_pose(model, q);
         let ep = self.target.translation - self.terms.pose.translation;
         let eo = orientation_error(&self.target.rotation, &self.terms.pose.rotation);
         let full = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
@@ -412,7 +414,11 @@ impl TaskProjection for PoseTarget<'_> {
         for (a, &r) in self.terms.task.rows().iter().enumerate() {
             self.e[a] = full[r];
         }
-        Ok(self.e.norm())
+        let norm = self.e.norm();
+        if norm >= CONVERGED_TASK_ERROR {
+            self.terms.update_configuration(model, q)?;
+        }
+        Ok(norm)
     }
 
     fn correct(&mut self, q: &mut DVector<f64>, scale: f64) -> Result<(), NumericError> {
@@ -428,6 +434,9 @@ impl TaskProjection for PoseTarget<'_> {
     }
 }
 
+/// Task error |e| below which [`project_to_task`] stops.
+pub const CONVERGED_TASK_ERROR: f64 = 1e-12;
+
 /// Newton steps q ← q + s·M⁻¹Jᵀ(JM⁻¹Jᵀ)⁻¹e onto a task target, at most `iterations`, with s = min(1,
 /// `max_error`/|e|) (pass ∞ for full steps). Shared by the initial inverse kinematics, every H_d search and the
 /// level searches. Returns whether |e| < 1e-12 was reached.
@@ -440,7 +449,7 @@ pub fn project_to_task(
 ) -> Result<bool, NumericError> {
     for _ in 0..iterations {
         let norm = target.error(model, q)?;
-        if norm < 1e-12 {
+        if norm < CONVERGED_TASK_ERROR {
             return Ok(true);
         }
         target.correct(q, (max_error / norm).min(1.0))?;
