@@ -87,7 +87,7 @@ impl Hierarchy {
         mass_factor: &DMatrix<f64>,
     ) -> Result<(), NumericError> {
         self.update_inverse_mass(mass_factor);
-        self.update_projections(mass)
+        self.update_projections(mass, usize::MAX)
     }
 
     /// The first part of [`Hierarchy::update`]: M⁻¹ from the factor (all a task projection needs).
@@ -101,12 +101,17 @@ impl Hierarchy {
         }
     }
 
-    /// The rest of [`Hierarchy::update`], after [`Hierarchy::update_inverse_mass`] at the same M.
-    pub fn update_projections(&mut self, mass: &DMatrix<f64>) -> Result<(), NumericError> {
+    /// The rest of [`Hierarchy::update`], after [`Hierarchy::update_inverse_mass`] at the same M, for the
+    /// levels 0..=`up_to` (each level depends only on the ones above it, so a search of level l stops there).
+    pub fn update_projections(
+        &mut self,
+        mass: &DMatrix<f64>,
+        up_to: usize,
+    ) -> Result<(), NumericError> {
         let n = mass.nrows();
         let task_levels = self.jac.len();
         let mut row0 = 0;
-        for i in 0..task_levels {
+        for i in 0..task_levels.min(up_to.saturating_add(1)) {
             let m = self.dims[i];
             if i == 0 {
                 self.jbar[0].copy_from(&self.jac[0]);
@@ -164,6 +169,9 @@ impl Hierarchy {
                 }
             }
             row0 += m;
+        }
+        if up_to < task_levels {
+            return Ok(());
         }
         // last level: minimal form
         let last = task_levels;

@@ -78,7 +78,7 @@ impl Levels {
             None => self.terms.update_mass_and_jacobian(model, q)?,
         }
         self.evaluate_task_values(model);
-        self.evaluate_projections_and_criterion(model, crit, u)
+        self.evaluate_projections_and_criterion(model, crit, u, usize::MAX)
     }
 
     /// The first part of [`Levels::evaluate`] after the terms: the auxiliary levels' values, Jacobians and
@@ -100,16 +100,21 @@ impl Levels {
         self.hier.update_inverse_mass(&self.terms.data.mass_factor);
     }
 
-    /// The rest of [`Levels::evaluate`]: the hierarchy's projections and the criterion.
+    /// The rest of [`Levels::evaluate`] for the levels 0..=`up_to`: the hierarchy's projections, and the
+    /// criterion if the criterion level is among them.
     fn evaluate_projections_and_criterion(
         &mut self,
         model: &Model,
         crit: &dyn Criterion,
         u: &Vector3<f64>,
+        up_to: usize,
     ) -> Result<(), NumericError> {
-        self.hier.update_projections(&self.terms.data.mass_matrix)?;
+        self.hier
+            .update_projections(&self.terms.data.mass_matrix, up_to)?;
         let last = self.criterion_level();
-        self.values[last] = crit.evaluate(model, &mut self.terms, u, &mut self.grads[last])?;
+        if up_to >= last {
+            self.values[last] = crit.evaluate(model, &mut self.terms, u, &mut self.grads[last])?;
+        }
         Ok(())
     }
 }
@@ -140,7 +145,7 @@ enum Stage {
     None,
     /// terms, the auxiliary levels' values and Jacobians, M⁻¹
     TaskValues,
-    /// everything, the criterion included
+    /// everything the probe's level needs (the criterion only for the criterion level)
     Full,
 }
 
@@ -178,8 +183,9 @@ impl LevelProbe {
             self.stage = Stage::TaskValues;
         }
         self.stage = Stage::TaskValues;
+        let level = self.level;
         self.levels
-            .evaluate_projections_and_criterion(model, crit, u)?;
+            .evaluate_projections_and_criterion(model, crit, u, level)?;
         self.evaluated_u = *u;
         self.stage = Stage::Full;
         Ok(())
