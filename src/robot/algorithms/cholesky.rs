@@ -56,9 +56,10 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
 
 /// From this many joints on, [`factor_mass_matrix`] factors M with faer instead of [`cholesky_into`]. Measured
 /// by `benches/step.rs` (group `cholesky`, faer including the copy back into the factor the solves use; 2 cores,
-/// 2026-12-15): faer / ours = 13.4 at 4 DOF, 2.1 at 32, 1.09 at 64, 1.08 at 96, 0.28 at 128. Every robot of the
+/// 2026-12-15, two runs): faer / ours = 9–13 at 4–8 DOF, 2.1 at 32, 0.95–1.09 at 64, 0.64–1.08 at 96, 0.28–0.34
+/// at 128: a tie at 64, a win from about 96 on; the switch sits between. Every robot of the
 /// shipped experiments stays on the fixed-size-friendly scalar code.
-pub const FAER_CHOLESKY_MIN_DOF: usize = 100;
+pub const FAER_CHOLESKY_MIN_DOF: usize = 80;
 
 /// Preallocated faer storage and scratch for the factorisation of a large M (no allocation per call).
 pub struct FaerCholesky {
