@@ -134,9 +134,6 @@ pub struct LevelProbe {
     evaluated_q: DVector<f64>,
     evaluated_u: Vector3<f64>,
     stage: Stage,
-    /// direction and stationarity of the search's current point while a trial is evaluated
-    saved_dq: DVector<f64>,
-    saved_stationarity: f64,
 }
 
 /// How much of `Levels::evaluate` a probe's `levels` hold for its last configuration.
@@ -224,8 +221,6 @@ impl LevelProbe {
             evaluated_q: DVector::zeros(n),
             evaluated_u: Vector3::zeros(),
             stage: Stage::None,
-            saved_dq: DVector::zeros(n),
-            saved_stationarity: f64::INFINITY,
         }
     }
 }
@@ -261,17 +256,6 @@ impl Probe for LevelProbe {
 
     fn stationarity(&self) -> f64 {
         self.stationarity
-    }
-
-    fn save_point(&mut self) -> bool {
-        self.saved_dq.copy_from(&self.dq);
-        self.saved_stationarity = self.stationarity;
-        true
-    }
-
-    fn restore_point(&mut self) {
-        self.dq.copy_from(&self.saved_dq);
-        self.stationarity = self.saved_stationarity;
     }
 
     fn fix_task(&mut self, target: &Se3) {

@@ -99,13 +99,6 @@ pub trait Probe {
     /// Fix the task values to keep (the primary pose `target`; a hierarchy probe also records its higher
     /// auxiliary levels at the last evaluated point).
     fn fix_task(&mut self, target: &Se3);
-    /// Keep the direction and stationarity of the last evaluated point, to restore them after a rejected trial
-    /// instead of evaluating that point again; false if the probe cannot (the search then re-evaluates).
-    fn save_point(&mut self) -> bool {
-        false
-    }
-    /// Restore what [`Probe::save_point`] kept.
-    fn restore_point(&mut self) {}
     /// Move `q` back onto the fixed task values.
     fn project(
         &mut self,
@@ -125,6 +118,9 @@ pub struct ManifoldSearch<P: Probe> {
     q_min: DVector<f64>,
     have_min: bool,
     step: f64,
+    /// descent direction and stationarity at the current point `q`
+    direction: DVector<f64>,
+    stationarity: f64,
 }
 
 /// The search of a single auxiliary criterion on the null space of the primary task.
@@ -147,6 +143,8 @@ impl<P: Probe> ManifoldSearch<P> {
             q_min: DVector::zeros(n),
             have_min: false,
             step: settings.initial_step,
+            direction: DVector::zeros(n),
+            stationarity: f64::INFINITY,
         }
     }
 
@@ -183,6 +181,13 @@ impl<P: Probe> ManifoldSearch<P> {
         }
     }
 
+    /// Keep the probe's direction and stationarity as the current point's (a rejected trial then needs no
+    /// second evaluation of the current point).
+    fn keep_current_point(&mut self) {
+        self.direction.copy_from(self.probe.direction());
+        self.stationarity = self.probe.stationarity();
+    }
+
     /// H at the stored current point (`trial = false`) or trial point.
     fn eval_stored(
         &mut self,
@@ -205,24 +210,23 @@ impl<P: Probe> ManifoldSearch<P> {
     ) -> Result<HdResult, NumericError> {
         self.q.copy_from(q_now);
         let mut h_cur = self.eval_stored(model, crit, u, false)?;
+        self.keep_current_point();
         self.probe.fix_task(target);
         if self.have_min {
             self.q_trial.copy_from(&self.q_min);
-            let saved = self.probe.save_point();
             self.probe.project(model, crit, u, &mut self.q_trial)?;
             let inside = within_limits(model, &self.q_trial);
-            match self.eval_stored(model, crit, u, true) {
-                Ok(hw) if hw <= h_cur && inside => {
+            if let Ok(hw) = self.eval_stored(model, crit, u, true) {
+                if hw <= h_cur && inside {
                     self.q.copy_from(&self.q_trial);
                     h_cur = hw;
+                    self.keep_current_point();
                 }
-                _ if saved => self.probe.restore_point(),
-                _ => h_cur = self.eval_stored(model, crit, u, false)?,
             }
         }
         let mut iterations = 0;
         let status = loop {
-            if self.probe.stationarity() < self.settings.tol {
+            if self.stationarity < self.settings.tol {
                 break HdStatus::Converged;
             }
             if iterations == self.settings.max_iter {
@@ -230,31 +234,26 @@ impl<P: Probe> ManifoldSearch<P> {
             }
             iterations += 1;
             // cap the joint displacement so that a trial cannot jump over a ridge into another valley
-            let dq_norm = self.probe.direction().norm();
+            let dq_norm = self.direction.norm();
             self.step = self
                 .step
                 .min(self.settings.max_step / dq_norm.max(f64::MIN_POSITIVE));
             self.q_trial.copy_from(&self.q);
-            self.q_trial.axpy(self.step, self.probe.direction(), 1.0);
-            let saved = self.probe.save_point();
+            self.q_trial.axpy(self.step, &self.direction, 1.0);
             self.probe.project(model, crit, u, &mut self.q_trial)?;
             let inside = within_limits(model, &self.q_trial);
             match self.eval_stored(model, crit, u, true) {
                 Ok(hn) if hn < h_cur && inside => {
-                    // accepted; the direction and stationarity now belong to the new point
+                    // accepted: the trial's direction and stationarity become the current point's
                     self.q.copy_from(&self.q_trial);
                     h_cur = hn;
+                    self.keep_current_point();
                     self.step *= 2.0;
                 }
                 _ => {
-                    // rejected: restore the direction at the current point and shrink the step
-                    if saved {
-                        self.probe.restore_point();
-                    } else {
-                        self.eval_stored(model, crit, u, false)?;
-                    }
+                    // rejected: the current point (and its kept direction) stays; shrink the step
                     self.step *= 0.5;
-                    if self.step * self.probe.direction().norm() < 1e-12 {
+                    if self.step * self.direction.norm() < 1e-12 {
                         // no decrease possible at machine precision: stationary
                         break HdStatus::Converged;
                     }
@@ -280,9 +279,6 @@ pub struct PoseProbe {
     dq: DVector<f64>,
     stationarity: f64,
     target: Se3,
-    /// direction and stationarity of the search's current point while a trial is evaluated
-    saved_dq: DVector<f64>,
-    saved_stationarity: f64,
 }
 
 impl PoseProbe {
@@ -298,8 +294,6 @@ impl PoseProbe {
             dq: DVector::zeros(n),
             stationarity: f64::INFINITY,
             target: Se3::identity(),
-            saved_dq: DVector::zeros(n),
-            saved_stationarity: f64::INFINITY,
         }
     }
 }
@@ -348,17 +342,6 @@ impl Probe for PoseProbe {
 
     fn fix_task(&mut self, target: &Se3) {
         self.target = *target;
-    }
-
-    fn save_point(&mut self) -> bool {
-        self.saved_dq.copy_from(&self.dq);
-        self.saved_stationarity = self.stationarity;
-        true
-    }
-
-    fn restore_point(&mut self) {
-        self.dq.copy_from(&self.saved_dq);
-        self.stationarity = self.saved_stationarity;
     }
 
     fn project(
