@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector};
 use tsbench_baselines::check::kkt_residuals;
 use tsbench_baselines::qp_relax::{QpRelax, QpRelaxParams, SlackBasis};
 use tsbench_baselines::qp_scaling::{QpScaling, QpScalingParams};
-use tsbench_baselines::{QpSettings, QpStatus, Snapshot};
+use tsbench_baselines::{KktSolver, QpSettings, QpStatus, Snapshot};
 
 /// Tight tolerances for comparisons with closed forms (the default 1e-8 gap gives ~1e-5 in s near a bound).
 fn tight() -> QpSettings {
@@ -16,6 +16,7 @@ fn tight() -> QpSettings {
         tol_gap_abs: 1e-12,
         tol_gap_rel: 1e-12,
         tol_feas: 1e-12,
+        ..QpSettings::default()
     }
 }
 
@@ -80,6 +81,41 @@ fn qp_scaling_solutions_pass_the_independent_check() {
                 let (lo, hi) = snap.velocity_box(params.limit_gain, i);
                 assert!(qd[i] >= lo - 1e-6 && qd[i] <= hi + 1e-6);
             }
+        }
+    }
+}
+
+#[test]
+fn both_kkt_backends_solve_the_same_scaling_problems() {
+    // QDLDL (the default) and faer's sparse LDLᵀ factor the same KKT system: same status, same solution
+    let mut rng = Rng(5);
+    for (n, m) in [(7, 6), (4, 2)] {
+        let params = QpScalingParams::default();
+        let by = |kkt| {
+            QpScaling::new(
+                n,
+                m,
+                params,
+                &QpSettings {
+                    kkt_solver: kkt,
+                    ..tight()
+                },
+            )
+        };
+        let (mut qdldl, mut faer) = (by(KktSolver::Qdldl), by(KktSolver::Faer));
+        for _ in 0..10 {
+            let snap = random_snapshot(&mut rng, n, m);
+            let (a, b) = (qdldl.solve(&snap), faer.solve(&snap));
+            assert_eq!(a.outcome.status, QpStatus::Solved);
+            assert_eq!(b.outcome.status, QpStatus::Solved);
+            assert!((a.s - b.s).abs() < 1e-7, "s: {} vs {}", a.s, b.s);
+            let (xa, xb) = (qdldl.qdot().to_vec(), faer.qdot().to_vec());
+            let diff = xa
+                .iter()
+                .zip(&xb)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
+            assert!(diff < 1e-6, "q̇ differs by {diff}");
         }
     }
 }

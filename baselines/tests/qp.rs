@@ -157,4 +157,10 @@ fn settings_validate() {
     .is_err());
     let c = QpSettings::default().to_clarabel();
     assert!(!c.verbose && !c.presolve_enable && !c.input_sparse_dropzeros);
+    assert_eq!(c.direct_solve_method, "qdldl");
+    let faer = QpSettings {
+        kkt_solver: tsbench_baselines::KktSolver::Faer,
+        ..Default::default()
+    };
+    assert_eq!(faer.to_clarabel().direct_solve_method, "faer");
 }
