@@ -5,6 +5,7 @@
 //! coordinate of a frame, A + 1 = the configuration-space criterion (e.g. reflected mass). H_{l,d}: descent along
 //! −q̇_{n,l} = −J̄_l^{M+} h_{n,l} keeping the task values of the levels above l fixed.
 
+use super::terms::same_bits;
 use crate::control::criteria::Criterion;
 use crate::control::hierarchy::Hierarchy;
 use crate::control::{orientation_error, TaskTerms};
@@ -146,13 +147,6 @@ enum Stage {
     Full,
 }
 
-fn same_bits(a: &DVector<f64>, b: &DVector<f64>) -> bool {
-    a.len() == b.len()
-        && a.iter()
-            .zip(b.iter())
-            .all(|(x, y)| x.to_bits() == y.to_bits())
-}
-
 impl LevelProbe {
     /// `levels.evaluate` at (q, u), reusing what the last evaluation at exactly this q (bitwise) left: the
     /// whole evaluation, or the task values a converged projection computed there.
@@ -163,22 +157,14 @@ impl LevelProbe {
         q: &DVector<f64>,
         u: &Vector3<f64>,
     ) -> Result<(), NumericError> {
-        let u_same = self
-            .evaluated_u
-            .iter()
-            .zip(u.iter())
-            .all(|(x, y)| x.to_bits() == y.to_bits());
-        let at_q = self.stage != Stage::None && same_bits(&self.evaluated_q, q);
-        if at_q && self.stage == Stage::Full && u_same {
+        if self.stage == Stage::Full
+            && same_bits(self.evaluated_u.as_slice(), u.as_slice())
+            && same_bits(self.evaluated_q.as_slice(), q.as_slice())
+        {
             return Ok(());
         }
-        if !at_q {
-            self.stage = Stage::None;
-            self.levels.terms.update_mass_and_jacobian(model, q)?;
-            self.levels.evaluate_task_values(model);
-            self.evaluated_q.copy_from(q);
-            self.stage = Stage::TaskValues;
-        }
+        self.evaluate_task_values(model, q)?;
+        // what follows replaces a full evaluation at another u
         self.stage = Stage::TaskValues;
         let level = self.level;
         self.levels
@@ -194,7 +180,7 @@ impl LevelProbe {
         model: &Model,
         q: &DVector<f64>,
     ) -> Result<(), NumericError> {
-        if self.stage != Stage::None && same_bits(&self.evaluated_q, q) {
+        if self.stage != Stage::None && same_bits(self.evaluated_q.as_slice(), q.as_slice()) {
             return Ok(());
         }
         self.stage = Stage::None;

@@ -34,6 +34,11 @@ impl TaskSpace {
     }
 }
 
+/// Whether two vectors are equal bit for bit (the test of the exact evaluation caches; −0 and 0 differ).
+pub(crate) fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 /// Workspace and results of [`TaskTerms::update`].
 #[derive(Clone, Debug)]
 pub struct TaskTerms {
@@ -178,13 +183,7 @@ impl TaskTerms {
         model: &Model,
         q: &DVector<f64>,
     ) -> Result<(), NumericError> {
-        let same = self.configuration.len() == q.len()
-            && self
-                .configuration
-                .iter()
-                .zip(q.iter())
-                .all(|(a, b)| a.to_bits() == b.to_bits());
-        if self.mass_current && same {
+        if self.mass_current && same_bits(self.configuration.as_slice(), q.as_slice()) {
             return Ok(());
         }
         self.update_mass_and_jacobian(model, q)

@@ -32,6 +32,22 @@ pub struct Pair {
     pub n: usize,
 }
 
+impl Pair {
+    /// The pair of the paired differences `d` = a − b (non-empty), bootstrapped on its own stream.
+    fn of_differences(a: String, b: &str, metric: &str, d: &[f64], stream_id: u64) -> Self {
+        let (mean, ci) = bootstrap_mean(d, &mut Stream::new(BOOTSTRAP_SEED, stream_id));
+        Pair {
+            a,
+            b: b.to_string(),
+            metric: metric.into(),
+            mean_diff: mean,
+            ci95: ci,
+            win_rate: d.iter().filter(|x| **x < 0.0).count() as f64 / d.len() as f64,
+            n: d.len(),
+        }
+    }
+}
+
 /// Mean and percentile-bootstrap 95 % interval of the mean of `d`.
 pub fn bootstrap_mean(d: &[f64], stream: &mut Stream) -> (f64, [f64; 2]) {
     let n = d.len();
@@ -94,17 +110,13 @@ pub fn compare(cases: &[&CaseResult]) -> Vec<Pair> {
                 if d.is_empty() {
                     continue;
                 }
-                let mut stream = Stream::new(BOOTSTRAP_SEED, stream_id);
-                let (mean, ci) = bootstrap_mean(&d, &mut stream);
-                out.push(Pair {
-                    a: a.to_string(),
-                    b: b.to_string(),
-                    metric: metric.into(),
-                    mean_diff: mean,
-                    ci95: ci,
-                    win_rate: d.iter().filter(|x| **x < 0.0).count() as f64 / d.len() as f64,
-                    n: d.len(),
-                });
+                out.push(Pair::of_differences(
+                    a.to_string(),
+                    b,
+                    metric,
+                    &d,
+                    stream_id,
+                ));
             }
         }
     }
@@ -181,16 +193,13 @@ pub fn compare_equal_time(cases: &[&CaseResult]) -> Vec<Pair> {
                 if d.is_empty() {
                     continue;
                 }
-                let (mean, ci) = bootstrap_mean(&d, &mut Stream::new(BOOTSTRAP_SEED, stream_id));
-                out.push(Pair {
-                    a: format!("{f}@equal_time"),
-                    b: b.to_string(),
-                    metric: metric.into(),
-                    mean_diff: mean,
-                    ci95: ci,
-                    win_rate: d.iter().filter(|x| **x < 0.0).count() as f64 / d.len() as f64,
-                    n: d.len(),
-                });
+                out.push(Pair::of_differences(
+                    format!("{f}@equal_time"),
+                    b,
+                    metric,
+                    &d,
+                    stream_id,
+                ));
             }
         }
     }

@@ -83,18 +83,29 @@ pub struct EnergyMonitor {
     pub off_clock_steps: usize,
 }
 
+/// Λx′ in task coordinates (x′ in the task rows of a 6-vector): the scaling's feed-forward force per unit α̇.
+fn lambda_tangent(terms: &TaskTerms, path_tangent: &Vector6<f64>) -> Vector6<f64> {
+    let rows = terms.task.rows();
+    let mut f = Vector6::zeros();
+    for a in 0..rows.len() {
+        for (b, &rb) in rows.iter().enumerate() {
+            f[a] += terms.lambda[(a, b)] * path_tangent[rb];
+        }
+    }
+    f
+}
+
+/// ẋᵀΛx′ for the force per unit α̇ `force`: P_α per unit α̇ [J/s per 1/s].
+fn port_coefficient(terms: &TaskTerms, force: &Vector6<f64>) -> f64 {
+    let rows = terms.task.rows();
+    rows.iter()
+        .enumerate()
+        .fold(0.0, |c, (a, &ra)| c + terms.twist[ra] * force[a])
+}
+
 /// ẋᵀΛx′ in task coordinates: P_α per unit α̇ [J/s per 1/s].
 pub fn scaling_port_coefficient(terms: &TaskTerms, path_tangent: &Vector6<f64>) -> f64 {
-    let rows = terms.task.rows();
-    let mut c = 0.0;
-    for (a, &ra) in rows.iter().enumerate() {
-        let mut lx = 0.0;
-        for (b, &rb) in rows.iter().enumerate() {
-            lx += terms.lambda[(a, b)] * path_tangent[rb];
-        }
-        c += terms.twist[ra] * lx;
-    }
-    c
+    port_coefficient(terms, &lambda_tangent(terms, path_tangent))
 }
 
 /// The rate change (α, α̇) of one step such that the tank E stays ≥ 0: if the filtered α̇ would draw more
@@ -178,22 +189,14 @@ impl EnergyMonitor {
 
         // open this step: the held torques of its ports
         let on_clock = decision.on_clock && feedforward;
-        let coefficient = if on_clock {
-            scaling_port_coefficient(terms, path_tangent)
+        let per_rate = if on_clock {
+            lambda_tangent(terms, path_tangent)
         } else {
-            0.0
+            Vector6::zeros()
         };
-        let rows = terms.task.rows();
-        let m = rows.len();
-        let mut scaling_force = Vector6::zeros();
-        if on_clock {
-            for a in 0..m {
-                scaling_force[a] = decision.alpha_dot
-                    * (0..m)
-                        .map(|b| terms.lambda[(a, b)] * path_tangent[rows[b]])
-                        .sum::<f64>();
-            }
-        }
+        let coefficient = port_coefficient(terms, &per_rate);
+        let scaling_force = per_rate * decision.alpha_dot;
+        let m = terms.task.dim();
         for j in 0..n {
             let jt = |f: &Vector6<f64>| (0..m).map(|a| terms.jac[(a, j)] * f[a]).sum::<f64>();
             h.impedance[j] = jt(&(wrench.spring + wrench.damper));
