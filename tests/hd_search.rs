@@ -270,3 +270,52 @@ fn gradient_hessian_curvature_is_positive_through_the_first_rest_at_the_start_mi
     assert!(worst > 0.0, "h'_n = {worst} during the first rest");
     assert!(r.samples[..rest.len()].iter().all(|s| s.alpha > 0.9));
 }
+
+#[test]
+fn warm_started_search_tracks_a_moving_pose_in_about_one_iteration_per_step() {
+    // The control loop's use: the pose moves 0.1 mm per step; each step's search starts from the previous
+    // minimiser. The quadratic-model step control must converge at every step within a few trials (the
+    // earlier doubling/halving control oscillated around the minimum and hit its budget at most steps).
+    let model = lwr();
+    let u = Vector3::new(0.0, 1.0, 0.0);
+    let mut q = deg(&[-25.0, 50.0, 20.0, -70.0, 10.0, 50.0, 0.0]);
+    let mut terms = TaskTerms::new(&model, ee(&model), TaskSpace::Pose);
+    terms.update_configuration(&model, &q).unwrap();
+    let mut pose: Se3 = terms.pose;
+    let mut search = HdSearch::new(
+        &model,
+        &terms,
+        HdSettings {
+            max_iter: 2000,
+            ..Default::default()
+        },
+    );
+    let cold = search.find(&model, &ReflectedMass, &q, &pose, &u);
+    assert_eq!(cold.status, HdStatus::Converged);
+    search.settings = HdSettings::default();
+    let steps = 200;
+    let mut iterations = 0;
+    let mut last = cold;
+    for k in 0..steps {
+        pose.translation.y += 1e-4;
+        // the robot follows the pose (one Newton step per control step, like a tracking controller)
+        terms.update_configuration(&model, &q).unwrap();
+        let ep = pose.translation - terms.pose.translation;
+        let eo = orientation_error(&pose.rotation, &terms.pose.rotation);
+        let f = terms.lambda * nalgebra::Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
+        q += &terms.minv_jt * DVector::from_column_slice(f.as_slice());
+        let r = search.find(&model, &ReflectedMass, &q, &pose, &u);
+        assert_eq!(r.status, HdStatus::Converged, "step {k}: {r:?}");
+        iterations += r.iterations;
+        last = r;
+    }
+    let mean = iterations as f64 / steps as f64;
+    assert!(mean <= 1.5, "{mean} iterations per step");
+    // and the tracked value is the minimum a dense scan finds at the final pose
+    let scan = scan_to_minimum(&model, search.minimiser(), &u);
+    assert!(
+        (last.value - scan).abs() < 1e-4,
+        "tracked {} vs scan {scan}",
+        last.value
+    );
+}

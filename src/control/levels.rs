@@ -244,6 +244,10 @@ impl Probe for LevelProbe {
         self.stationarity
     }
 
+    fn slope(&self) -> f64 {
+        self.levels.grads[self.level].dot(&self.dq)
+    }
+
     fn fix_task(&mut self, target: &Se3) {
         self.primary_target = *target;
         let k = self.aux_targets.len();

@@ -2,9 +2,12 @@
 //! priority levels' task values fixed, in the direction of the level's descent (paper Sec. III-D.3 and eq. 22).
 //!
 //! One search, [`ManifoldSearch`], with one step control for every level: descent q ← q + δ d (d the level's
-//! descent direction), each trial followed by [`project_to_task`] back onto the fixed task values, step δ
-//! doubled on an accepted trial and halved on a rejected one, the joint displacement of a trial capped by
-//! `max_step`. Warm start: the previous minimiser, projected onto the current task values, is used when it is not
+//! descent direction), each trial followed by [`project_to_task`] back onto the fixed task values. Step control
+//! is an interpolating line search (Nocedal & Wright 2006, §3.5): every trial fits the quadratic model
+//! H(δ) ≈ H + sδ + ½κ|d|²δ² (s = ∇H·d the slope, κ the curvature per squared joint displacement), the next
+//! trial is the model's minimiser −s/(κ|d|²) (after a rejection clamped to [δ/10, δ/2]; δ doubled while the fit
+//! is not convex), and κ is kept across control steps with the warm start, so a tracked minimum typically costs
+//! one trial per step. The joint displacement of a trial is capped by `max_step`. Warm start: the previous minimiser, projected onto the current task values, is used when it is not
 //! worse than the current configuration. Bounded iterations; the outcome is a status, never a silent failure.
 //!
 //! What differs between levels is the [`Probe`]: [`PoseProbe`] for a single auxiliary criterion (d = −Zᵀh_n on
@@ -96,6 +99,8 @@ pub trait Probe {
     fn direction(&self) -> &DVector<f64>;
     /// Stationarity measure at the last evaluated point (compared with `tol`).
     fn stationarity(&self) -> f64;
+    /// Slope of H along the descent direction at the last evaluated point, ∇H·d (≤ 0).
+    fn slope(&self) -> f64;
     /// Fix the task values to keep (the primary pose `target`; a hierarchy probe also records its higher
     /// auxiliary levels at the last evaluated point).
     fn fix_task(&mut self, target: &Se3);
@@ -118,9 +123,13 @@ pub struct ManifoldSearch<P: Probe> {
     q_min: DVector<f64>,
     have_min: bool,
     step: f64,
-    /// descent direction and stationarity at the current point `q`
+    /// descent direction, stationarity and slope ∇H·d at the current point `q`
     direction: DVector<f64>,
     stationarity: f64,
+    slope: f64,
+    /// curvature of H along the search per squared joint displacement [units of H / rad²], from the last
+    /// trial's quadratic fit (NaN until known; kept across control steps like the warm start)
+    curvature: f64,
 }
 
 /// The search of a single auxiliary criterion on the null space of the primary task.
@@ -145,6 +154,8 @@ impl<P: Probe> ManifoldSearch<P> {
             step: settings.initial_step,
             direction: DVector::zeros(n),
             stationarity: f64::INFINITY,
+            slope: 0.0,
+            curvature: f64::NAN,
         }
     }
 
@@ -156,6 +167,7 @@ impl<P: Probe> ManifoldSearch<P> {
     /// Forget the warm start (e.g. when the criterion direction changes).
     pub fn reset(&mut self) {
         self.have_min = false;
+        self.curvature = f64::NAN;
     }
 
     /// Search from `q_now` on the manifold of the primary pose `target` (and, for a hierarchy level, the
@@ -186,6 +198,19 @@ impl<P: Probe> ManifoldSearch<P> {
     fn keep_current_point(&mut self) {
         self.direction.copy_from(self.probe.direction());
         self.stationarity = self.probe.stationarity();
+        self.slope = self.probe.slope();
+    }
+
+    /// The step δ of the next trial: the minimiser −s/(κ|d|²) of the quadratic model when its curvature is
+    /// known and positive, else the kept step.
+    fn model_step(&self) -> f64 {
+        let d2 = self.direction.norm_squared();
+        let k = self.curvature * d2;
+        if k > 0.0 && self.slope < 0.0 {
+            -self.slope / k
+        } else {
+            self.step
+        }
     }
 
     /// H at the stored current point (`trial = false`) or trial point.
@@ -224,6 +249,7 @@ impl<P: Probe> ManifoldSearch<P> {
                 }
             }
         }
+        self.step = self.model_step();
         let mut iterations = 0;
         let status = loop {
             if self.stationarity < self.settings.tol {
@@ -234,26 +260,44 @@ impl<P: Probe> ManifoldSearch<P> {
             }
             iterations += 1;
             // cap the joint displacement so that a trial cannot jump over a ridge into another valley
-            let dq_norm = self.direction.norm();
-            self.step = self
+            let d2 = self.direction.norm_squared();
+            let delta = self
                 .step
-                .min(self.settings.max_step / dq_norm.max(f64::MIN_POSITIVE));
+                .min(self.settings.max_step / d2.sqrt().max(f64::MIN_POSITIVE));
             self.q_trial.copy_from(&self.q);
-            self.q_trial.axpy(self.step, &self.direction, 1.0);
+            self.q_trial.axpy(delta, &self.direction, 1.0);
             self.probe.project(model, crit, u, &mut self.q_trial)?;
             let inside = within_limits(model, &self.q_trial);
-            match self.eval_stored(model, crit, u, true) {
+            let trial = self.eval_stored(model, crit, u, true);
+            // quadratic model along the search, H(δ) ≈ H + sδ + ½κ|d|²δ², fitted to this trial (interpolating
+            // line search, Nocedal & Wright 2006, §3.5); its curvature sets the next step
+            let fitted = match trial {
+                Ok(hn) => 2.0 * (hn - h_cur - self.slope * delta) / (delta * delta * d2),
+                Err(_) => f64::NAN,
+            };
+            match trial {
                 Ok(hn) if hn < h_cur && inside => {
                     // accepted: the trial's direction and stationarity become the current point's
                     self.q.copy_from(&self.q_trial);
                     h_cur = hn;
                     self.keep_current_point();
-                    self.step *= 2.0;
+                    self.curvature = fitted;
+                    self.step = if fitted > 0.0 {
+                        self.model_step()
+                    } else {
+                        2.0 * delta
+                    };
                 }
                 _ => {
-                    // rejected: the current point (and its kept direction) stays; shrink the step
-                    self.step *= 0.5;
-                    if self.step * self.direction.norm() < 1e-12 {
+                    // rejected: the current point (and its kept direction) stays; shrink the step to the
+                    // model's minimiser, which lies below δ/2 after a rise, kept above δ/10
+                    self.step = if inside && fitted > 0.0 {
+                        self.curvature = fitted;
+                        (-self.slope / (fitted * d2)).clamp(0.1 * delta, 0.5 * delta)
+                    } else {
+                        0.5 * delta
+                    };
+                    if self.step * d2.sqrt() < 1e-12 {
                         // no decrease possible at machine precision: stationary
                         break HdStatus::Converged;
                     }
@@ -338,6 +382,10 @@ impl Probe for PoseProbe {
 
     fn stationarity(&self) -> f64 {
         self.stationarity
+    }
+
+    fn slope(&self) -> f64 {
+        self.grad.dot(&self.dq)
     }
 
     fn fix_task(&mut self, target: &Se3) {
