@@ -175,12 +175,27 @@ impl Case {
         self.run_bound() * runs
     }
 
-    /// Expected cost in the same unit, for scheduling and sharding: a matched constant typically needs 8 runs.
+    /// Expected cost in the same unit, for scheduling and sharding: a matched constant typically needs 3 runs.
     pub fn expected_cost(&self) -> f64 {
         let runs = match self.driver {
-            Driver::Matched { .. } => 8.0,
+            Driver::Matched { .. } => 3.0,
             _ => 1.0,
         };
         self.run_bound() * runs
+    }
+
+    /// Whether `other` is exactly the run this matched constant's reference would make: the reference method
+    /// of the same experiment, scenario and sweep point, with identical settings and parameter tables (so its
+    /// cycle time can be reused instead of simulated again).
+    pub fn matched_reference_of(&self, other: &Case) -> bool {
+        let Driver::Matched { reference_name, .. } = &self.driver else {
+            return false;
+        };
+        other.key.method == *reference_name
+            && other.key.experiment == self.key.experiment
+            && other.key.scenario == self.key.scenario
+            && other.key.sweep == self.key.sweep
+            && other.fingerprint == self.fingerprint
+            && format!("{:?}", other.settings) == format!("{:?}", self.settings)
     }
 }

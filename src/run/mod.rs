@@ -52,9 +52,19 @@ const RESERVE_LIMIT: usize = 1 << 20;
 
 /// Run one case.
 pub fn run(model: &Model, case: &Case) -> Result<CaseResult, RunError> {
+    run_given_reference(model, case, None)
+}
+
+/// Run one case; a matched constant takes its reference's cycle time from `reference_cycle_time` when given
+/// (the reference case of exactly these settings already ran, see [`Case::matched_reference_of`]).
+pub fn run_given_reference(
+    model: &Model,
+    case: &Case,
+    reference_cycle_time: Option<f64>,
+) -> Result<CaseResult, RunError> {
     match &case.driver {
         Driver::Matched { reference, tol, .. } => {
-            matched::run_matched(model, case, reference, *tol)
+            matched::run_matched(model, case, reference, *tol, reference_cycle_time)
         }
         driver => run_driver(model, case, driver, None),
     }

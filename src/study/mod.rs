@@ -359,23 +359,56 @@ pub fn run_cases_cached(
     } else {
         indicatif::ProgressBar::hidden()
     };
-    // Longest jobs first (a matched constant runs a search over whole runs), one job per task; results are put
-    // back in case order, so the output does not depend on the schedule.
-    let mut order: Vec<usize> = (0..jobs.len()).collect();
-    order.sort_by_key(|&i| (!matches!(jobs[i].1.driver, Driver::Matched { .. }), i));
-    let mut indexed: Vec<(usize, Result<CaseResult, String>)> = order
+    // Two rounds: every other case first, then the matched constants, which reuse the cycle time of their
+    // reference case when it ran in the first round (the same number a rerun would give: runs are
+    // deterministic). Longest jobs first within a round, one job per task; results are put back in case order,
+    // so the output does not depend on the schedule.
+    let matched = |i: &usize| matches!(jobs[*i].1.driver, Driver::Matched { .. });
+    let mut first: Vec<usize> = (0..jobs.len()).filter(|i| !matched(i)).collect();
+    first.sort_by(|&a, &b| {
+        let cost = |i: usize| jobs[i].1.expected_cost();
+        cost(b).total_cmp(&cost(a)).then(a.cmp(&b))
+    });
+    let mut indexed = run_round(&jobs, &first, &[], cache, &table, &bar);
+    let second: Vec<usize> = (0..jobs.len()).filter(matched).collect();
+    indexed.extend(run_round(&jobs, &second, &indexed, cache, &table, &bar));
+    indexed.sort_by_key(|(i, _)| *i);
+    let results: Vec<Result<CaseResult, String>> = indexed.into_iter().map(|(_, r)| r).collect();
+    bar.finish_and_clear();
+    results.into_iter().collect()
+}
+
+type Job<'a> = (&'a LoadedExperiment, &'a Case);
+
+/// Run the jobs `order` (indices into `jobs`) in parallel; a matched constant looks for its reference among
+/// `done`.
+fn run_round(
+    jobs: &[Job],
+    order: &[usize],
+    done: &[(usize, Result<CaseResult, String>)],
+    cache: Option<&Path>,
+    table: &MethodTable,
+    bar: &indicatif::ProgressBar,
+) -> Vec<(usize, Result<CaseResult, String>)> {
+    order
         .par_iter()
         .with_max_len(1)
         .map(|&i| {
             let (l, case) = jobs[i];
+            let reference_cycle_time = done.iter().find_map(|(j, r)| match r {
+                Ok(r) if case.matched_reference_of(jobs[*j].1) => {
+                    r.metrics.get("cycle_time").copied()
+                }
+                _ => None,
+            });
             let key = cache.map(|_| records::cache_key(case));
             let cached = match (cache, &key) {
-                (Some(dir), Some(k)) => records::read(dir, k, &table).ok().flatten(),
+                (Some(dir), Some(k)) => records::read(dir, k, table).ok().flatten(),
                 _ => None,
             };
             let r = match cached {
                 Some(r) => Ok(r),
-                None => crate::run::run(&l.model, case)
+                None => crate::run::run_given_reference(&l.model, case, reference_cycle_time)
                     .map_err(|e| format!("{}: {}: {e}", case.id(), l.path.display()))
                     .and_then(|r| {
                         if let (Some(dir), Some(k)) = (cache, &key) {
@@ -387,11 +420,7 @@ pub fn run_cases_cached(
             bar.inc(1);
             (i, r)
         })
-        .collect();
-    indexed.sort_by_key(|(i, _)| *i);
-    let results: Vec<Result<CaseResult, String>> = indexed.into_iter().map(|(_, r)| r).collect();
-    bar.finish_and_clear();
-    results.into_iter().collect()
+        .collect()
 }
 
 /// A path relative to the crate root when it lies inside it (reports must not depend on the checkout).
