@@ -165,6 +165,29 @@ impl NullSpace {
         }
     }
 
+    /// out ← −Zᵀh: the descent direction of the minimal gradient h.
+    pub fn descent(&self, h: &DVector<f64>, out: &mut DVector<f64>) {
+        self.lift(h, out);
+        *out *= -1.0;
+    }
+
+    /// |Z ∇Hᵀ| with orthonormal Z: the Euclidean null-space gradient, independent of the basis (the searches'
+    /// stationarity measure).
+    pub fn gradient_norm(&self, grad: &DVector<f64>) -> f64 {
+        (0..self.dim())
+            .map(|a| {
+                self.z
+                    .row(a)
+                    .iter()
+                    .zip(grad.iter())
+                    .map(|(z, g)| z * g)
+                    .sum::<f64>()
+                    .powi(2)
+            })
+            .sum::<f64>()
+            .sqrt()
+    }
+
     /// (Ḣ_x, Ḣ_ns) of eq. 9–10 from the measured q̇ and ẋ = J q̇.
     pub fn hdot_split(
         &mut self,

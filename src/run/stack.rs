@@ -16,7 +16,9 @@ use crate::error::NumericError;
 use crate::robot::model::Model;
 use crate::robot::spatial::Se3;
 use crate::scaling::laws::LawInputs;
-use crate::scaling::search::{HdResult, HdSearch, HdSettings, HdStatus, ManifoldSearch};
+use crate::scaling::search::{
+    HdResult, HdSearch, HdSettings, HdStatus, ManifoldSearch, StartPoint,
+};
 use crate::scaling::{sync_error, CurvatureProbe, MinimalCurvature};
 use nalgebra::{DVector, Vector3};
 
@@ -56,6 +58,8 @@ pub struct SingleStack {
     curvature: MinimalCurvature,
     pub grad: DVector<f64>,
     h_n: DVector<f64>,
+    /// −Zᵀh_n, the search's descent direction at the measured q
+    descent: DVector<f64>,
     tau_ns: DVector<f64>,
     tau_crit: DVector<f64>,
     /// H and H_d of the last evaluation
@@ -113,6 +117,7 @@ impl Stack {
                     ns,
                     grad: DVector::zeros(n),
                     h_n: DVector::zeros(r),
+                    descent: DVector::zeros(n),
                     tau_ns: DVector::zeros(n),
                     tau_crit: DVector::zeros(n),
                     last_h: f64::NAN,
@@ -335,7 +340,16 @@ impl SingleStack {
         self.ns.minimal_gradient(&self.grad, &mut self.h_n);
         let (hdot_x, hdot_ns) = self.ns.hdot_split(&self.terms, &self.grad, qd);
         let pose = self.terms.pose;
-        let hd = self.search.find(model, crit, q, &pose, u);
+        // the search starts where this step already evaluated the criterion, with the same arithmetic as
+        // its probe (same q, same terms code): nothing to evaluate again
+        self.ns.descent(&self.h_n, &mut self.descent);
+        let start = StartPoint {
+            h,
+            direction: &self.descent,
+            stationarity: self.ns.gradient_norm(&self.grad),
+            slope: self.grad.dot(&self.descent),
+        };
+        let hd = self.search.find_from(model, crit, q, &pose, u, Some(start));
         counts.record(&hd);
         let curvature = match curvature_step {
             Some(probe) => self

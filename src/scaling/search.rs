@@ -114,6 +114,19 @@ pub trait Probe {
     ) -> Result<(), NumericError>;
 }
 
+/// What a probe's evaluation gives at the search's start configuration (see [`ManifoldSearch::find_from`]).
+#[derive(Clone, Copy, Debug)]
+pub struct StartPoint<'a> {
+    /// H [units of H]
+    pub h: f64,
+    /// descent direction d
+    pub direction: &'a DVector<f64>,
+    /// stationarity measure (compared with `tol`)
+    pub stationarity: f64,
+    /// ∇H·d
+    pub slope: f64,
+}
+
 /// Warm-started search workspace around one probe.
 pub struct ManifoldSearch<P: Probe> {
     pub settings: HdSettings,
@@ -180,7 +193,22 @@ impl<P: Probe> ManifoldSearch<P> {
         target: &Se3,
         u: &Vector3<f64>,
     ) -> HdResult {
-        match self.find_inner(model, crit, q_now, target, u) {
+        self.find_from(model, crit, q_now, target, u, None)
+    }
+
+    /// [`ManifoldSearch::find`] with the probe's values at `q_now` given by the caller, who computed them
+    /// with the same arithmetic (the control step evaluates the criterion there anyway), instead of evaluated
+    /// again. Only for probes whose [`Probe::fix_task`] needs nothing from an evaluation at `q_now`.
+    pub fn find_from(
+        &mut self,
+        model: &Model,
+        crit: &dyn Criterion,
+        q_now: &DVector<f64>,
+        target: &Se3,
+        u: &Vector3<f64>,
+        start: Option<StartPoint>,
+    ) -> HdResult {
+        match self.find_inner(model, crit, q_now, target, u, start) {
             Ok(r) => r,
             Err(_) => {
                 self.have_min = false;
@@ -232,10 +260,22 @@ impl<P: Probe> ManifoldSearch<P> {
         q_now: &DVector<f64>,
         target: &Se3,
         u: &Vector3<f64>,
+        start: Option<StartPoint>,
     ) -> Result<HdResult, NumericError> {
         self.q.copy_from(q_now);
-        let mut h_cur = self.eval_stored(model, crit, u, false)?;
-        self.keep_current_point();
+        let mut h_cur = match start {
+            Some(s) => {
+                self.direction.copy_from(s.direction);
+                self.stationarity = s.stationarity;
+                self.slope = s.slope;
+                s.h
+            }
+            None => {
+                let h = self.eval_stored(model, crit, u, false)?;
+                self.keep_current_point();
+                h
+            }
+        };
         self.probe.fix_task(target);
         if self.have_min {
             self.q_trial.copy_from(&self.q_min);
@@ -354,22 +394,8 @@ impl Probe for PoseProbe {
         let hv = crit.evaluate(model, &mut self.terms, u, &mut self.grad)?;
         self.ns.update(&self.terms)?;
         self.ns.minimal_gradient(&self.grad, &mut self.h);
-        self.ns.lift(&self.h, &mut self.dq);
-        self.dq *= -1.0;
-        // |Z ∇Hᵀ| with orthonormal Z: the Euclidean null-space gradient, independent of the basis
-        self.stationarity = (0..self.ns.dim())
-            .map(|a| {
-                self.ns
-                    .z
-                    .row(a)
-                    .iter()
-                    .zip(self.grad.iter())
-                    .map(|(z, g)| z * g)
-                    .sum::<f64>()
-                    .powi(2)
-            })
-            .sum::<f64>()
-            .sqrt();
+        self.ns.descent(&self.h, &mut self.dq);
+        self.stationarity = self.ns.gradient_norm(&self.grad);
         if !hv.is_finite() {
             return Err(NumericError::NonFinite { what: "criterion" });
         }
