@@ -1,6 +1,6 @@
 //! Forward dynamics q̈ = M(q)⁻¹ (τ − C(q,q̇)q̇ − g(q)) via CRBA, RNEA and a Cholesky solve.
 
-use super::{cholesky, crba::crba, rnea::nonlinear_effects};
+use super::{cholesky, crba::crba, rnea::nonlinear_effects_at_placements};
 use crate::error::NumericError;
 use crate::robot::data::Data;
 use crate::robot::model::Model;
@@ -17,8 +17,8 @@ pub fn forward_dynamics<'a>(
     super::check_len("tau", tau.len(), model.nv);
     crba(model, data, q);
     cholesky::factor_mass_matrix(data)?;
-    // FK already done by CRBA at the same q; RNEA repeats it (cheap, keeps the functions independent).
-    nonlinear_effects(model, data, q, qd);
+    // CRBA's forward kinematics at q serves RNEA too
+    nonlinear_effects_at_placements(model, data, qd);
     data.ddq.copy_from(tau);
     data.ddq -= &data.nle;
     cholesky::cholesky_solve_in_place(&data.mass_factor, &mut data.ddq);
