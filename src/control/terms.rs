@@ -114,6 +114,11 @@ impl TaskTerms {
         q: &DVector<f64>,
     ) -> Result<(), NumericError> {
         self.update_mass_and_jacobian(model, q)?;
+        self.update_task_inertia(model)
+    }
+
+    /// M⁻¹Jᵀ and Λ from the M factor and J in place (the second half of [`TaskTerms::update_configuration`]).
+    pub fn update_task_inertia(&mut self, model: &Model) -> Result<(), NumericError> {
         let d = &mut self.data;
         let rows = self.task.rows();
         for r in 0..rows.len() {
@@ -183,10 +188,15 @@ impl TaskTerms {
         model: &Model,
         q: &DVector<f64>,
     ) -> Result<(), NumericError> {
-        if self.mass_current && same_bits(self.configuration.as_slice(), q.as_slice()) {
+        if self.holds_mass_and_jacobian_at(q) {
             return Ok(());
         }
         self.update_mass_and_jacobian(model, q)
+    }
+
+    /// Whether M, its factor, the pose and J are those of exactly this `q` (bitwise).
+    pub fn holds_mass_and_jacobian_at(&self, q: &DVector<f64>) -> bool {
+        self.mass_current && same_bits(self.configuration.as_slice(), q.as_slice())
     }
 
     /// τ ← Nᵀ τ with the dynamically consistent projector Nᵀ = I − Jᵀ Λ J M⁻¹ (removes any task-space effect).

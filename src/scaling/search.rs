@@ -462,8 +462,12 @@ impl<'a> PoseTarget<'a> {
 
 impl TaskProjection for PoseTarget<'_> {
     fn error(&mut self, model: &Model, q: &DVector<f64>) -> Result<f64, NumericError> {
-        // the pose first: a converged projection needs neither M⁻¹Jᵀ nor Λ at its last point
-        self.terms.update_pose(model, q);
+        // the pose first: a converged projection needs neither M⁻¹Jᵀ nor Λ at its last point; at the point of
+        // the last evaluation (a warm start from the previous minimiser) M, J and the pose are all there
+        let held = self.terms.holds_mass_and_jacobian_at(q);
+        if !held {
+            self.terms.update_pose(model, q);
+        }
         let ep = self.target.translation - self.terms.pose.translation;
         let eo = orientation_error(&self.target.rotation, &self.terms.pose.rotation);
         let full = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
@@ -473,7 +477,11 @@ impl TaskProjection for PoseTarget<'_> {
         }
         let norm = self.e.norm();
         if norm >= CONVERGED_TASK_ERROR {
-            self.terms.update_configuration(model, q)?;
+            if held {
+                self.terms.update_task_inertia(model)?;
+            } else {
+                self.terms.update_configuration(model, q)?;
+            }
         }
         Ok(norm)
     }
