@@ -248,10 +248,11 @@ impl Probe for LevelProbe {
         self.levels.grads[self.level].dot(&self.dq)
     }
 
-    fn fix_task(&mut self, target: &Se3) {
+    fn fix_task(&mut self, target: &Se3, task_values: Option<&[f64]>) {
         self.primary_target = *target;
         let k = self.aux_targets.len();
-        self.aux_targets.copy_from_slice(&self.levels.x[..k]);
+        let values = task_values.unwrap_or(&self.levels.x);
+        self.aux_targets.copy_from_slice(&values[..k]);
     }
 
     fn project(

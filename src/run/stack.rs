@@ -79,6 +79,8 @@ pub struct LevelStack {
     v: Vec<DVector<f64>>,
     scratch: Vec<DVector<f64>>,
     h_n: Vec<DVector<f64>>,
+    /// a level's descent direction at the measured q (the start of its search)
+    descent: DVector<f64>,
     tau_aux: DVector<f64>,
     tau_last: DVector<f64>,
     tau_free: DVector<f64>,
@@ -186,6 +188,7 @@ impl Stack {
                     v: per_level(&levels),
                     scratch: per_level(&levels),
                     h_n: per_level(&levels),
+                    descent: DVector::zeros(n),
                     tau_aux: DVector::zeros(n),
                     tau_last: DVector::zeros(n),
                     tau_free: DVector::zeros(n),
@@ -348,6 +351,7 @@ impl SingleStack {
             direction: &self.descent,
             stationarity: self.ns.gradient_norm(&self.grad),
             slope: self.grad.dot(&self.descent),
+            task_values: &[],
         };
         let hd = self.search.find_from(model, crit, q, &pose, u, Some(start));
         counts.record(&hd);
@@ -426,13 +430,24 @@ impl LevelStack {
         }
         let pose = self.levels.terms.pose;
         for l in 1..=last {
-            let r = self.searches[l - 1].find(model, crit, q, &pose, u);
+            let g = &self.levels.grads[l];
+            self.levels.hier.minimal_gradient(l, g, &mut self.h_n[l]);
+            // the level's search starts from this evaluation (the same arithmetic as its probe's at q)
+            self.levels.hier.lift(l, &self.h_n[l], &mut self.descent);
+            self.descent *= -1.0;
+            let start = StartPoint {
+                h: self.levels.values[l],
+                direction: &self.descent,
+                stationarity: self.descent.norm(),
+                slope: g.dot(&self.descent),
+                task_values: &self.levels.x,
+            };
+            let r = self.searches[l - 1].find_from(model, crit, q, &pose, u, Some(start));
             counts.record(&r);
             self.hd[l] = r.value;
             let g = &self.levels.grads[l];
             let hdot_1 = self.levels.hier.rate(0, g, &self.v[0]);
             let hdot_l = self.levels.hier.rate(l, g, &self.v[l]);
-            self.levels.hier.minimal_gradient(l, g, &mut self.h_n[l]);
             inputs[l - 1] = LawInputs {
                 h: self.levels.values[l],
                 h_d: r.value,

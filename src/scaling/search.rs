@@ -101,9 +101,9 @@ pub trait Probe {
     fn stationarity(&self) -> f64;
     /// Slope of H along the descent direction at the last evaluated point, ∇H·d (≤ 0).
     fn slope(&self) -> f64;
-    /// Fix the task values to keep (the primary pose `target`; a hierarchy probe also records its higher
-    /// auxiliary levels at the last evaluated point).
-    fn fix_task(&mut self, target: &Se3);
+    /// Fix the task values to keep: the primary pose `target`, and for a hierarchy probe its higher auxiliary
+    /// levels' values `task_values` (index = level, 0 unused), or when `None` those at the last evaluated point.
+    fn fix_task(&mut self, target: &Se3, task_values: Option<&[f64]>);
     /// Move `q` back onto the fixed task values.
     fn project(
         &mut self,
@@ -125,6 +125,8 @@ pub struct StartPoint<'a> {
     pub stationarity: f64,
     /// ∇H·d
     pub slope: f64,
+    /// the auxiliary levels' task values at the start (index = level, 0 unused; empty for a single task)
+    pub task_values: &'a [f64],
 }
 
 /// Warm-started search workspace around one probe.
@@ -198,7 +200,7 @@ impl<P: Probe> ManifoldSearch<P> {
 
     /// [`ManifoldSearch::find`] with the probe's values at `q_now` given by the caller, who computed them
     /// with the same arithmetic (the control step evaluates the criterion there anyway), instead of evaluated
-    /// again. Only for probes whose [`Probe::fix_task`] needs nothing from an evaluation at `q_now`.
+    /// again.
     pub fn find_from(
         &mut self,
         model: &Model,
@@ -265,6 +267,11 @@ impl<P: Probe> ManifoldSearch<P> {
         self.q.copy_from(q_now);
         let mut h_cur = match start {
             Some(s) => {
+                if !s.h.is_finite() {
+                    return Err(NumericError::NonFinite {
+                        what: "criterion at the search start",
+                    });
+                }
                 self.direction.copy_from(s.direction);
                 self.stationarity = s.stationarity;
                 self.slope = s.slope;
@@ -276,7 +283,7 @@ impl<P: Probe> ManifoldSearch<P> {
                 h
             }
         };
-        self.probe.fix_task(target);
+        self.probe.fix_task(target, start.map(|s| s.task_values));
         if self.have_min {
             self.q_trial.copy_from(&self.q_min);
             self.probe.project(model, crit, u, &mut self.q_trial)?;
@@ -414,7 +421,7 @@ impl Probe for PoseProbe {
         self.grad.dot(&self.dq)
     }
 
-    fn fix_task(&mut self, target: &Se3) {
+    fn fix_task(&mut self, target: &Se3, _task_values: Option<&[f64]>) {
         self.target = *target;
     }
 
