@@ -2,6 +2,7 @@
 //! directory renamed into place so that a failed run never leaves a half-written report.
 
 use crate::run::CaseResult;
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
@@ -39,12 +40,16 @@ pub fn metrics_json(cases: &[CaseResult]) -> String {
 }
 
 fn trace_csv(c: &CaseResult) -> String {
-    let mut s = String::from(
-        "t,clock,segment,moving,sigma,alpha,h,hd,hdot,path_dev,orient_dev,track_err,h2,hd2,curvature,tank\n",
-    );
+    use std::fmt::Write as _;
+    let header =
+        "t,clock,segment,moving,sigma,alpha,h,hd,hdot,path_dev,orient_dev,track_err,h2,hd2,curvature,tank\n";
+    let mut s = String::with_capacity(header.len() + 160 * c.samples.len());
+    s.push_str(header);
     for x in &c.samples {
-        s.push_str(&format!(
-            "{:.4},{:.6},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3e},{:.3e},{:.3e},{:.6e},{:.6e},{:.6e},{:.6e}\n",
+        // writing into a String cannot fail
+        let _ = writeln!(
+            s,
+            "{:.4},{:.6},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3e},{:.3e},{:.3e},{:.6e},{:.6e},{:.6e},{:.6e}",
             x.t,
             x.clock,
             x.segment + 1,
@@ -61,7 +66,7 @@ fn trace_csv(c: &CaseResult) -> String {
             x.hd2,
             x.curvature,
             x.tank
-        ));
+        );
     }
     s
 }
@@ -175,12 +180,19 @@ pub fn write_run(
     std::fs::File::create(tmp.join("metrics.json"))
         .and_then(|mut f| f.write_all(metrics_json(cases).as_bytes()))
         .map_err(io)?;
-    for c in cases {
-        let file = c.id.replace('/', "__");
-        std::fs::File::create(tmp.join("traces").join(format!("{file}.csv")))
-            .and_then(|mut f| f.write_all(trace_csv(c).as_bytes()))
-            .map_err(io)?;
-    }
+    // traces in parallel (each file is independent; the first error in case order is reported)
+    let written: Vec<std::io::Result<()>> = cases
+        .par_iter()
+        .map(|c| {
+            let file = c.id.replace('/', "__");
+            std::fs::File::create(tmp.join("traces").join(format!("{file}.csv")))
+                .and_then(|mut f| f.write_all(trace_csv(c).as_bytes()))
+        })
+        .collect();
+    written
+        .into_iter()
+        .collect::<std::io::Result<()>>()
+        .map_err(io)?;
     extra(&tmp)?;
     if out.is_dir() {
         for entry in std::fs::read_dir(out).map_err(io)? {
