@@ -432,12 +432,8 @@ impl Probe for PoseProbe {
         _u: &Vector3<f64>,
         q: &mut DVector<f64>,
     ) -> Result<(), NumericError> {
-        let mut pose = PoseTarget {
-            terms: &mut self.terms,
-            target: &self.target,
-            e: Vector6::zeros(),
-        };
-        project_to_task(model, &mut pose, q, 4, f64::INFINITY).map(|_| ())
+        let mut pose = PoseTarget::new(&mut self.terms, &self.target).with_chord_below(CHORD_BELOW);
+        project_to_task(model, &mut pose, q, 6, f64::INFINITY).map(|_| ())
     }
 }
 
@@ -455,7 +451,18 @@ pub struct PoseTarget<'a> {
     pub terms: &'a mut TaskTerms,
     pub target: &'a Se3,
     e: Vector6<f64>,
+    /// |e| [task units] below which a step keeps the M⁻¹Jᵀ and Λ of an earlier step of the same projection
+    /// (simplified Newton); 0: a full Newton step every time
+    chord_below: f64,
+    /// M⁻¹Jᵀ and Λ in `terms` were computed by this projection
+    have_matrix: bool,
 }
+
+/// |e| below which the searches' pose projections take simplified (chord) Newton steps: near the manifold
+/// the weighted pseudo-inverse of the step's first point contracts the error by about the joint displacement
+/// since then (≈ 1e-4 per step), so a chord step costs one forward kinematics instead of M, its factor and J
+/// (Deuflhard, Newton Methods for Nonlinear Problems, 2004, §2.1.4).
+pub const CHORD_BELOW: f64 = 1e-6;
 
 impl<'a> PoseTarget<'a> {
     pub fn new(terms: &'a mut TaskTerms, target: &'a Se3) -> Self {
@@ -463,6 +470,16 @@ impl<'a> PoseTarget<'a> {
             terms,
             target,
             e: Vector6::zeros(),
+            chord_below: 0.0,
+            have_matrix: false,
+        }
+    }
+
+    /// Take chord steps once |e| < `below` (see [`CHORD_BELOW`]).
+    pub fn with_chord_below(self, below: f64) -> Self {
+        Self {
+            chord_below: below,
+            ..self
         }
     }
 }
@@ -483,12 +500,14 @@ impl TaskProjection for PoseTarget<'_> {
             self.e[a] = full[r];
         }
         let norm = self.e.norm();
-        if norm >= CONVERGED_TASK_ERROR {
+        let chord = self.have_matrix && norm < self.chord_below;
+        if norm >= CONVERGED_TASK_ERROR && !chord {
             if held {
                 self.terms.update_task_inertia(model)?;
             } else {
                 self.terms.update_configuration(model, q)?;
             }
+            self.have_matrix = true;
         }
         Ok(norm)
     }
