@@ -82,6 +82,19 @@ impl Levels {
         self.evaluate_projections_and_criterion(model, crit, u, usize::MAX)
     }
 
+    /// M, J and the task levels' projections at q, without the criterion level: what J̄_l of the task levels
+    /// needs (the coupling's central differences).
+    pub fn evaluate_task_levels(
+        &mut self,
+        model: &Model,
+        q: &DVector<f64>,
+    ) -> Result<(), NumericError> {
+        self.terms.update_mass_and_jacobian(model, q)?;
+        self.evaluate_task_values(model);
+        self.hier
+            .update_projections(&self.terms.data.mass_matrix, self.criterion_level() - 1)
+    }
+
     /// The first part of [`Levels::evaluate`] after the terms: the auxiliary levels' values, Jacobians and
     /// gradients, and M⁻¹ (what a projection onto the task values needs).
     fn evaluate_task_values(&mut self, model: &Model) {

@@ -426,7 +426,7 @@ impl LevelStack {
             self.levels.hier.level_velocity(l, qd, &mut self.v[l]);
         }
         if self.compensate {
-            self.coupling(model, crit, q, qd, u)?;
+            self.coupling(model, q, qd)?;
         }
         let pose = self.levels.terms.pose;
         for l in 1..=last {
@@ -470,10 +470,8 @@ impl LevelStack {
     fn coupling(
         &mut self,
         model: &Model,
-        crit: &dyn Criterion,
         q: &DVector<f64>,
         qd: &DVector<f64>,
-        u: &Vector3<f64>,
     ) -> Result<(), NumericError> {
         let last = self.levels.criterion_level();
         let speed = qd.norm();
@@ -484,10 +482,10 @@ impl LevelStack {
         let eps = COUPLING_PROBE / speed;
         self.probe_q.copy_from(q);
         self.probe_q.axpy(eps, qd, 1.0);
-        self.ahead.evaluate(model, crit, &self.probe_q, None, u)?;
+        self.ahead.evaluate_task_levels(model, &self.probe_q)?;
         self.probe_q.copy_from(q);
         self.probe_q.axpy(-eps, qd, 1.0);
-        self.behind.evaluate(model, crit, &self.probe_q, None, u)?;
+        self.behind.evaluate_task_levels(model, &self.probe_q)?;
         for l in 1..last {
             let (a, b) = (&self.ahead.hier.jbar[l], &self.behind.hier.jbar[l]);
             for r in 0..self.coupling[l].len() {
