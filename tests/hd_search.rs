@@ -319,3 +319,79 @@ fn warm_started_search_tracks_a_moving_pose_in_about_one_iteration_per_step() {
         last.value
     );
 }
+
+/// A probe on a toy problem: H = |q − c|² over all joints, descent −∇H, and a "projection" that reports
+/// failure beyond q₀ = `wall` (as a Newton projection that does not reach the task values would).
+struct WalledProbe {
+    c: DVector<f64>,
+    wall: f64,
+    dq: DVector<f64>,
+    grad: DVector<f64>,
+}
+
+impl tsbench::scaling::search::Probe for WalledProbe {
+    fn eval(
+        &mut self,
+        _: &Model,
+        _: &dyn Criterion,
+        q: &DVector<f64>,
+        _: &Vector3<f64>,
+    ) -> Result<f64, NumericError> {
+        self.grad = (q - &self.c) * 2.0;
+        self.dq = -&self.grad;
+        Ok((q - &self.c).norm_squared())
+    }
+    fn direction(&self) -> &DVector<f64> {
+        &self.dq
+    }
+    fn stationarity(&self) -> f64 {
+        self.grad.norm()
+    }
+    fn slope(&self) -> f64 {
+        self.grad.dot(&self.dq)
+    }
+    fn fix_task(&mut self, _: &Se3, _: Option<&[f64]>) {}
+    fn project(
+        &mut self,
+        _: &Model,
+        _: &dyn Criterion,
+        _: &Vector3<f64>,
+        q: &mut DVector<f64>,
+    ) -> Result<bool, NumericError> {
+        Ok(q[0] <= self.wall)
+    }
+}
+
+#[test]
+fn trials_the_projection_cannot_bring_back_are_rejected() {
+    let model = lwr();
+    let q0 = DVector::zeros(7);
+    let mut c = DVector::zeros(7);
+    c[0] = 1.0; // the minimum lies beyond the wall at q₀ = 0.5
+    let probe = WalledProbe {
+        c,
+        wall: 0.5,
+        dq: DVector::zeros(7),
+        grad: DVector::zeros(7),
+    };
+    let mut search = tsbench::scaling::search::ManifoldSearch::with_probe(
+        &model,
+        probe,
+        HdSettings {
+            max_iter: 200,
+            max_step: 0.3,
+            ..Default::default()
+        },
+    );
+    let r = search.find(&model, &ReflectedMass, &q0, &Se3::identity(), &Vector3::y());
+    assert!(
+        search.minimiser()[0] <= 0.5,
+        "{r:?} at {}",
+        search.minimiser()[0]
+    );
+    assert!(
+        search.minimiser()[0] > 0.45,
+        "stalled early at {}",
+        search.minimiser()[0]
+    );
+}

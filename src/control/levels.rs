@@ -274,13 +274,13 @@ impl Probe for LevelProbe {
         _crit: &dyn Criterion,
         _u: &Vector3<f64>,
         q: &mut DVector<f64>,
-    ) -> Result<(), NumericError> {
+    ) -> Result<bool, NumericError> {
         let mut target = LevelTarget {
             probe: self,
             e: Vector6::zeros(),
             rows: 0,
         };
-        project_to_task(model, &mut target, q, 4, f64::INFINITY).map(|_| ())
+        project_to_task(model, &mut target, q, 4, f64::INFINITY)
     }
 }
 

@@ -104,14 +104,14 @@ pub trait Probe {
     /// Fix the task values to keep: the primary pose `target`, and for a hierarchy probe its higher auxiliary
     /// levels' values `task_values` (index = level, 0 unused), or when `None` those at the last evaluated point.
     fn fix_task(&mut self, target: &Se3, task_values: Option<&[f64]>);
-    /// Move `q` back onto the fixed task values.
+    /// Move `q` back onto the fixed task values; whether they were reached (|e| < [`CONVERGED_TASK_ERROR`]).
     fn project(
         &mut self,
         model: &Model,
         crit: &dyn Criterion,
         u: &Vector3<f64>,
         q: &mut DVector<f64>,
-    ) -> Result<(), NumericError>;
+    ) -> Result<bool, NumericError>;
 }
 
 /// What a probe's evaluation gives at the search's start configuration (see [`ManifoldSearch::find_from`]).
@@ -286,10 +286,11 @@ impl<P: Probe> ManifoldSearch<P> {
         self.probe.fix_task(target, start.map(|s| s.task_values));
         if self.have_min {
             self.q_trial.copy_from(&self.q_min);
-            self.probe.project(model, crit, u, &mut self.q_trial)?;
-            let inside = within_limits(model, &self.q_trial);
-            if let Ok(hw) = self.eval_stored(model, crit, u, true) {
-                if hw <= h_cur && inside {
+            // a warm start is a point of the manifold or nothing
+            let reached = self.probe.project(model, crit, u, &mut self.q_trial)?;
+            let inside = reached && within_limits(model, &self.q_trial);
+            if let Some(Ok(hw)) = inside.then(|| self.eval_stored(model, crit, u, true)) {
+                if hw <= h_cur {
                     self.q.copy_from(&self.q_trial);
                     h_cur = hw;
                     self.keep_current_point();
@@ -313,9 +314,16 @@ impl<P: Probe> ManifoldSearch<P> {
                 .min(self.settings.max_step / d2.sqrt().max(f64::MIN_POSITIVE));
             self.q_trial.copy_from(&self.q);
             self.q_trial.axpy(delta, &self.direction, 1.0);
-            self.probe.project(model, crit, u, &mut self.q_trial)?;
+            // a trial the projection cannot bring back onto the manifold is rejected unevaluated
+            let reached = self.probe.project(model, crit, u, &mut self.q_trial)?;
             let inside = within_limits(model, &self.q_trial);
-            let trial = self.eval_stored(model, crit, u, true);
+            let trial = if reached {
+                self.eval_stored(model, crit, u, true)
+            } else {
+                Err(NumericError::NonFinite {
+                    what: "projection onto the task values did not converge",
+                })
+            };
             // quadratic model along the search, H(δ) ≈ H + sδ + ½κ|d|²δ², fitted to this trial (interpolating
             // line search, Nocedal & Wright 2006, §3.5); its curvature sets the next step
             let fitted = match trial {
@@ -431,9 +439,9 @@ impl Probe for PoseProbe {
         _crit: &dyn Criterion,
         _u: &Vector3<f64>,
         q: &mut DVector<f64>,
-    ) -> Result<(), NumericError> {
+    ) -> Result<bool, NumericError> {
         let mut pose = PoseTarget::new(&mut self.terms, &self.target).with_chord_below(CHORD_BELOW);
-        project_to_task(model, &mut pose, q, 6, f64::INFINITY).map(|_| ())
+        project_to_task(model, &mut pose, q, 6, f64::INFINITY)
     }
 }
 
