@@ -39,6 +39,18 @@ fn lwr() -> Model {
     m
 }
 
+/// A search with a budget large enough for a cold start (2000 trials).
+fn patient_search(model: &Model, terms: &TaskTerms) -> HdSearch {
+    HdSearch::new(
+        model,
+        terms,
+        HdSettings {
+            max_iter: 2000,
+            ..Default::default()
+        },
+    )
+}
+
 /// H along the manifold: fixed Euclidean steps along ±Z (sign chosen by descent), projected back onto the pose,
 /// until H rises. Independent of the search's step control and warm start.
 fn scan_to_minimum(model: &Model, q0: &DVector<f64>, u: &Vector3<f64>) -> f64 {
@@ -98,14 +110,7 @@ fn search_agrees_with_a_dense_scan_and_stays_on_the_pose() {
         let mut terms = TaskTerms::new(&model, ee(&model), TaskSpace::Pose);
         terms.update_configuration(&model, &q0).unwrap();
         let pose: Se3 = terms.pose;
-        let mut search = HdSearch::new(
-            &model,
-            &terms,
-            HdSettings {
-                max_iter: 2000,
-                ..Default::default()
-            },
-        );
+        let mut search = patient_search(&model, &terms);
         let r = search.find(&model, &ReflectedMass, &q0, &pose, &u);
         assert_eq!(r.status, HdStatus::Converged, "{seed:?}");
         let scan = scan_to_minimum(&model, &q0, &u);
@@ -158,14 +163,7 @@ fn gradient_hessian_law_commands_alpha_min_at_a_constrained_maximum() {
     terms.update_configuration(&model, &q0).unwrap();
     let pose = terms.pose;
     // a constrained maximum of H = a constrained minimum of −H
-    let mut search = HdSearch::new(
-        &model,
-        &terms,
-        HdSettings {
-            max_iter: 2000,
-            ..Default::default()
-        },
-    );
+    let mut search = patient_search(&model, &terms);
     let r = search.find(&model, &Negated, &q0, &pose, &u);
     assert_eq!(r.status, HdStatus::Converged);
     let q_max = search.minimiser().clone();
@@ -211,14 +209,7 @@ fn gradient_hessian_law_commands_alpha_min_at_a_constrained_maximum() {
     // TS_G sees only a small gradient there and would not slow down much
     assert!(ts_g::Gradient.command(&p, &x) > 0.9);
     // at the minimum the curvature is positive
-    let mut search = HdSearch::new(
-        &model,
-        &terms,
-        HdSettings {
-            max_iter: 2000,
-            ..Default::default()
-        },
-    );
+    let mut search = patient_search(&model, &terms);
     search.find(&model, &ReflectedMass, &q0, &pose, &u);
     let q_min = &search.minimiser().clone() + ns.z.row(0).transpose() * 2e-3;
     terms.update_configuration(&model, &q_min).unwrap();
@@ -282,14 +273,7 @@ fn warm_started_search_tracks_a_moving_pose_in_about_one_iteration_per_step() {
     let mut terms = TaskTerms::new(&model, ee(&model), TaskSpace::Pose);
     terms.update_configuration(&model, &q).unwrap();
     let mut pose: Se3 = terms.pose;
-    let mut search = HdSearch::new(
-        &model,
-        &terms,
-        HdSettings {
-            max_iter: 2000,
-            ..Default::default()
-        },
-    );
+    let mut search = patient_search(&model, &terms);
     let cold = search.find(&model, &ReflectedMass, &q, &pose, &u);
     assert_eq!(cold.status, HdStatus::Converged);
     search.settings = HdSettings::default();
