@@ -379,3 +379,32 @@ fn trials_the_projection_cannot_bring_back_are_rejected() {
         search.minimiser()[0]
     );
 }
+
+#[test]
+fn level_searches_do_not_stall_on_a_kept_curvature() {
+    // planar4r_scenarios, scenario 5: `nominal` leaves the null space undriven, so its criterion-level search
+    // starts far from the minimum at every step. An early line-search version kept a curvature fitted to
+    // rounding noise (κ ≈ 1e64) across control steps, every first trial then moved 1e-68 rad and the search
+    // stopped at once as "stationary": H_d = H along the whole run (gap 5e-5 kg instead of 0.13 kg). H_d is
+    // the constrained minimum of the same manifolds for every method, so it must agree with `ns`'s.
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("experiments/planar4r_scenarios.toml");
+    let overrides: Vec<tsbench::study::Override> = [r#"methods=["nominal","ns"]"#, "sweeps=[]"]
+        .iter()
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let mut loaded = tsbench::study::load_with(&[file], &Default::default(), &overrides).unwrap();
+    tsbench::study::select(&mut loaded, &["*/scenario=5".to_string()], None).unwrap();
+    let l = &loaded[0];
+    assert_eq!(l.cases.len(), 2);
+    let hd = |method: &str| {
+        let case = l.cases.iter().find(|c| c.key.method == method).unwrap();
+        let m = tsbench::run::run(&l.model, case).unwrap().metrics;
+        m["h_mean_sigma"] - m["hd_gap_mean_sigma"]
+    };
+    let (nominal, ns) = (hd("nominal"), hd("ns"));
+    assert!(
+        (nominal - ns).abs() < 0.1 * ns,
+        "mean H_d over σ: nominal {nominal} vs ns {ns}"
+    );
+}

@@ -297,7 +297,9 @@ impl<P: Probe> ManifoldSearch<P> {
                 }
             }
         }
-        self.step = self.model_step();
+        // the kept model starts the step, never below the initial step: a curvature overestimated by an
+        // earlier control step must not shrink every first trial towards the machine-precision stop
+        self.step = self.model_step().max(self.settings.initial_step);
         let mut iterations = 0;
         let status = loop {
             if self.stationarity < self.settings.tol {
@@ -326,9 +328,12 @@ impl<P: Probe> ManifoldSearch<P> {
             };
             // quadratic model along the search, H(δ) ≈ H + sδ + ½κ|d|²δ², fitted to this trial (interpolating
             // line search, Nocedal & Wright 2006, §3.5); its curvature sets the next step
+            // (only from a change of H above rounding: a fit to noise has no curvature in it)
             let fitted = match trial {
-                Ok(hn) => 2.0 * (hn - h_cur - self.slope * delta) / (delta * delta * d2),
-                Err(_) => f64::NAN,
+                Ok(hn) if (hn - h_cur).abs() > RESOLVABLE * h_cur.abs().max(f64::MIN_POSITIVE) => {
+                    2.0 * (hn - h_cur - self.slope * delta) / (delta * delta * d2)
+                }
+                _ => f64::NAN,
             };
             match trial {
                 Ok(hn) if hn < h_cur && inside => {
@@ -555,6 +560,9 @@ pub fn project_to_task(
     }
     Ok(false)
 }
+
+/// Relative change of H below which a trial says nothing about the curvature (rounding of H).
+const RESOLVABLE: f64 = 1e3 * f64::EPSILON;
 
 /// Margin kept from the joint position limits by the searches [rad].
 pub const LIMIT_MARGIN: f64 = 0.05;
