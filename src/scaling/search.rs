@@ -2,13 +2,16 @@
 //! priority levels' task values fixed, in the direction of the level's descent (paper Sec. III-D.3 and eq. 22).
 //!
 //! One search, [`ManifoldSearch`], with one step control for every level: descent q ← q + δ d (d the level's
-//! descent direction), each trial followed by [`project_to_task`] back onto the fixed task values. Step control
-//! is an interpolating line search (Nocedal & Wright 2006, §3.5): every trial fits the quadratic model
-//! H(δ) ≈ H + sδ + ½κ|d|²δ² (s = ∇H·d the slope, κ the curvature per squared joint displacement), the next
-//! trial is the model's minimiser −s/(κ|d|²) (after a rejection clamped to [δ/10, δ/2]; δ doubled while the fit
-//! is not convex), and κ is kept across control steps with the warm start, so a tracked minimum typically costs
-//! one trial per step. The joint displacement of a trial is capped by `max_step`. Warm start: the previous minimiser, projected onto the current task values, is used when it is not
-//! worse than the current configuration. Bounded iterations; the outcome is a status, never a silent failure.
+//! descent direction), each trial followed by [`project_to_task`] back onto the fixed task values (a trial it
+//! cannot bring back is rejected). Step control is an interpolating line search (Nocedal & Wright 2006, §3.5):
+//! every trial fits the quadratic model H(δ) ≈ H + sδ + ½κ|d|²δ² (s = ∇H·d the slope, κ the curvature per
+//! squared joint displacement), the next trial is the model's minimiser −s/(κ|d|²) (after a rejection clamped
+//! to [δ/10, δ/2]; δ doubled while the fit is not convex), and κ is kept across control steps with the warm
+//! start, so a tracked minimum typically costs one trial per step. Two safeguards keep that memory from
+//! collapsing the step: κ is fitted only to changes of H above rounding, and a control step's first trial is
+//! never below `initial_step`. The joint displacement of a trial is capped by `max_step`. Warm start: the
+//! previous minimiser, projected onto the current task values, is used when it is not worse than the current
+//! configuration. Bounded iterations; the outcome is a status, never a silent failure.
 //!
 //! What differs between levels is the [`Probe`]: [`PoseProbe`] for a single auxiliary criterion (d = −Zᵀh_n on
 //! the null space of the primary task, stationarity |Z∇Hᵀ| with orthonormal Z) and
