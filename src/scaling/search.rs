@@ -34,7 +34,7 @@ pub struct HdSettings {
     pub max_iter: usize,
     /// convergence when the level's stationarity measure falls below this [units of H per rad] (default 1e-4)
     pub tol: f64,
-    /// initial step δ (default 1e-3)
+    /// initial step δ, and the least first step of every control step's search (default 1e-3)
     pub initial_step: f64,
     /// largest joint displacement of one trial [rad] (default 0.02)
     pub max_step: f64,
