@@ -229,6 +229,12 @@ impl Hierarchy {
         self.jbar_pinv[level].mul_to(v, out);
     }
 
+    /// out = −J̄_i^{M+} h: the descent direction of level i's minimal gradient h (what its search follows).
+    pub fn descent(&self, level: usize, h: &DVector<f64>, out: &mut DVector<f64>) {
+        self.lift(level, h, out);
+        *out *= -1.0;
+    }
+
     /// g · J̄_i^{M+} v: the rate of H_i caused by local velocity v of level `level`.
     pub fn rate(&self, level: usize, g: &DVector<f64>, v: &DVector<f64>) -> f64 {
         let pinv = &self.jbar_pinv[level];

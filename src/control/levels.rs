@@ -237,8 +237,7 @@ impl Probe for LevelProbe {
         self.levels
             .hier
             .minimal_gradient(l, &self.levels.grads[l], &mut self.h);
-        self.levels.hier.lift(l, &self.h, &mut self.dq);
-        self.dq *= -1.0;
+        self.levels.hier.descent(l, &self.h, &mut self.dq);
         self.stationarity = self.dq.norm();
         let v = self.levels.values[l];
         if !v.is_finite() {

@@ -433,8 +433,7 @@ impl LevelStack {
             let g = &self.levels.grads[l];
             self.levels.hier.minimal_gradient(l, g, &mut self.h_n[l]);
             // the level's search starts from this evaluation (the same arithmetic as its probe's at q)
-            self.levels.hier.lift(l, &self.h_n[l], &mut self.descent);
-            self.descent *= -1.0;
+            self.levels.hier.descent(l, &self.h_n[l], &mut self.descent);
             let start = StartPoint {
                 h: self.levels.values[l],
                 direction: &self.descent,
@@ -445,7 +444,6 @@ impl LevelStack {
             let r = self.searches[l - 1].find_from(model, crit, q, &pose, u, Some(start));
             counts.record(&r);
             self.hd[l] = r.value;
-            let g = &self.levels.grads[l];
             let hdot_1 = self.levels.hier.rate(0, g, &self.v[0]);
             let hdot_l = self.levels.hier.rate(l, g, &self.v[l]);
             inputs[l - 1] = LawInputs {
