@@ -148,6 +148,10 @@ pub struct LevelProbe {
     evaluated_q: DVector<f64>,
     evaluated_u: Vector3<f64>,
     stage: Stage,
+    /// projection workspace: the stacked rows J_s (6×n), M⁻¹J_sᵀ (n×6) and J_sᵀf (n)
+    stacked: DMatrix<f64>,
+    weighted: DMatrix<f64>,
+    row_force: DVector<f64>,
 }
 
 /// How much of `Levels::evaluate` a probe's `levels` hold for its last configuration.
@@ -220,6 +224,9 @@ impl LevelProbe {
             evaluated_q: DVector::zeros(n),
             evaluated_u: Vector3::zeros(),
             stage: Stage::None,
+            stacked: DMatrix::zeros(6, n),
+            weighted: DMatrix::zeros(n, 6),
+            row_force: DVector::zeros(n),
         }
     }
 }
@@ -327,15 +334,25 @@ impl TaskProjection for LevelTarget<'_> {
     fn correct(&mut self, q: &mut DVector<f64>, scale: f64) -> Result<(), NumericError> {
         let n = q.len();
         let rows = self.rows;
-        let minv = &self.probe.levels.hier.minv;
+        // the stacked rows J_s once, then W = M⁻¹J_sᵀ; every sum keeps the order of the written-out
+        // ΣᵢJ_s(a,i) Σₖ M⁻¹(i,k) J_s(b,k), so the step is the same to the bit
+        for a in 0..rows {
+            for c in 0..n {
+                let v = self.row(a, c);
+                self.probe.stacked[(a, c)] = v;
+            }
+        }
+        let p = &mut *self.probe;
+        let minv = &p.levels.hier.minv;
+        for b in 0..rows {
+            for i in 0..n {
+                p.weighted[(i, b)] = (0..n).map(|k| minv[(i, k)] * p.stacked[(b, k)]).sum();
+            }
+        }
         let mut a_mat = Matrix6::<f64>::identity();
         for a in 0..rows {
             for b in 0..rows {
-                a_mat[(a, b)] = (0..n)
-                    .map(|i| {
-                        self.row(a, i) * (0..n).map(|k| minv[(i, k)] * self.row(b, k)).sum::<f64>()
-                    })
-                    .sum();
+                a_mat[(a, b)] = (0..n).map(|i| p.stacked[(a, i)] * p.weighted[(i, b)]).sum();
             }
         }
         let f = a_mat
@@ -345,11 +362,11 @@ impl TaskProjection for LevelTarget<'_> {
                 value: 0.0,
             })?
             .solve(&self.e);
+        for k in 0..n {
+            p.row_force[k] = (0..rows).map(|a| p.stacked[(a, k)] * f[a]).sum();
+        }
         for i in 0..n {
-            q[i] += scale
-                * (0..n)
-                    .map(|k| minv[(i, k)] * (0..rows).map(|a| self.row(a, k) * f[a]).sum::<f64>())
-                    .sum::<f64>();
+            q[i] += scale * (0..n).map(|k| minv[(i, k)] * p.row_force[k]).sum::<f64>();
         }
         Ok(())
     }
