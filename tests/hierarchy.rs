@@ -221,3 +221,75 @@ fn compensated_levels_follow_their_own_dynamics_whatever_the_levels_below_do() {
         "without compensation v_3 changes v̇_2 by {coupled}"
     );
 }
+
+#[test]
+fn level_projection_with_chord_steps_lands_on_the_task_values_it_holds() {
+    // The criterion-level probe of planar4r_hierarchy (primary x/y, joint-3 height above it) evaluated at q0;
+    // a trial 0.02 rad along its descent, pushed off the manifold by 1e-3 rad per joint, is projected back:
+    // the first steps reuse q0's operator (chord), and the result must satisfy both task rows to 1e-12 when
+    // checked by a fresh evaluation, as must the projection of a probe that never held q0's matrices (its
+    // first step is a Newton step at the trial).
+    use tsbench::control::criteria::criterion_by_name;
+    use tsbench::control::levels::{AuxLevel, LevelProbe, Levels};
+    use tsbench::control::{TaskSpace, TaskTerms};
+    use tsbench::scaling::search::Probe;
+    let model = robot("planar4r");
+    let crit = criterion_by_name("reflected_mass").unwrap();
+    let ee = model.frame_id("ee").unwrap();
+    let aux = vec![AuxLevel {
+        frame: model.frame_id("link3").unwrap(),
+        axis: 1,
+        target: 0.5,
+    }];
+    let u = nalgebra::Vector3::new(0.0, -1.0, 0.0);
+    let q0 = deg(&[135.0, -90.0, -45.0, -45.0]);
+    let mut reference = Levels::new(&model, TaskTerms::new(&model, ee, TaskSpace::PlanarXY), aux);
+    reference.evaluate(&model, &*crit, &q0, None, &u).unwrap();
+    let pose0 = reference.terms.pose;
+    let x0 = reference.x.clone();
+    let project = |hold_q0: bool| {
+        let mut probe = LevelProbe::new(&model, &reference, 2);
+        probe.eval(&model, &*crit, &q0, &u).unwrap();
+        let mut q = q0.clone();
+        q.axpy(0.02, probe.direction(), 1.0);
+        q.add_scalar_mut(1e-3);
+        let start = q.clone();
+        if !hold_q0 {
+            // a fresh probe holds nothing: every step is a Newton step
+            probe = LevelProbe::new(&model, &reference, 2);
+        }
+        probe.fix_task(&pose0, Some(&x0));
+        let reached = probe.project(&model, &*crit, &u, &mut q).unwrap();
+        assert!(
+            reached,
+            "projection (holding q0: {hold_q0}) did not converge"
+        );
+        (start, q)
+    };
+    let ((start, chord), (_, newton)) = (project(true), project(false));
+    for q in [&chord, &newton] {
+        let mut check = Levels::new(
+            &model,
+            TaskTerms::new(&model, ee, TaskSpace::PlanarXY),
+            reference.aux.clone(),
+        );
+        check.evaluate(&model, &*crit, q, None, &u).unwrap();
+        let e = (check.terms.pose.translation - pose0.translation)
+            .xy()
+            .norm();
+        assert!(e < 1e-12, "primary error {e:e}");
+        assert!(
+            (check.x[1] - x0[1]).abs() < 1e-12,
+            "level-2 error {:e}",
+            check.x[1] - x0[1]
+        );
+    }
+    // the operators differ (q0's against the trial's own), so the landing points differ along the manifold,
+    // but by less than the correction itself: the chord does not wander along the self-motion
+    let (moved_chord, moved_newton) = ((&start - &chord).norm(), (&start - &newton).norm());
+    assert!(
+        moved_chord < 1.5 * moved_newton && (&chord - &newton).norm() < 0.5 * moved_newton,
+        "chord moved {moved_chord:e}, Newton {moved_newton:e}, apart {:e}",
+        (&chord - &newton).norm()
+    );
+}

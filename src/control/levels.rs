@@ -13,8 +13,8 @@ use crate::error::NumericError;
 use crate::robot::algorithms::{frame_jacobian, frame_placement};
 use crate::robot::model::Model;
 use crate::robot::spatial::Se3;
-use crate::scaling::search::{project_to_task, Probe, TaskProjection};
-use nalgebra::{DMatrix, DVector, Matrix6, Vector3, Vector6};
+use crate::scaling::search::{project_to_task, Probe, TaskProjection, CONVERGED_TASK_ERROR};
+use nalgebra::{Cholesky, DMatrix, DVector, Matrix6, Vector3, Vector6, U6};
 
 /// Largest number of levels (primary + auxiliary + criterion) of one run.
 pub const MAX_LEVELS: usize = 8;
@@ -148,6 +148,10 @@ pub struct LevelProbe {
     evaluated_q: DVector<f64>,
     evaluated_u: Vector3<f64>,
     stage: Stage,
+    /// the factor of J_s M⁻¹ J_sᵀ (identity-padded to 6×6) at the matrices held, once a projection needed it
+    operator: Option<Cholesky<f64, U6>>,
+    /// the auxiliary levels' task values at a chord point (index 0 unused)
+    chord_x: Vec<f64>,
     /// projection workspace: the stacked rows J_s (6×n), M⁻¹J_sᵀ (n×6) and J_sᵀf (n)
     stacked: DMatrix<f64>,
     weighted: DMatrix<f64>,
@@ -158,6 +162,9 @@ pub struct LevelProbe {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Stage {
     None,
+    /// the task levels' Jacobians and M⁻¹ (a chord step's operator) of `evaluated_q`, while the kinematics
+    /// in `levels.terms` are of another configuration
+    Matrices,
     /// terms, the auxiliary levels' values and Jacobians, M⁻¹
     TaskValues,
     /// everything the probe's level needs (the criterion only for the criterion level)
@@ -197,15 +204,21 @@ impl LevelProbe {
         model: &Model,
         q: &DVector<f64>,
     ) -> Result<(), NumericError> {
-        if self.stage != Stage::None && same_bits(self.evaluated_q.as_slice(), q.as_slice()) {
+        if self.holds_task_values_at(q) {
             return Ok(());
         }
         self.stage = Stage::None;
+        self.operator = None;
         self.levels.terms.update_mass_and_jacobian(model, q)?;
         self.levels.evaluate_task_values(model);
         self.evaluated_q.copy_from(q);
         self.stage = Stage::TaskValues;
         Ok(())
+    }
+
+    fn holds_task_values_at(&self, q: &DVector<f64>) -> bool {
+        matches!(self.stage, Stage::TaskValues | Stage::Full)
+            && same_bits(self.evaluated_q.as_slice(), q.as_slice())
     }
 
     pub fn new(model: &Model, like: &Levels, level: usize) -> Self {
@@ -224,6 +237,8 @@ impl LevelProbe {
             evaluated_q: DVector::zeros(n),
             evaluated_u: Vector3::zeros(),
             stage: Stage::None,
+            operator: None,
+            chord_x: vec![0.0; like.aux.len() + 1],
             stacked: DMatrix::zeros(6, n),
             weighted: DMatrix::zeros(n, 6),
             row_force: DVector::zeros(n),
@@ -285,19 +300,56 @@ impl Probe for LevelProbe {
             probe: self,
             e: Vector6::zeros(),
             rows: 0,
+            last_norm: f64::INFINITY,
         };
-        project_to_task(model, &mut target, q, 4, f64::INFINITY)
+        project_to_task(model, &mut target, q, LEVEL_PROJECTION_STEPS, f64::INFINITY)
     }
 }
+
+/// Largest number of corrections of a level projection (chord steps contract linearly, see
+/// [`CHORD_CONTRACTION`]).
+pub const LEVEL_PROJECTION_STEPS: usize = 10;
+
+/// A level projection takes a simplified Newton (chord) step with the operator M⁻¹J_sᵀ(J_s M⁻¹J_sᵀ)⁻¹ of the
+/// probe's last evaluated configuration while each step shrinks |e| at least by this factor, and evaluates
+/// M and the Jacobians at the current point otherwise (Deuflhard, Newton Methods for Nonlinear Problems, 2004,
+/// §2.1.4): near the manifold a chord step costs one forward kinematics instead of M, its factor, M⁻¹ and
+/// the Jacobians.
+pub const CHORD_CONTRACTION: f64 = 0.05;
 
 /// The primary pose and the task values of the levels above `probe.level`, stacked (at most 6 rows).
 struct LevelTarget<'a> {
     probe: &'a mut LevelProbe,
     e: Vector6<f64>,
     rows: usize,
+    /// |e| at the previous point of this projection
+    last_norm: f64,
 }
 
 impl LevelTarget<'_> {
+    /// e of the stacked task rows from the pose in `terms` and the auxiliary values of a full evaluation
+    /// (`held`) or of a chord point; returns |e|.
+    fn stacked_error(&mut self, held: bool) -> f64 {
+        let p = &*self.probe;
+        let t = &p.levels.terms;
+        let x = if held { &p.levels.x } else { &p.chord_x };
+        let ep = p.primary_target.translation - t.pose.translation;
+        let eo = orientation_error(&p.primary_target.rotation, &t.pose.rotation);
+        let full = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
+        self.e = Vector6::zeros();
+        let mut rows = 0;
+        for &r in t.task.rows() {
+            self.e[rows] = full[r];
+            rows += 1;
+        }
+        for l in 1..p.level {
+            self.e[rows] = p.aux_targets[l] - x[l];
+            rows += 1;
+        }
+        self.rows = rows;
+        self.e.norm()
+    }
+
     fn row(&self, a: usize, c: usize) -> f64 {
         let t = &self.probe.levels.terms;
         let m0 = t.task.dim();
@@ -312,30 +364,58 @@ impl LevelTarget<'_> {
 impl TaskProjection for LevelTarget<'_> {
     fn error(&mut self, model: &Model, q: &DVector<f64>) -> Result<f64, NumericError> {
         let p = &mut *self.probe;
-        p.evaluate_task_values(model, q)?;
-        let t = &p.levels.terms;
-        let ep = p.primary_target.translation - t.pose.translation;
-        let eo = orientation_error(&p.primary_target.rotation, &t.pose.rotation);
-        let full = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
-        self.e = Vector6::zeros();
-        let mut rows = 0;
-        for &r in t.task.rows() {
-            self.e[rows] = full[r];
-            rows += 1;
+        let held = p.holds_task_values_at(q);
+        if !held {
+            // kinematics first: a converged point needs no matrices, a chord step those of `evaluated_q`
+            p.levels.terms.update_pose(model, q);
+            if p.stage != Stage::None {
+                p.stage = Stage::Matrices;
+            }
+            for (k, lvl) in p.levels.aux.iter().enumerate() {
+                p.chord_x[k + 1] =
+                    frame_placement(model, &p.levels.terms.data, lvl.frame).translation[lvl.axis];
+            }
         }
-        for l in 1..p.level {
-            self.e[rows] = p.aux_targets[l] - p.levels.x[l];
-            rows += 1;
+        let norm = self.stacked_error(held);
+        let p = &mut *self.probe;
+        if !held && norm >= CONVERGED_TASK_ERROR {
+            let chord = p.stage == Stage::Matrices && norm <= CHORD_CONTRACTION * self.last_norm;
+            if !chord {
+                p.evaluate_task_values(model, q)?;
+            }
         }
-        self.rows = rows;
-        Ok(self.e.norm())
+        self.last_norm = norm;
+        Ok(norm)
     }
 
     fn correct(&mut self, q: &mut DVector<f64>, scale: f64) -> Result<(), NumericError> {
         let n = q.len();
         let rows = self.rows;
+        if self.probe.operator.is_none() {
+            self.factor_operator(n)?;
+        }
+        let p = &mut *self.probe;
+        let Some(factor) = &p.operator else {
+            unreachable!("factored above")
+        };
+        let f = factor.solve(&self.e);
+        let minv = &p.levels.hier.minv;
+        for k in 0..n {
+            p.row_force[k] = (0..rows).map(|a| p.stacked[(a, k)] * f[a]).sum();
+        }
+        for i in 0..n {
+            q[i] += scale * (0..n).map(|k| minv[(i, k)] * p.row_force[k]).sum::<f64>();
+        }
+        Ok(())
+    }
+}
+
+impl LevelTarget<'_> {
+    /// J_s and the factor of J_s M⁻¹ J_sᵀ at the matrices the probe holds (a chord step reuses them).
+    fn factor_operator(&mut self, n: usize) -> Result<(), NumericError> {
+        let rows = self.rows;
         // the stacked rows J_s once, then W = M⁻¹J_sᵀ; every sum keeps the order of the written-out
-        // ΣᵢJ_s(a,i) Σₖ M⁻¹(i,k) J_s(b,k), so the step is the same to the bit
+        // ΣᵢJ_s(a,i) Σₖ M⁻¹(i,k) J_s(b,k)
         for a in 0..rows {
             for c in 0..n {
                 let v = self.row(a, c);
@@ -355,19 +435,10 @@ impl TaskProjection for LevelTarget<'_> {
                 a_mat[(a, b)] = (0..n).map(|i| p.stacked[(a, i)] * p.weighted[(i, b)]).sum();
             }
         }
-        let f = a_mat
-            .cholesky()
-            .ok_or(NumericError::Singular {
-                what: "stacked J M⁻¹ Jᵀ",
-                value: 0.0,
-            })?
-            .solve(&self.e);
-        for k in 0..n {
-            p.row_force[k] = (0..rows).map(|a| p.stacked[(a, k)] * f[a]).sum();
-        }
-        for i in 0..n {
-            q[i] += scale * (0..n).map(|k| minv[(i, k)] * p.row_force[k]).sum::<f64>();
-        }
+        p.operator = Some(a_mat.cholesky().ok_or(NumericError::Singular {
+            what: "stacked J M⁻¹ Jᵀ",
+            value: 0.0,
+        })?);
         Ok(())
     }
 }
