@@ -62,13 +62,14 @@ impl NullSpace {
                 jjt[(a, b)] = (0..n).map(|k| j[(a, k)] * j[(b, k)]).sum::<f64>();
             }
         }
-        let inv = jjt
-            .cholesky()
-            .ok_or(NumericError::Singular {
+        // (JJᵀ)⁻¹ on the m×m block: a stacked or planar task does not pay for the identity padding
+        let inv = match m {
+            0 => jjt,
+            _ => super::task_matrices::inverse_spd(&jjt, m).ok_or(NumericError::Singular {
                 what: "J J^T",
                 value: 0.0,
-            })?
-            .inverse();
+            })?,
+        };
         // proj = I − Jᵀ (JJᵀ)⁻¹ J
         for c in 0..n {
             let mut y = Vector6::<f64>::zeros();
