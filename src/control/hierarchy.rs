@@ -13,7 +13,7 @@
 
 use crate::control::redundancy::NullSpace;
 use crate::error::NumericError;
-use crate::robot::algorithms::cholesky::{cholesky_into, cholesky_solve_in_place};
+use crate::robot::algorithms::cholesky::{cholesky_into, cholesky_inverse_into};
 use nalgebra::{DMatrix, DVector};
 
 /// Workspace and results for one configuration; allocation-free after construction.
@@ -92,13 +92,7 @@ impl Hierarchy {
 
     /// The first part of [`Hierarchy::update`]: M⁻¹ from the factor (all a task projection needs).
     pub fn update_inverse_mass(&mut self, mass_factor: &DMatrix<f64>) {
-        let n = mass_factor.nrows();
-        for c in 0..n {
-            self.col.fill(0.0);
-            self.col[c] = 1.0;
-            cholesky_solve_in_place(mass_factor, &mut self.col);
-            self.minv.set_column(c, &self.col);
-        }
+        cholesky_inverse_into(mass_factor, &mut self.minv, &mut self.col);
     }
 
     /// The rest of [`Hierarchy::update`], after [`Hierarchy::update_inverse_mass`] at the same M, for the
@@ -132,12 +126,7 @@ impl Hierarchy {
                     value: 0.0,
                 }
             })?;
-            for c in 0..m {
-                self.col_m[i].fill(0.0);
-                self.col_m[i][c] = 1.0;
-                cholesky_solve_in_place(&self.factor[i], &mut self.col_m[i]);
-                self.lambda_bar[i].set_column(c, &self.col_m[i]);
-            }
+            cholesky_inverse_into(&self.factor[i], &mut self.lambda_bar[i], &mut self.col_m[i]);
             // J̄^{M+} = (J̄ M⁻¹)ᵀ Λ̄ (M⁻¹ symmetric)
             for k in 0..n {
                 for a in 0..m {
