@@ -113,11 +113,14 @@ impl Hierarchy {
                 mul(&self.jac[i], &self.null_proj[i - 1], &mut self.jbar[i]);
             }
             mul(&self.jbar[i], &self.minv, &mut self.jbar_minv[i]);
+            // column-major slices (entry (a, k) of an m×n matrix at a + k·m): the sums are those of the
+            // written-out formulas, in the same order
+            let jm = self.jbar_minv[i].as_slice();
+            let jb = self.jbar[i].as_slice();
+            let li = self.lambda_inv[i].as_mut_slice();
             for a in 0..m {
                 for b in 0..m {
-                    self.lambda_inv[i][(a, b)] = (0..n)
-                        .map(|k| self.jbar_minv[i][(a, k)] * self.jbar[i][(b, k)])
-                        .sum();
+                    li[a + b * m] = (0..n).map(|k| jm[a + k * m] * jb[b + k * m]).sum();
                 }
             }
             cholesky_into(&self.lambda_inv[i], &mut self.factor[i]).map_err(|_| {
@@ -128,28 +131,30 @@ impl Hierarchy {
             })?;
             cholesky_inverse_into(&self.factor[i], &mut self.lambda_bar[i], &mut self.col_m[i]);
             // J̄^{M+} = (J̄ M⁻¹)ᵀ Λ̄ (M⁻¹ symmetric)
+            let lb = self.lambda_bar[i].as_slice();
+            let jp = self.jbar_pinv[i].as_mut_slice();
             for k in 0..n {
                 for a in 0..m {
-                    self.jbar_pinv[i][(k, a)] = (0..m)
-                        .map(|b| self.jbar_minv[i][(b, k)] * self.lambda_bar[i][(b, a)])
-                        .sum();
+                    jp[k + a * n] = (0..m).map(|b| jm[b + k * m] * lb[b + a * m]).sum();
                 }
             }
+            let jp = self.jbar_pinv[i].as_slice();
+            let (above, here) = self.null_proj.split_at_mut(i);
+            let np = here[0].as_mut_slice();
             for r in 0..n {
                 for c in 0..n {
-                    let prev = if i == 0 {
-                        if r == c {
-                            1.0
-                        } else {
-                            0.0
+                    let prev = match above.last() {
+                        None => {
+                            if r == c {
+                                1.0
+                            } else {
+                                0.0
+                            }
                         }
-                    } else {
-                        self.null_proj[i - 1][(r, c)]
+                        Some(p) => p.as_slice()[r + c * n],
                     };
-                    let p: f64 = (0..m)
-                        .map(|a| self.jbar_pinv[i][(r, a)] * self.jbar[i][(a, c)])
-                        .sum();
-                    self.null_proj[i][(r, c)] = prev - p;
+                    let p: f64 = (0..m).map(|a| jp[r + a * n] * jb[a + c * m]).sum();
+                    np[r + c * n] = prev - p;
                 }
             }
             for a in 0..m {
@@ -177,27 +182,31 @@ impl Hierarchy {
             }
         }
         mul(&self.jbar[last], &self.minv, &mut self.jbar_minv[last]);
+        let z = self.ns.z.as_slice();
+        let mv = mass.as_slice();
+        let lb = self.lambda_bar[last].as_mut_slice();
+        let jp = self.jbar_pinv[last].as_mut_slice();
         for a in 0..r {
             for b in 0..r {
-                self.lambda_bar[last][(a, b)] = (0..n)
+                lb[a + b * r] = (0..n)
                     .map(|i| {
-                        self.ns.z[(a, i)]
-                            * (0..n)
-                                .map(|k| mass[(i, k)] * self.ns.z[(b, k)])
-                                .sum::<f64>()
+                        z[a + i * r] * (0..n).map(|k| mv[i + k * n] * z[b + k * r]).sum::<f64>()
                     })
                     .sum();
             }
             for k in 0..n {
-                self.jbar_pinv[last][(k, a)] = self.ns.z[(a, k)];
+                jp[k + a * n] = z[a + k * r];
             }
         }
+        let jp = self.jbar_pinv[last].as_slice();
+        let jb = self.jbar[last].as_slice();
+        let (above, here) = self.null_proj.split_at_mut(last);
+        let prev = above[last - 1].as_slice();
+        let np = here[0].as_mut_slice();
         for rr in 0..n {
             for c in 0..n {
-                let p: f64 = (0..r)
-                    .map(|a| self.jbar_pinv[last][(rr, a)] * self.jbar[last][(a, c)])
-                    .sum();
-                self.null_proj[last][(rr, c)] = self.null_proj[last - 1][(rr, c)] - p;
+                let p: f64 = (0..r).map(|a| jp[rr + a * n] * jb[a + c * r]).sum();
+                np[rr + c * n] = prev[rr + c * n] - p;
             }
         }
         Ok(())
