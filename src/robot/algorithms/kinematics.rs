@@ -3,19 +3,41 @@
 use crate::robot::data::Data;
 use crate::robot::model::Model;
 use crate::robot::spatial::Se3;
-use nalgebra::DVector;
+use nalgebra::{DVector, Matrix3};
 
 /// Fill `data.joint_local` and `data.joint_world` for configuration `q` [rad].
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {
     super::check_len("q", q.len(), model.nv);
     for i in 0..model.nv {
-        let local = model.joint_placements[i].compose(&Se3::from_axis_angle(&model.axes[i], q[i]));
+        let axis = &model.axes[i];
+        let local = if axis.x == 0.0 && axis.y == 0.0 && axis.z == 1.0 {
+            compose_rotation_about_z(&model.joint_placements[i], q[i])
+        } else {
+            model.joint_placements[i].compose(&Se3::from_axis_angle(axis, q[i]))
+        };
         data.joint_local[i] = local;
         data.joint_world[i] = match model.parents[i] {
             Some(p) => data.joint_world[p].compose(&local),
             None => local,
         };
     }
+}
+
+/// `placement · Rot_z(angle)` (the joints of every shipped robot turn about their own z): the general
+/// `compose(from_axis_angle(z, angle))` without the products by the zeros and ones of Rot_z. Each entry is
+/// the general product's sum in its order, with the terms that are exactly ±0 left out.
+fn compose_rotation_about_z(placement: &Se3, angle: f64) -> Se3 {
+    let (s, c) = angle.sin_cos();
+    // Rot_z as the general axis-angle formula gives it for u = (0, 0, 1)
+    let (r01, r10) = (0.0 - s, 0.0 + s);
+    let p = &placement.rotation;
+    let mut rotation = Matrix3::zeros();
+    for i in 0..3 {
+        rotation[(i, 0)] = p[(i, 0)] * c + p[(i, 1)] * r10;
+        rotation[(i, 1)] = p[(i, 0)] * r01 + p[(i, 1)] * c;
+        rotation[(i, 2)] = p[(i, 2)];
+    }
+    Se3::new(rotation, placement.translation)
 }
 
 /// World placement `oMf` of frame `frame` (requires [`forward_kinematics`] at the current q).
@@ -25,5 +47,28 @@ pub fn frame_placement(model: &Model, data: &Data, frame: usize) -> Se3 {
     match f.parent {
         Some(j) => data.joint_world[j].compose(&f.placement),
         None => f.placement,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Unit, Vector3};
+
+    #[test]
+    fn rotation_about_z_equals_the_general_axis_angle_composition() {
+        // == on f64 treats ±0 as equal: the left-out terms may only change the sign of an exact zero
+        let z = Unit::new_normalize(Vector3::z());
+        for (k, angle) in [0.0, -0.0, 1e-300, 0.3, -1.7, 3.0, 12.5]
+            .into_iter()
+            .enumerate()
+        {
+            let placement =
+                Se3::from_xyz_rpy([0.1, -0.2, 0.3 * k as f64], [0.4, -0.5 * k as f64, 0.6]);
+            let general = placement.compose(&Se3::from_axis_angle(&z, angle));
+            let fast = compose_rotation_about_z(&placement, angle);
+            assert_eq!(fast.rotation, general.rotation, "angle {angle}");
+            assert_eq!(fast.translation, general.translation, "angle {angle}");
+        }
     }
 }
