@@ -4,20 +4,14 @@ use crate::error::NumericError;
 use crate::robot::data::Data;
 use nalgebra::{DMatrix, DVector};
 
-// The loops below index the column-major storage directly (entry (i, k) at i + k·n): a 2-D index into a
-// DMatrix checks both bounds at every access, which at 4–7 joints costs more than the arithmetic.
-
 /// Factor `a = L Lᵀ` into the lower triangle of `l` (the strict upper triangle is zeroed).
 pub fn cholesky_into(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> Result<(), NumericError> {
     let n = a.nrows();
-    assert_eq!(a.shape(), (n, n));
     assert_eq!(l.shape(), (n, n));
-    let a = a.as_slice();
-    let l = l.as_mut_slice();
     for j in 0..n {
-        let mut d = a[j + j * n];
+        let mut d = a[(j, j)];
         for k in 0..j {
-            d -= l[j + k * n] * l[j + k * n];
+            d -= l[(j, k)] * l[(j, k)];
         }
         if !d.is_finite() {
             return Err(NumericError::NonFinite {
@@ -28,14 +22,14 @@ pub fn cholesky_into(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> Result<(), Numer
             return Err(NumericError::NotPositiveDefinite { pivot: j, value: d });
         }
         let djj = d.sqrt();
-        l[j + j * n] = djj;
+        l[(j, j)] = djj;
         for i in (j + 1)..n {
-            let mut s = a[i + j * n];
+            let mut s = a[(i, j)];
             for k in 0..j {
-                s -= l[i + k * n] * l[j + k * n];
+                s -= l[(i, k)] * l[(j, k)];
             }
-            l[i + j * n] = s / djj;
-            l[j + i * n] = 0.0;
+            l[(i, j)] = s / djj;
+            l[(j, i)] = 0.0;
         }
     }
     Ok(())
@@ -43,29 +37,27 @@ pub fn cholesky_into(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> Result<(), Numer
 
 /// Solve `L Lᵀ x = b` in place (`x` holds b on entry).
 pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
-    let n = l.nrows();
-    assert_eq!(l.shape(), (n, n));
-    assert_eq!(x.len(), n);
-    substitute(l.as_slice(), x.as_mut_slice(), 0);
+    substitute(l, x, 0);
 }
 
 /// Forward substitution with L from row `first` on (the rows above are zero in x and stay zero), then back
-/// substitution with Lᵀ.
-fn substitute(l: &[f64], x: &mut [f64], first: usize) {
-    let n = x.len();
+/// substitution with Lᵀ. (Indexing the column-major slice directly instead was measured: faster at 4–7 joints,
+/// up to 2× slower at 64, where the two-index form lets the bounds checks leave the inner loop.)
+fn substitute(l: &DMatrix<f64>, x: &mut DVector<f64>, first: usize) {
+    let n = l.nrows();
     for i in first..n {
         let mut s = x[i];
         for k in first..i {
-            s -= l[i + k * n] * x[k];
+            s -= l[(i, k)] * x[k];
         }
-        x[i] = s / l[i + i * n];
+        x[i] = s / l[(i, i)];
     }
     for i in (0..n).rev() {
         let mut s = x[i];
         for k in (i + 1)..n {
-            s -= l[k + i * n] * x[k];
+            s -= l[(k, i)] * x[k];
         }
-        x[i] = s / l[i + i * n];
+        x[i] = s / l[(i, i)];
     }
 }
 
@@ -74,13 +66,11 @@ fn substitute(l: &[f64], x: &mut [f64], first: usize) {
 /// and the terms they would add are ±0, so every column is the same to the bit as the full solve's.
 pub fn cholesky_inverse_into(l: &DMatrix<f64>, out: &mut DMatrix<f64>, col: &mut DVector<f64>) {
     let n = l.nrows();
-    assert_eq!(l.shape(), (n, n));
     assert_eq!(out.shape(), (n, n));
-    assert_eq!(col.len(), n);
     for c in 0..n {
         col.fill(0.0);
         col[c] = 1.0;
-        substitute(l.as_slice(), col.as_mut_slice(), c);
+        substitute(l, col, c);
         out.set_column(c, col);
     }
 }
