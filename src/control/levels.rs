@@ -391,14 +391,13 @@ impl TaskProjection for LevelTarget<'_> {
     fn correct(&mut self, q: &mut DVector<f64>, scale: f64) -> Result<(), NumericError> {
         let n = q.len();
         let rows = self.rows;
-        if self.probe.operator.is_none() {
-            self.factor_operator(n)?;
-        }
-        let p = &mut *self.probe;
-        let Some(factor) = &p.operator else {
-            unreachable!("factored above")
+        let factor = match self.probe.operator.take() {
+            Some(factor) => factor,
+            None => self.factor_operator(n)?,
         };
         let f = factor.solve(&self.e);
+        let p = &mut *self.probe;
+        p.operator = Some(factor);
         let minv = &p.levels.hier.minv;
         for k in 0..n {
             p.row_force[k] = (0..rows).map(|a| p.stacked[(a, k)] * f[a]).sum();
@@ -411,8 +410,9 @@ impl TaskProjection for LevelTarget<'_> {
 }
 
 impl LevelTarget<'_> {
-    /// J_s and the factor of J_s M⁻¹ J_sᵀ at the matrices the probe holds (a chord step reuses them).
-    fn factor_operator(&mut self, n: usize) -> Result<(), NumericError> {
+    /// J_s (into the probe's workspace) and the factor of J_s M⁻¹ J_sᵀ at the matrices the probe holds (a chord
+    /// step reuses both).
+    fn factor_operator(&mut self, n: usize) -> Result<Cholesky<f64, U6>, NumericError> {
         let rows = self.rows;
         // the stacked rows J_s once, then W = M⁻¹J_sᵀ; every sum keeps the order of the written-out
         // ΣᵢJ_s(a,i) Σₖ M⁻¹(i,k) J_s(b,k)
@@ -435,10 +435,9 @@ impl LevelTarget<'_> {
                 a_mat[(a, b)] = (0..n).map(|i| p.stacked[(a, i)] * p.weighted[(i, b)]).sum();
             }
         }
-        p.operator = Some(a_mat.cholesky().ok_or(NumericError::Singular {
+        a_mat.cholesky().ok_or(NumericError::Singular {
             what: "stacked J M⁻¹ Jᵀ",
             value: 0.0,
-        })?);
-        Ok(())
+        })
     }
 }
