@@ -181,11 +181,50 @@ impl Stage {
     }
 }
 
+/// The outcomes of the stages that ran in one step, in P1, P2, C1, C2 order (skipped stages absent; at most
+/// four, held without allocation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StageOutcomes {
+    items: [QpOutcome; 4],
+    len: usize,
+}
+
+impl StageOutcomes {
+    fn new() -> Self {
+        let none = QpOutcome {
+            status: crate::qp::QpStatus::SetupFailed,
+            iterations: 0,
+            objective: f64::NAN,
+        };
+        Self {
+            items: [none; 4],
+            len: 0,
+        }
+    }
+
+    fn push(&mut self, o: QpOutcome) {
+        self.items[self.len] = o;
+        self.len += 1;
+    }
+
+    pub fn as_slice(&self) -> &[QpOutcome] {
+        &self.items[..self.len]
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
 /// Outcome of one switching step.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SwitchOutcome {
     /// statuses of the stages that ran (P1, P2, C1, C2 order; skipped stages absent)
-    pub outcomes: Vec<QpOutcome>,
+    pub outcomes: StageOutcomes,
     /// blending weight S(h)
     pub blend: f64,
     /// true if every stage that ran solved
@@ -203,6 +242,10 @@ pub struct PrioritySwitch {
     c1: Stage,
     c2: Stage,
     qdot: DVector<f64>,
+    /// q̇_ns, the storage of M's factor behind it, and P1's optimal primary slack δ₁*
+    qd_ns: DVector<f64>,
+    factor: DMatrix<f64>,
+    delta: DVector<f64>,
 }
 
 impl PrioritySwitch {
@@ -222,6 +265,9 @@ impl PrioritySwitch {
             c1: Stage::new(n, m, true, false, settings),
             c2: Stage::new(n, m, true, true, settings),
             qdot: DVector::zeros(n),
+            qd_ns: DVector::zeros(n),
+            factor: DMatrix::zeros(n, n),
+            delta: DVector::zeros(m),
         }
     }
 
@@ -231,21 +277,29 @@ impl PrioritySwitch {
         let n = snap.q.len();
         let m = snap.jac.nrows();
         let blend = self.activation.update(snap.h - snap.h_d, snap.dt);
-        let qd_ns = snap.null_space_velocity(pr.k_h);
-        let mut outcomes = Vec::with_capacity(4);
+        snap.null_space_velocity_into(pr.k_h, &mut self.factor, &mut self.qd_ns);
+        let qd_ns = &self.qd_ns;
+        let mut outcomes = StageOutcomes::new();
         let mut solved = true;
         self.qdot.fill(0.0);
         if blend < 1.0 {
             let o1 = self
                 .p1
-                .solve(snap, &pr, &qd_ns, pr.w_delta, self.w_xi, None, BIG, false);
+                .solve(snap, &pr, qd_ns, pr.w_delta, self.w_xi, None, BIG, false);
             outcomes.push(o1);
             solved &= o1.status.is_solved();
             if o1.status.is_solved() {
-                let delta = DVector::from_column_slice(&self.p1.x()[n..n + m]);
-                let o2 = self
-                    .p2
-                    .solve(snap, &pr, &qd_ns, 0.0, self.w_xi, Some(&delta), BIG, true);
+                self.delta.copy_from_slice(&self.p1.x()[n..n + m]);
+                let o2 = self.p2.solve(
+                    snap,
+                    &pr,
+                    qd_ns,
+                    0.0,
+                    self.w_xi,
+                    Some(&self.delta),
+                    BIG,
+                    true,
+                );
                 outcomes.push(o2);
                 solved &= o2.status.is_solved();
                 for i in 0..n {
@@ -258,7 +312,7 @@ impl PrioritySwitch {
             let o1 = self.c1.solve(
                 snap,
                 &pr,
-                &qd_ns,
+                qd_ns,
                 pr.w_delta * 1e-6,
                 self.w_xi,
                 None,
@@ -274,7 +328,7 @@ impl PrioritySwitch {
                 let o2 = self.c2.solve(
                     snap,
                     &pr,
-                    &qd_ns,
+                    qd_ns,
                     pr.w_delta,
                     0.0,
                     None,

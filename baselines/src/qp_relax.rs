@@ -16,7 +16,7 @@
 use crate::qp::{ConeBlock, CscBuilder, QpOutcome, QpSettings, ReusableQp};
 use crate::snapshot::BIG;
 use crate::snapshot::{rows, Snapshot};
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
 /// Which slack directions the primary task may use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -114,6 +114,9 @@ pub struct QpRelax {
     q: Vec<f64>,
     a: DMatrix<f64>,
     b: Vec<f64>,
+    /// q̇_ns and the storage of M's factor behind it
+    qd_ns: DVector<f64>,
+    factor: DMatrix<f64>,
 }
 
 impl QpRelax {
@@ -165,6 +168,8 @@ impl QpRelax {
             q: vec![0.0; nv],
             a: DMatrix::zeros(rows, nv),
             b: vec![0.0; rows],
+            qd_ns: DVector::zeros(n),
+            factor: DMatrix::zeros(n, n),
         }
     }
 
@@ -172,10 +177,10 @@ impl QpRelax {
     pub fn solve(&mut self, snap: &Snapshot) -> QpOutcome {
         let (n, m, k, pr) = (self.n, self.m, self.k, self.params);
         assert_eq!(snap.dims(), (n, m), "snapshot size");
-        let qd_ns = snap.null_space_velocity(pr.k_h);
+        snap.null_space_velocity_into(pr.k_h, &mut self.factor, &mut self.qd_ns);
         self.p.fill(0.0);
         self.q.iter_mut().for_each(|x| *x = 0.0);
-        rows::regulariser(&mut self.p, &mut self.q, snap, pr.epsilon, &qd_ns);
+        rows::regulariser(&mut self.p, &mut self.q, snap, pr.epsilon, &self.qd_ns);
         for j in 0..k {
             self.p[(n + j, n + j)] = pr.w_delta;
         }

@@ -15,7 +15,7 @@
 
 use crate::qp::{ConeBlock, CscBuilder, QpOutcome, QpSettings, ReusableQp};
 use crate::snapshot::{rows, Snapshot};
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
 pub use crate::snapshot::BIG;
 
@@ -112,6 +112,9 @@ pub struct QpScaling {
     q: Vec<f64>,
     a: DMatrix<f64>,
     b: Vec<f64>,
+    /// q̇_ns and the storage of M's factor behind it
+    qd_ns: DVector<f64>,
+    factor: DMatrix<f64>,
 }
 
 impl QpScaling {
@@ -148,6 +151,8 @@ impl QpScaling {
             q: vec![0.0; nv],
             a: DMatrix::zeros(rows, nv),
             b: vec![0.0; rows],
+            qd_ns: DVector::zeros(n),
+            factor: DMatrix::zeros(n, n),
         }
     }
 
@@ -155,10 +160,10 @@ impl QpScaling {
     pub fn solve(&mut self, snap: &Snapshot) -> ScalingSolution {
         let (n, m, pr) = (self.n, self.m, self.params);
         assert_eq!(snap.dims(), (n, m), "snapshot size");
-        let qd_ns = snap.null_space_velocity(pr.k_h);
+        snap.null_space_velocity_into(pr.k_h, &mut self.factor, &mut self.qd_ns);
         // objective
         self.p.fill(0.0);
-        rows::regulariser(&mut self.p, &mut self.q, snap, pr.epsilon, &qd_ns);
+        rows::regulariser(&mut self.p, &mut self.q, snap, pr.epsilon, &self.qd_ns);
         self.p[(n, n)] = pr.w_s;
         self.q[n] = -pr.w_s;
         self.q[n + 1] = pr.w_xi;

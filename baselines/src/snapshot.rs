@@ -68,15 +68,33 @@ impl Snapshot {
         (lo, hi)
     }
 
-    /// q̇_ns = −k_H M⁻¹ ∇Hᵀ, the criterion's desired joint velocity.
+    /// q̇_ns = −k_H M⁻¹ ∇Hᵀ, the criterion's desired joint velocity (−k_H ∇Hᵀ if M is not positive definite).
     pub fn null_space_velocity(&self, k_h: f64) -> DVector<f64> {
-        let l = self
-            .mass
-            .clone()
-            .cholesky()
-            .map(|c| c.solve(&self.grad_h))
-            .unwrap_or_else(|| self.grad_h.clone());
-        l * (-k_h)
+        let (mut factor, mut out) = (DMatrix::zeros(0, 0), DVector::zeros(self.grad_h.len()));
+        self.null_space_velocity_into(k_h, &mut factor, &mut out);
+        out
+    }
+
+    /// [`Snapshot::null_space_velocity`] into `out` (length n), with `factor` as the storage of M's Cholesky
+    /// factor: no allocation once `factor` is n×n (it is given back after each successful factorisation).
+    pub fn null_space_velocity_into(
+        &self,
+        k_h: f64,
+        factor: &mut DMatrix<f64>,
+        out: &mut DVector<f64>,
+    ) {
+        let mut storage = std::mem::replace(factor, DMatrix::zeros(0, 0));
+        if storage.shape() == self.mass.shape() {
+            storage.copy_from(&self.mass);
+        } else {
+            storage = self.mass.clone();
+        }
+        out.copy_from(&self.grad_h);
+        if let Some(c) = storage.cholesky() {
+            c.solve_mut(out);
+            *factor = c.unpack_dirty();
+        }
+        *out *= -k_h;
     }
 }
 

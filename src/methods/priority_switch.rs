@@ -123,7 +123,7 @@ impl BaselineMethod for PrioritySwitchMethod {
             .prepare(ctx.snap, ctx.path, ctx.clock, ctx.terms);
         let out = self.0.solve(ctx.snap);
         let mut all = true;
-        for o in &out.outcomes {
+        for o in out.outcomes.as_slice() {
             all &= ctx.stats.record(o);
         }
         if out.solved && all {
