@@ -2,8 +2,6 @@
 
 mod common;
 use nalgebra::{DVector, Vector3, Vector6};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use tsbench::control::criteria::{Criterion, ReflectedMass};
 use tsbench::control::impedance::TaskReference;
 use tsbench::control::redundancy::NullSpace;
@@ -14,29 +12,19 @@ use tsbench::scaling::search::{HdSearch, HdSettings};
 use tsbench::scaling::{sync_error, AlphaFilter, CurvatureProbe, MinimalCurvature, ScalingParams};
 use tsbench::sim::{SimSettings, Simulator};
 
-struct Counting;
-thread_local! {
-    // per thread, so that tests running in parallel do not count each other's allocations
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(|c| c.get())
-}
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocations;
 
 #[test]
 fn control_step_and_physics_step_do_not_allocate() {
+    // the counter is live: an allocation of this thread is seen
+    let seen = allocations();
+    std::hint::black_box(vec![0u8; 16]);
+    assert!(
+        allocations() > seen,
+        "the counting allocator is not installed"
+    );
     let mut model = common::robot("lwr4");
     model.armature = vec![0.01; 7];
     let n = model.nv;

@@ -2,29 +2,11 @@
 //! here): q̇_ns = −k_H M⁻¹∇Hᵀ into preallocated storage, counted with a global allocator wrapper.
 
 use nalgebra::{DMatrix, DVector};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use tsbench_baselines::snapshot::Snapshot;
 
-struct Counting;
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(|c| c.get())
-}
+#[path = "../../tests/common/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocations;
 
 #[test]
 fn null_space_velocity_into_preallocated_storage_does_not_allocate_and_matches() {
@@ -35,6 +17,13 @@ fn null_space_velocity_into_preallocated_storage_does_not_allocate_and_matches()
     snap.grad_h = DVector::from_fn(n, |i, _| 0.1 * i as f64 - 0.2);
     let expected = snap.mass.clone().cholesky().unwrap().solve(&snap.grad_h) * -2.0;
     let (mut factor, mut out) = (DMatrix::zeros(n, n), DVector::zeros(n));
+    // the counter is live: an allocation of this thread is seen
+    let seen = allocations();
+    std::hint::black_box(vec![0u8; 16]);
+    assert!(
+        allocations() > seen,
+        "the counting allocator is not installed"
+    );
     let before = allocations();
     for _ in 0..3 {
         snap.null_space_velocity_into(2.0, &mut factor, &mut out);
