@@ -449,7 +449,7 @@ impl Probe for PoseProbe {
         q: &mut DVector<f64>,
     ) -> Result<bool, NumericError> {
         let mut pose = PoseTarget::new(&mut self.terms, &self.target).with_chord_below(CHORD_BELOW);
-        project_to_task(model, &mut pose, q, 6, f64::INFINITY)
+        project_to_task(model, &mut pose, q, POSE_PROJECTION_STEPS, f64::INFINITY)
     }
 }
 
@@ -479,6 +479,10 @@ pub struct PoseTarget<'a> {
 /// since then (≈ 1e-4 per step), so a chord step costs one forward kinematics instead of M, its factor and J
 /// (Deuflhard, Newton Methods for Nonlinear Problems, 2004, §2.1.4).
 pub const CHORD_BELOW: f64 = 1e-6;
+
+/// Largest number of corrections of a search's pose projection (Newton steps, then chord steps below
+/// [`CHORD_BELOW`]); a trial that needs more is rejected.
+pub const POSE_PROJECTION_STEPS: usize = 6;
 
 impl<'a> PoseTarget<'a> {
     pub fn new(terms: &'a mut TaskTerms, target: &'a Se3) -> Self {
