@@ -5,9 +5,30 @@ use crate::robot::data::Data;
 use nalgebra::{DMatrix, DVector};
 
 /// Factor `a = L Lᵀ` into the lower triangle of `l` (the strict upper triangle is zeroed).
+///
+/// Up to [`FIXED_KERNEL_MAX_DOF`] joints a copy of the same loops with n known at compile time runs (the same
+/// operations in the same order, so bit-identical; measured by `benches/step.rs`: `lwr_terms` −7 %).
 pub fn cholesky_into(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> Result<(), NumericError> {
     let n = a.nrows();
     assert_eq!(l.shape(), (n, n));
+    let (a_s, l_s) = (a.as_slice(), l.as_mut_slice());
+    match n {
+        2 => cholesky_fixed::<2>(a_s, l_s),
+        3 => cholesky_fixed::<3>(a_s, l_s),
+        4 => cholesky_fixed::<4>(a_s, l_s),
+        5 => cholesky_fixed::<5>(a_s, l_s),
+        6 => cholesky_fixed::<6>(a_s, l_s),
+        7 => cholesky_fixed::<7>(a_s, l_s),
+        8 => cholesky_fixed::<8>(a_s, l_s),
+        _ => cholesky_dynamic(a, l),
+    }
+}
+
+/// The largest n with compile-time kernels ([`cholesky_into`], [`cholesky_solve_in_place`]).
+pub const FIXED_KERNEL_MAX_DOF: usize = 8;
+
+fn cholesky_dynamic(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> Result<(), NumericError> {
+    let n = a.nrows();
     for j in 0..n {
         let mut d = a[(j, j)];
         for k in 0..j {
@@ -35,15 +56,61 @@ pub fn cholesky_into(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> Result<(), Numer
     Ok(())
 }
 
+/// [`cholesky_into`] for a compile-time n (column-major slices): the same operations in the same order.
+fn cholesky_fixed<const N: usize>(a: &[f64], l: &mut [f64]) -> Result<(), NumericError> {
+    let a: &[f64] = &a[..N * N];
+    let l: &mut [f64] = &mut l[..N * N];
+    for j in 0..N {
+        let mut d = a[j * N + j];
+        for k in 0..j {
+            d -= l[k * N + j] * l[k * N + j];
+        }
+        if !d.is_finite() {
+            return Err(NumericError::NonFinite {
+                what: "Cholesky pivot",
+            });
+        }
+        if d <= 0.0 {
+            return Err(NumericError::NotPositiveDefinite { pivot: j, value: d });
+        }
+        let djj = d.sqrt();
+        l[j * N + j] = djj;
+        for i in (j + 1)..N {
+            let mut s = a[j * N + i];
+            for k in 0..j {
+                s -= l[k * N + i] * l[k * N + j];
+            }
+            l[j * N + i] = s / djj;
+            l[i * N + j] = 0.0;
+        }
+    }
+    Ok(())
+}
+
 /// Solve `L Lᵀ x = b` in place (`x` holds b on entry).
 pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
     substitute(l, x, 0);
 }
 
 /// Forward substitution with L from row `first` on (the rows above are zero in x and stay zero), then back
-/// substitution with Lᵀ. (Indexing the column-major slice directly instead was measured: faster at 4–7 joints,
-/// up to 2× slower at 64, where the two-index form lets the bounds checks leave the inner loop.)
+/// substitution with Lᵀ. Up to [`FIXED_KERNEL_MAX_DOF`] joints with n known at compile time; above, the
+/// two-index form, which lets the bounds checks leave the inner loop (indexing the slice with a run-time n was
+/// measured up to 2× slower at 64 joints).
 fn substitute(l: &DMatrix<f64>, x: &mut DVector<f64>, first: usize) {
+    let (l_s, x_s) = (l.as_slice(), x.as_mut_slice());
+    match l.nrows() {
+        2 => substitute_fixed::<2>(l_s, x_s, first),
+        3 => substitute_fixed::<3>(l_s, x_s, first),
+        4 => substitute_fixed::<4>(l_s, x_s, first),
+        5 => substitute_fixed::<5>(l_s, x_s, first),
+        6 => substitute_fixed::<6>(l_s, x_s, first),
+        7 => substitute_fixed::<7>(l_s, x_s, first),
+        8 => substitute_fixed::<8>(l_s, x_s, first),
+        _ => substitute_dynamic(l, x, first),
+    }
+}
+
+fn substitute_dynamic(l: &DMatrix<f64>, x: &mut DVector<f64>, first: usize) {
     let n = l.nrows();
     for i in first..n {
         let mut s = x[i];
@@ -58,6 +125,27 @@ fn substitute(l: &DMatrix<f64>, x: &mut DVector<f64>, first: usize) {
             s -= l[(k, i)] * x[k];
         }
         x[i] = s / l[(i, i)];
+    }
+}
+
+/// [`substitute`] for a compile-time n: the same operations in the same order (bit-identical), with constant
+/// trip counts the compiler unrolls and bounds it proves.
+fn substitute_fixed<const N: usize>(l: &[f64], x: &mut [f64], first: usize) {
+    let l: &[f64] = &l[..N * N];
+    let x: &mut [f64] = &mut x[..N];
+    for i in first..N {
+        let mut s = x[i];
+        for k in first..i {
+            s -= l[k * N + i] * x[k];
+        }
+        x[i] = s / l[i * N + i];
+    }
+    for i in (0..N).rev() {
+        let mut s = x[i];
+        for k in (i + 1)..N {
+            s -= l[i * N + k] * x[k];
+        }
+        x[i] = s / l[i * N + i];
     }
 }
 
@@ -195,6 +283,52 @@ mod tests {
             factor_mass_matrix(&mut data),
             Err(NumericError::NotPositiveDefinite { .. })
         ));
+    }
+
+    #[test]
+    fn the_compile_time_kernels_equal_the_run_time_loops_to_the_bit() {
+        for n in 2..=FIXED_KERNEL_MAX_DOF + 1 {
+            let b = DMatrix::from_fn(n, n, |i, j| ((3 * i + 7 * j) as f64 * 0.37).sin());
+            let a = &b * b.transpose() + DMatrix::identity(n, n) * 0.1;
+            let (mut fast, mut slow) = (
+                DMatrix::from_element(n, n, 9.0),
+                DMatrix::from_element(n, n, 9.0),
+            );
+            cholesky_into(&a, &mut fast).unwrap();
+            cholesky_dynamic(&a, &mut slow).unwrap();
+            let bits = |m: &DMatrix<f64>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&fast), bits(&slow), "factor, n = {n}");
+            for first in 0..n {
+                let rhs = DVector::from_fn(n, |i, _| {
+                    if i < first {
+                        0.0
+                    } else {
+                        (i as f64 + 0.5).cos()
+                    }
+                });
+                let (mut x_fast, mut x_slow) = (rhs.clone(), rhs);
+                substitute(&fast, &mut x_fast, first);
+                substitute_dynamic(&slow, &mut x_slow, first);
+                let bits_v = |v: &DVector<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(
+                    bits_v(&x_fast),
+                    bits_v(&x_slow),
+                    "solve, n = {n}, first = {first}"
+                );
+            }
+            // the pivot failures are the same too
+            let mut bad = a.clone();
+            bad[(n - 1, n - 1)] = -1.0;
+            assert!(matches!(
+                cholesky_into(&bad, &mut fast),
+                Err(NumericError::NotPositiveDefinite { pivot, .. }) if pivot == n - 1
+            ));
+            bad[(0, 0)] = f64::NAN;
+            assert!(matches!(
+                cholesky_into(&bad, &mut fast),
+                Err(NumericError::NonFinite { .. })
+            ));
+        }
     }
 
     #[test]
