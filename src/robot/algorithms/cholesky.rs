@@ -24,6 +24,19 @@ pub fn cholesky_into(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> Result<(), Numer
     }
 }
 
+/// √d of pivot `j`, or why there is none (d not finite, or d ≤ 0: the matrix is not positive definite).
+fn pivot_root(d: f64, j: usize) -> Result<f64, NumericError> {
+    if !d.is_finite() {
+        return Err(NumericError::NonFinite {
+            what: "Cholesky pivot",
+        });
+    }
+    if d <= 0.0 {
+        return Err(NumericError::NotPositiveDefinite { pivot: j, value: d });
+    }
+    Ok(d.sqrt())
+}
+
 /// The largest n with compile-time kernels ([`cholesky_into`], [`cholesky_solve_in_place`]).
 pub const FIXED_KERNEL_MAX_DOF: usize = 8;
 
@@ -34,15 +47,7 @@ fn cholesky_dynamic(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> Result<(), Numeri
         for k in 0..j {
             d -= l[(j, k)] * l[(j, k)];
         }
-        if !d.is_finite() {
-            return Err(NumericError::NonFinite {
-                what: "Cholesky pivot",
-            });
-        }
-        if d <= 0.0 {
-            return Err(NumericError::NotPositiveDefinite { pivot: j, value: d });
-        }
-        let djj = d.sqrt();
+        let djj = pivot_root(d, j)?;
         l[(j, j)] = djj;
         for i in (j + 1)..n {
             let mut s = a[(i, j)];
@@ -65,15 +70,7 @@ fn cholesky_fixed<const N: usize>(a: &[f64], l: &mut [f64]) -> Result<(), Numeri
         for k in 0..j {
             d -= l[k * N + j] * l[k * N + j];
         }
-        if !d.is_finite() {
-            return Err(NumericError::NonFinite {
-                what: "Cholesky pivot",
-            });
-        }
-        if d <= 0.0 {
-            return Err(NumericError::NotPositiveDefinite { pivot: j, value: d });
-        }
-        let djj = d.sqrt();
+        let djj = pivot_root(d, j)?;
         l[j * N + j] = djj;
         for i in (j + 1)..N {
             let mut s = a[j * N + i];
