@@ -18,14 +18,72 @@ fn padded<const M: usize>(b: &SMatrix<f64, M, M>, fill_identity: bool) -> Matrix
     out
 }
 
+/// The inverse of the SPD top-left M×M block of `a`, padded with the identity; None if a pivot is not > 0.
+///
+/// nalgebra's `Cholesky::new(block).map(|c| c.inverse())` operation for operation, on a stack array with M
+/// known at compile time (nalgebra runs these loops on views of run-time length): the left-looking factor
+/// l_ij = (a_ij − Σ_{k<j} l_ik l_jk) / l_jj in ascending k, l_jj = √(a_jj − Σ_{k<j} l_jk²); then per identity
+/// column e_c the forward substitution by column updates (rows above c stay +0 in nalgebra too, so they are
+/// skipped) and the back substitution with the dot product summed from 0 upward. A test compares both bit for
+/// bit, so Λ and (JJᵀ)⁻¹ are unchanged while costing less.
+fn spd_block_inverse<const M: usize>(a: &Matrix6<f64>) -> Option<Matrix6<f64>> {
+    // l[j][i]: column j, row i (column-major like nalgebra's storage)
+    let mut l = [[0.0f64; M]; M];
+    for j in 0..M {
+        for i in 0..M {
+            l[j][i] = a[(i, j)];
+        }
+    }
+    for j in 0..M {
+        for k in 0..j {
+            let factor = l[k][j];
+            for i in j..M {
+                l[j][i] -= factor * l[k][i];
+            }
+        }
+        let diag = l[j][j];
+        // nalgebra: None for a zero pivot and for one whose square root fails (negative or NaN)
+        let denom = match diag.partial_cmp(&0.0) {
+            Some(std::cmp::Ordering::Greater) => diag.sqrt(),
+            _ => return None,
+        };
+        l[j][j] = denom;
+        for i in j + 1..M {
+            l[j][i] /= denom;
+        }
+    }
+    let mut out = Matrix6::identity();
+    let mut b = [0.0f64; M];
+    for c in 0..M {
+        b.fill(0.0);
+        b[c] = 1.0;
+        for i in c..M {
+            let coeff = b[i] / l[i][i];
+            b[i] = coeff;
+            for k in i + 1..M {
+                b[k] -= coeff * l[i][k];
+            }
+        }
+        for i in (0..M).rev() {
+            let mut dot = 0.0;
+            for k in i + 1..M {
+                dot += l[i][k] * b[k];
+            }
+            b[i] = (b[i] - dot) / l[i][i];
+        }
+        for i in 0..M {
+            out[(i, c)] = b[i];
+        }
+    }
+    Some(out)
+}
+
 /// (inverse, square root) of the M×M top-left block, for each concrete M (nalgebra's decompositions need concrete
 /// sizes for their allocator bounds).
 macro_rules! block_ops {
     ($inv:ident, $sqrt:ident, $m:literal) => {
         fn $inv(a: &Matrix6<f64>) -> Option<Matrix6<f64>> {
-            block::<$m>(a)
-                .cholesky()
-                .map(|c| padded(&c.inverse(), true))
+            spd_block_inverse::<$m>(a)
         }
         fn $sqrt(a: &Matrix6<f64>) -> Matrix6<f64> {
             let eig = SymmetricEigen::new(block::<$m>(a));
@@ -75,6 +133,64 @@ pub fn sqrt_psd(a: &Matrix6<f64>, m: usize) -> Matrix6<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// nalgebra's own block inverse, the oracle of [`spd_block_inverse`].
+    fn nalgebra_block_inverse<const M: usize>(a: &Matrix6<f64>) -> Option<Matrix6<f64>> {
+        block::<M>(a).cholesky().map(|c| padded(&c.inverse(), true))
+    }
+
+    fn assert_bitwise(ours: Option<Matrix6<f64>>, theirs: Option<Matrix6<f64>>, what: &str) {
+        match (ours, theirs) {
+            (None, None) => {}
+            (Some(x), Some(y)) => {
+                for (p, q) in x.iter().zip(y.iter()) {
+                    assert_eq!(p.to_bits(), q.to_bits(), "{what}: {x} vs {y}");
+                }
+            }
+            (x, y) => panic!("{what}: ours {x:?}, nalgebra {y:?}"),
+        }
+    }
+
+    fn check_against_nalgebra<const M: usize>(seed: u64) {
+        // xorshift: seeded, no dependency
+        let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for trial in 0..200 {
+            let mut g = Matrix6::<f64>::zeros();
+            for x in g.iter_mut() {
+                *x = next();
+            }
+            // SPD blocks from well to badly conditioned, plus indefinite and singular ones
+            let mut a = g * g.transpose() + Matrix6::identity() * 10f64.powi(-(trial % 12));
+            match trial % 10 {
+                7 => a[(M - 1, M - 1)] = -a[(M - 1, M - 1)],
+                8 => a.fixed_view_mut::<M, M>(0, 0).fill(0.0),
+                9 => a[(0, 0)] = f64::NAN,
+                _ => {}
+            }
+            let what = format!("M = {M}, trial {trial}");
+            assert_bitwise(
+                spd_block_inverse::<M>(&a),
+                nalgebra_block_inverse::<M>(&a),
+                &what,
+            );
+        }
+    }
+
+    #[test]
+    fn the_block_inverse_equals_nalgebras_cholesky_inverse_to_the_bit() {
+        check_against_nalgebra::<1>(1);
+        check_against_nalgebra::<2>(2);
+        check_against_nalgebra::<3>(3);
+        check_against_nalgebra::<4>(4);
+        check_against_nalgebra::<5>(5);
+        check_against_nalgebra::<6>(6);
+    }
 
     #[test]
     fn block_inverse_and_square_root_match_the_padded_6x6_ones() {

@@ -37,6 +37,9 @@ pub struct Data {
     pub scratch: DVector<f64>,
     /// faer workspace for M's factorisation, from `FAER_CHOLESKY_MIN_DOF` joints on
     pub faer_cholesky: Option<crate::robot::algorithms::cholesky::FaerCholesky>,
+    /// the q [rad] that `joint_local` and `joint_world` were computed at (NaN before the first pass): forward
+    /// kinematics at the same q, bit for bit, is skipped (a quarter of the study's passes repeat the last q)
+    pub kinematics_q: DVector<f64>,
 }
 
 impl Data {
@@ -59,6 +62,7 @@ impl Data {
             scratch: DVector::zeros(n),
             faer_cholesky: (n >= crate::robot::algorithms::cholesky::FAER_CHOLESKY_MIN_DOF)
                 .then(|| crate::robot::algorithms::cholesky::FaerCholesky::new(n)),
+            kinematics_q: DVector::from_element(n, f64::NAN),
         }
     }
 }

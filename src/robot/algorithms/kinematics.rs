@@ -5,9 +5,20 @@ use crate::robot::model::Model;
 use crate::robot::spatial::Se3;
 use nalgebra::{DVector, Matrix3};
 
-/// Fill `data.joint_local` and `data.joint_world` for configuration `q` [rad].
+/// Fill `data.joint_local` and `data.joint_world` for configuration `q` [rad]; nothing to do if they already
+/// hold this q (bitwise equal to `data.kinematics_q`: NaN never matches, and ±0 count as different, so a skip
+/// only ever returns what the pass would have written). `data` belongs to `model`, as everywhere.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {
     super::check_len("q", q.len(), model.nv);
+    if data
+        .kinematics_q
+        .iter()
+        .zip(q.iter())
+        .all(|(held, new)| held.to_bits() == new.to_bits() && !new.is_nan())
+    {
+        return;
+    }
+    data.kinematics_q.copy_from(q);
     for i in 0..model.nv {
         let axis = &model.axes[i];
         let local = if axis.x == 0.0 && axis.y == 0.0 && axis.z == 1.0 {
@@ -70,5 +81,50 @@ mod tests {
             assert_eq!(fast.rotation, general.rotation, "angle {angle}");
             assert_eq!(fast.translation, general.translation, "angle {angle}");
         }
+    }
+
+    #[test]
+    fn a_repeated_configuration_keeps_exactly_what_a_fresh_pass_computes() {
+        let model = crate::robot::urdf::load_robot("lwr4").unwrap();
+        let mut held = Data::new(&model);
+        let q = |v: [f64; 7]| DVector::from_column_slice(&v);
+        let a = q([0.1, -0.4, 0.3, 1.2, -0.7, 0.5, 0.2]);
+        let a_neg_zero = q([-0.0, -0.4, 0.3, 1.2, -0.7, 0.5, 0.2]);
+        let a_zero = q([0.0, -0.4, 0.3, 1.2, -0.7, 0.5, 0.2]);
+        let b = q([0.1, -0.4, 0.3, 1.2, -0.7, 0.5, 0.2 + 1e-15]);
+        // repeats, a change in the last bit of one joint, ±0, and back
+        for (step, conf) in [&a, &a, &b, &a, &a_zero, &a_neg_zero, &a_neg_zero, &a]
+            .into_iter()
+            .enumerate()
+        {
+            forward_kinematics(&model, &mut held, conf);
+            let mut fresh = Data::new(&model);
+            forward_kinematics(&model, &mut fresh, conf);
+            for i in 0..model.nv {
+                for (x, y) in [
+                    (&held.joint_world[i], &fresh.joint_world[i]),
+                    (&held.joint_local[i], &fresh.joint_local[i]),
+                ] {
+                    let bits = |s: &Se3| {
+                        s.rotation
+                            .iter()
+                            .chain(s.translation.iter())
+                            .map(|v| v.to_bits())
+                            .collect::<Vec<_>>()
+                    };
+                    assert_eq!(bits(x), bits(y), "step {step}, joint {i}");
+                }
+            }
+        }
+        // a NaN configuration is never taken for the held one
+        let nan = q([f64::NAN; 7]);
+        forward_kinematics(&model, &mut held, &nan);
+        forward_kinematics(&model, &mut held, &a);
+        let mut fresh = Data::new(&model);
+        forward_kinematics(&model, &mut fresh, &a);
+        assert_eq!(
+            held.joint_world[6].translation,
+            fresh.joint_world[6].translation
+        );
     }
 }
