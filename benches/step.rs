@@ -89,6 +89,8 @@ fn whole_steps(c: &mut Criterion) {
     let mut jac = nalgebra::DMatrix::zeros(6, n);
     c.bench_function("planar64_terms", |b| {
         b.iter(|| {
+            // the whole pass at this fixed q each time (rnea below reuses CRBA's placements, as in a run)
+            data.forget_kinematics();
             algorithms::crba(&model, &mut data, black_box(&q));
             algorithms::rnea(&model, &mut data, &q, &qd, &qdd);
             algorithms::frame_jacobian(&model, &data, frame, &mut jac);
@@ -105,7 +107,11 @@ fn bench(c: &mut Criterion) {
     let qd = DVector::from_element(7, 0.3);
     let mut terms = TaskTerms::new(&model, frame, TaskSpace::Pose);
     c.bench_function("lwr_terms", |b| {
-        b.iter(|| terms.update(&model, black_box(&q), black_box(&qd)).unwrap())
+        b.iter(|| {
+            // the whole update at this fixed q each time, not the kinematics skip of an unchanged q
+            terms.data.forget_kinematics();
+            terms.update(&model, black_box(&q), black_box(&qd)).unwrap()
+        })
     });
 
     let mut ns = NullSpace::new(7, 6);
@@ -117,6 +123,7 @@ fn bench(c: &mut Criterion) {
         "TS_G step (terms + ∇m_u + Z + h_n + Ḣ split + law)",
         |b| {
             b.iter(|| {
+                terms.data.forget_kinematics();
                 terms.update(&model, black_box(&q), black_box(&qd)).unwrap();
                 let h = ReflectedMass
                     .evaluate(&model, &mut terms, &Vector3::y(), &mut grad)

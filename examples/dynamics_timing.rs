@@ -4,7 +4,9 @@
 //! `cargo run --release --example dynamics_timing -- <urdf | planar:N> <frame> <pose|planar> [repeats]`
 //! prints one line per function: `<name> <ns per call>`, the best of `repeats` rounds of a fixed number of calls
 //! (the minimum is the least disturbed by other load; both sides use the same rule). `planar:N` is the generated
-//! chain of `tsbench::robot::chains`; `--write planar:N <path>` writes its URDF for the C++ side.
+//! chain of `tsbench::robot::chains`; `--write planar:N <path>` writes its URDF for the C++ side. Every call
+//! starts with `Data::forget_kinematics`: at a fixed q the kinematics skip of an unchanged configuration would
+//! otherwise time a pass that never runs (Pinocchio recomputes it each call).
 
 use nalgebra::DVector;
 use std::hint::black_box;
@@ -98,18 +100,21 @@ fn main() {
     report(
         "crba",
         best_ns(repeats, calls, || {
+            data.forget_kinematics();
             black_box(algorithms::crba(&model, &mut data, black_box(&q)));
         }),
     );
     report(
         "rnea",
         best_ns(repeats, calls, || {
+            data.forget_kinematics();
             black_box(algorithms::rnea(&model, &mut data, &q, &qd, &qdd));
         }),
     );
     report(
         "jacobian",
         best_ns(repeats, calls, || {
+            data.forget_kinematics();
             algorithms::forward_kinematics(&model, &mut data, black_box(&q));
             algorithms::frame_jacobian(&model, &data, frame, &mut jac);
             black_box(&jac);
@@ -118,6 +123,7 @@ fn main() {
     report(
         "jdot_qdot",
         best_ns(repeats, calls, || {
+            data.forget_kinematics();
             black_box(algorithms::frame_jdot_qdot(
                 &model, &mut data, frame, &q, &qd,
             ));
@@ -136,6 +142,7 @@ fn main() {
     report(
         "set",
         best_ns(repeats, calls, || {
+            data.forget_kinematics();
             algorithms::crba(&model, &mut data, &q);
             black_box(algorithms::rnea(&model, &mut data, &q, &qd, &qdd));
             algorithms::frame_jacobian(&model, &data, frame, &mut jac);
@@ -146,6 +153,7 @@ fn main() {
     report(
         "terms",
         best_ns(repeats, calls, || {
+            terms.data.forget_kinematics();
             terms.update(&model, black_box(&q), &qd).unwrap();
             black_box(&terms.lambda);
         }),

@@ -43,6 +43,13 @@ pub struct Data {
 }
 
 impl Data {
+    /// Make the next forward kinematics pass run whatever q it is given. The skip at an unchanged q is what a
+    /// run gains when several consumers evaluate one configuration; a benchmark that times an algorithm at a
+    /// fixed q calls this before each call, so that it times the whole pass, as a peer library does it.
+    pub fn forget_kinematics(&mut self) {
+        self.kinematics_q.fill(f64::NAN);
+    }
+
     pub fn new(model: &Model) -> Self {
         let n = model.nv;
         Self {

@@ -116,6 +116,14 @@ mod tests {
                 }
             }
         }
+        // the skip does happen at an unchanged q, and `forget_kinematics` undoes it
+        let right = held.joint_world[6];
+        held.joint_world[6] = Se3::identity();
+        forward_kinematics(&model, &mut held, &a);
+        assert_eq!(held.joint_world[6].translation, Se3::identity().translation);
+        held.forget_kinematics();
+        forward_kinematics(&model, &mut held, &a);
+        assert_eq!(held.joint_world[6].translation, right.translation);
         // a NaN configuration is never taken for the held one
         let nan = q([f64::NAN; 7]);
         forward_kinematics(&model, &mut held, &nan);
