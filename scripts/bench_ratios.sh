@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # After `cargo bench --bench step`: the fixed-name benches, their ratios against the targets of the speed issue,
 # the dense-Cholesky crossover (ours vs faer) and the KKT backends (QDLDL vs faer), from criterion's medians in
-# target/criterion. Ratios come from one bench run, so machine load moves both sides alike.
+# target/criterion. These ratios come from one bench run, whose benches run minutes apart: for the two target
+# ratios, scripts/bench_target_ratios.sh takes interleaved rounds instead.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 python3 - <<'PY'
