@@ -391,6 +391,8 @@ fn shards_partition_the_study_and_reproduce_the_full_run() {
         "--set",
         "sweeps=[]",
         "--set",
+        "variants=[]",
+        "--set",
         r#"methods=["nominal","ns","ts_hd","constant"]"#,
     ];
     let ids = |extra: &[&str]| -> Vec<String> {

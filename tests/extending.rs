@@ -219,6 +219,7 @@ fn an_experiment_runs_the_laws_on_the_new_criterion() {
             "path.start_at_minimum=false",
             r#"methods=["ns","ts_hd"]"#,
             "sweeps=[]",
+            "variants=[]",
         ],
     );
     assert_eq!(cases.len(), 2);
@@ -246,6 +247,7 @@ fn a_law_with_its_own_parameters_is_one_table_line() {
             r#"methods=["ns","ts_hd","ts_deadband"]"#,
             "scaling.laws.ts_deadband={k_h=2.0,k_hdot=0.5,dead_band=0.0}",
             "sweeps=[]",
+            "variants=[]",
         ],
     );
     assert_same_metrics(&cases[1], &cases[2]);
@@ -257,6 +259,7 @@ fn a_law_with_its_own_parameters_is_one_table_line() {
             r#"methods=["ts_deadband"]"#,
             "scaling.laws.ts_deadband={k_h=2.0,k_hdot=0.0,dead_band=1e3}",
             "sweeps=[]",
+            "variants=[]",
         ],
     );
     assert_eq!(
@@ -301,6 +304,7 @@ fn a_baseline_with_its_own_parameters_is_one_table_line() {
             r#"methods=["constant","late_constant"]"#,
             "baselines.late_constant={c=0.7,after=0.0}",
             "sweeps=[]",
+            "variants=[]",
         ],
     );
     // from the start it is the constant slowdown, bit for bit
@@ -312,6 +316,7 @@ fn a_baseline_with_its_own_parameters_is_one_table_line() {
             r#"methods=["late_constant"]"#,
             "baselines.late_constant={c=0.7,after=3.0}",
             "sweeps=[]",
+            "variants=[]",
         ],
     );
     let (full, part) = (
@@ -339,6 +344,7 @@ fn a_law_runs_on_the_hierarchy() {
             "scaling.laws.ts_deadband={k_h=10.0,k_hdot=5.0,dead_band=0.0}",
             "scaling.laws.ts_sync={k_h=0.0,k_hdot=5.0}",
             "sweeps=[]",
+            "variants=[]",
         ],
     );
     // one α per level, combined by min: the new law with a zero dead band is TS_Hd on every level

@@ -159,6 +159,7 @@ fn level2_acceleration(compensate: bool, v3: f64) -> f64 {
             frame: x.frame,
             axis: x.axis,
             target: x.target,
+            form: x.form,
         })
         .collect();
     let new_levels = || Levels::new(model, TaskTerms::new(model, st.frame, st.task), aux.clone());
@@ -240,6 +241,7 @@ fn level_projection_with_chord_steps_lands_on_the_task_values_it_holds() {
         frame: model.frame_id("link3").unwrap(),
         axis: 1,
         target: 0.5,
+        form: tsbench::control::levels::LevelCriterion::HalfSquared,
     }];
     let u = nalgebra::Vector3::new(0.0, -1.0, 0.0);
     let q0 = deg(&[135.0, -90.0, -45.0, -45.0]);

@@ -397,3 +397,47 @@ fn output_is_checked_locked_and_never_half_written() {
         .collect();
     assert_eq!(names, vec!["out".to_string()]);
 }
+
+#[test]
+fn bad_variants_levels_and_scenario_shapes_are_refused_naming_the_key() {
+    let variant = |set: &str, name: &str| {
+        format!(
+            "variants=[{{name=\"{name}\",set={{{set}}},deviation=\"d\",why=\"w\",methods=[\"ns\"]}}]"
+        )
+    };
+    refused(
+        &r4(),
+        &[&variant("robot=\"lwr4\"", "v")],
+        &["`variants[0].set.robot`", "a variant may not set `robot`"],
+    );
+    refused(
+        &r4(),
+        &[&variant("\"path.peak_speed\"=0.5", "bad name")],
+        &["`variants[0].name`", "letters, digits and `_`"],
+    );
+    refused(
+        &r4(),
+        &[&variant("\"path.peak_speed\"=-1.0", "slow")],
+        &["variants[0]", "path.peak_speed"],
+    );
+    refused(
+        &r4(),
+        &["hierarchy.level_damping=\"global\""],
+        &["planar4r_hierarchy.toml", "local", "task"],
+    );
+    refused(
+        &r4(),
+        &["hierarchy.levels=[{frame=\"link3\",axis=1,target=0.5,k=1.0,d=1.0,k_h=0.0,k_hdot=0.0,converge_eps=0.001,criterion=\"distance\",smoothing=0.0}]"],
+        &["`hierarchy.levels[0].smoothing`", "[m]"],
+    );
+    refused(
+        &r4(),
+        &["scenarios={count=2,seed=1,shape=\"pick_place\"}"],
+        &["`scenarios`", "[scenarios.pick_place]"],
+    );
+    refused(
+        &r4(),
+        &["scenarios={count=2,seed=1,shape=\"file_path\",peak_speed=[0.5,0.2]}"],
+        &["`scenarios`", "peak_speed", "lo ≤ hi"],
+    );
+}

@@ -164,6 +164,7 @@ fn the_deadline_law_meets_its_budget_where_the_criterion_wants_more_time() {
             vec![
                 r#"methods=["ts_deadline"]"#,
                 "sweeps=[]",
+                "variants=[]",
                 "scaling.laws.ts_deadline.budget=7.0",
             ],
             7.0,
@@ -198,6 +199,7 @@ fn the_deadline_law_meets_its_budget_where_the_criterion_wants_more_time() {
         &[
             r#"methods=["ts_deadline"]"#,
             "sweeps=[]",
+            "variants=[]",
             "scaling.laws.ts_deadline.budget=5.9",
         ],
     )
@@ -212,6 +214,7 @@ fn the_deadline_law_meets_its_budget_where_the_criterion_wants_more_time() {
         &[
             r#"methods=["ts_deadline"]"#,
             "sweeps=[]",
+            "variants=[]",
             "scaling.laws.ts_deadline.budget_pct=30.0",
         ],
     )

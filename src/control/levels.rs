@@ -15,6 +15,7 @@ use crate::robot::model::Model;
 use crate::robot::spatial::Se3;
 use crate::scaling::search::{project_to_task, Probe, TaskProjection, CONVERGED_TASK_ERROR};
 use nalgebra::{Cholesky, DMatrix, DVector, Matrix6, Vector3, Vector6, U6};
+use serde::Deserialize;
 
 /// Largest number of levels (primary + auxiliary + criterion) of one run.
 pub const MAX_LEVELS: usize = 8;
@@ -27,6 +28,42 @@ pub struct AuxLevel {
     pub axis: usize,
     /// target of that coordinate [m]
     pub target: f64,
+    /// how H_l measures the error e = x − target
+    pub form: LevelCriterion,
+}
+
+/// Which velocity a task level's damping acts on.
+#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum LevelDamping {
+    /// the local null-space velocity v_l = J̄_l q̇ (eq. 19): level l damps only its own motion
+    #[default]
+    Local,
+    /// the level's task velocity J_l q̇, which includes the motion the levels above induce at level l
+    Task,
+}
+
+/// The form of an auxiliary level's criterion H_l(e), e = x_l − target [m].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LevelCriterion {
+    /// H = ½e² [m²]; ∂H/∂x = e
+    HalfSquared,
+    /// H = √(e² + δ²) − δ [m] with smoothing length δ [m] > 0: the distance |e| for |e| ≫ δ, smooth at e = 0
+    /// (pseudo-Huber); ∂H/∂x = e / √(e² + δ²), of magnitude below 1
+    Distance { smoothing: f64 },
+}
+
+impl LevelCriterion {
+    /// (H, ∂H/∂x) at error e.
+    pub fn value_and_slope(self, e: f64) -> (f64, f64) {
+        match self {
+            LevelCriterion::HalfSquared => (0.5 * e * e, e),
+            LevelCriterion::Distance { smoothing } => {
+                let r = (e * e + smoothing * smoothing).sqrt();
+                (r - smoothing, e / r)
+            }
+        }
+    }
 }
 
 /// All levels evaluated at one configuration. Level index l: 0 primary, 1..=A auxiliary task levels,
@@ -103,12 +140,12 @@ impl Levels {
             let l = k + 1;
             frame_jacobian(model, &self.terms.data, lvl.frame, &mut self.jac6);
             let x = frame_placement(model, &self.terms.data, lvl.frame).translation[lvl.axis];
-            let e = x - lvl.target;
+            let (h, slope) = lvl.form.value_and_slope(x - lvl.target);
             self.x[l] = x;
-            self.values[l] = 0.5 * e * e;
+            self.values[l] = h;
             for c in 0..model.nv {
                 self.hier.jac[l][(0, c)] = self.jac6[(lvl.axis, c)];
-                self.grads[l][c] = e * self.jac6[(lvl.axis, c)];
+                self.grads[l][c] = slope * self.jac6[(lvl.axis, c)];
             }
         }
         self.hier.update_inverse_mass(&self.terms.data.mass_factor);
@@ -439,5 +476,38 @@ impl LevelTarget<'_> {
             what: "stacked J M⁻¹ Jᵀ",
             value: 0.0,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::LevelCriterion;
+
+    #[test]
+    fn level_criteria_have_the_slope_of_their_value_and_the_distance_tends_to_abs_e() {
+        let forms = [
+            LevelCriterion::HalfSquared,
+            LevelCriterion::Distance { smoothing: 0.01 },
+        ];
+        for form in forms {
+            for e in [-0.3, -0.02, -1e-3, 0.0, 5e-4, 0.01, 0.2] {
+                let h = 1e-7;
+                let (plus, minus) = (form.value_and_slope(e + h).0, form.value_and_slope(e - h).0);
+                let (value, slope) = form.value_and_slope(e);
+                assert!(
+                    ((plus - minus) / (2.0 * h) - slope).abs() < 1e-6,
+                    "{form:?} at {e}"
+                );
+                assert!(value >= 0.0 && (e != 0.0 || value == 0.0));
+            }
+        }
+        let d = LevelCriterion::Distance { smoothing: 0.01 };
+        // |e| − δ ≤ H ≤ |e| and H → |e| − δ far from the plane; at the plane H = 0 with slope 0
+        for e in [0.05, 0.2, -1.0] {
+            let h = d.value_and_slope(e).0;
+            assert!(h <= e.abs() && h >= e.abs() - 0.01);
+        }
+        assert_eq!(d.value_and_slope(0.0), (0.0, 0.0));
+        assert!((d.value_and_slope(-1.0).1 + 1.0).abs() < 1e-4);
     }
 }

@@ -18,38 +18,86 @@ pub enum ClaimSet {
     Hierarchy,
 }
 
-/// One row of a claims table.
+/// How a claim's verdict counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Evidence {
+    /// a simulated outcome that could have gone either way
+    Outcome,
+    /// true by construction of the method (checked, never counted as evidence)
+    ByConstruction,
+}
+
+/// The verdict of one claim on one geometry: its text, our numbers, whether it holds and its headline number.
+#[derive(Clone, Debug, PartialEq)]
+struct Eval {
+    numbers: String,
+    holds: Option<bool>,
+    /// the number the verdict turns on (its meaning is in [`Claim::headline`])
+    headline: f64,
+}
+
+/// One row of a claims table: a claim on one experiment and one variant, over one geometry or a family of them.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Claim {
     /// "1" … "7", the paper's order
     pub id: String,
     pub claim: String,
+    /// the declared variant (`[[variants]]`) the row is about; None for the file's own choices
+    pub variant: Option<String>,
+    pub evidence: Evidence,
+    /// the numbers of the one geometry, or of the family's worst geometry
     pub numbers: String,
-    /// `Some(true)` holds, `Some(false)` does not, `None` not evaluated (cases missing)
+    /// what the headline number is, and which way is better for the claim
+    pub headline: String,
+    /// one geometry: `Some(true)` holds, `Some(false)` does not; a family: whether the 95 % interval of
+    /// `fraction` lies above ½ (`Some(true)`), below ½ (`Some(false)`) or straddles it (`None`), and for a claim
+    /// true by construction whether it holds on every geometry; `None` also when the cases are missing
     pub holds: Option<bool>,
+    /// a family of geometries (`[scenarios]`): the share of geometries where the claim holds and its spread
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub family: Option<Family>,
 }
 
-/// Minimum relative reduction of the mean m_u over σ that counts as "lowers" in claim 2.
-pub const MIN_REDUCTION: f64 = 0.01;
+/// A claim over a family of geometries.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Family {
+    /// geometries evaluated (those with every case the claim needs)
+    pub n: usize,
+    /// share of them where the claim holds
+    pub fraction: f64,
+    /// Wilson score interval of `fraction`, 95 %
+    pub ci95: [f64; 2],
+    /// median of the headline number over the geometries
+    pub median: f64,
+    /// the scenario whose headline number is worst for the claim (`scenario=<k>`)
+    pub worst: String,
+}
+
+/// Share of the NS gap to H_d that a law must close on a segment for claim 2 to count it as a decrease.
+pub const MIN_GAP_CLOSED: f64 = 0.25;
 /// Relative difference of segment durations above which TS_G and TS_GH "differ" (claim 4).
 pub const DURATION_TOL: f64 = 0.01;
 /// Largest per-step change of α that counts as continuous (claim 5).
 pub const MAX_ALPHA_STEP: f64 = 0.05;
+/// Multiples of a level's ε over which claim 7 judges the convergence instant.
+pub const EPS_SWEEP: [f64; 5] = [0.1, 0.3, 1.0, 3.0, 10.0];
 /// Segments the paper discusses in claims 1–2.
 const PAPER_SEGMENTS: [&str; 2] = ["1→3", "3→4"];
 const TS: [&str; 3] = ["ts_g", "ts_gh", "ts_hd"];
 
-/// The runs of one experiment.
+/// The runs of one geometry of one variant of one experiment.
 struct Runs<'a> {
     cases: &'a [&'a CaseResult],
 }
 
 impl<'a> Runs<'a> {
+    /// The run of a method at the file's (or the variant's) own parameters.
     fn base(&self, method: &str) -> Option<&'a CaseResult> {
         self.cases
             .iter()
             .copied()
-            .find(|c| c.key.method == method && c.is_base())
+            .find(|c| c.key.method == method && c.key.sweep.is_empty())
     }
     /// The base run and every sweep point of a method.
     fn all(&self, method: &str) -> Vec<&'a CaseResult> {
@@ -61,17 +109,16 @@ impl<'a> Runs<'a> {
     }
 }
 
-fn row(id: &str, claim: &str, numbers: String, holds: Option<bool>) -> Claim {
-    Claim {
-        id: id.into(),
-        claim: claim.into(),
+fn eval(numbers: String, holds: Option<bool>, headline: f64) -> Eval {
+    Eval {
         numbers,
         holds,
+        headline,
     }
 }
 
-fn missing(id: &str, claim: &str) -> Claim {
-    row(id, claim, "cases not run".into(), None)
+fn missing() -> Eval {
+    eval("cases not run".into(), None, f64::NAN)
 }
 
 /// 1-based segment number (the `@segK` suffix) of a labelled segment.
@@ -82,27 +129,231 @@ fn seg(c: &CaseResult, label: &str) -> Option<usize> {
         .map(|i| i + 1)
 }
 
-/// Evaluate the claims `set` on the cases of one experiment.
-pub fn evaluate(set: ClaimSet, alpha_min: f64, cases: &[&CaseResult]) -> Vec<Claim> {
-    let runs = Runs { cases };
-    match set {
-        ClaimSet::SingleTask => vec![
-            claim1(&runs),
-            claim2(&runs),
-            claim3(&runs),
-            claim4(&runs),
-            claim5(&runs, alpha_min),
-            claim6(&runs),
-        ],
-        ClaimSet::Hierarchy => vec![claim5(&runs, alpha_min), claim7(&runs)],
-    }
+/// A claim's fixed parts: id, text, evidence kind, headline meaning and whether a higher headline is better.
+struct Spec {
+    id: &'static str,
+    text: &'static str,
+    evidence: Evidence,
+    headline: &'static str,
+    higher_is_better: bool,
+    run: fn(&Runs, f64) -> Eval,
 }
 
-fn claim1(r: &Runs) -> Claim {
-    let text = "(1) NS without TS: m_u rises over the largest portion of the motion in all motion segments \
-                (Ḣ > 0 on more than half of each segment's path progress σ, `hdot_pos_frac_sigma@segK`)";
+fn specs(set: ClaimSet) -> Vec<Spec> {
+    let all = [
+        Spec {
+            id: "1",
+            text: CLAIM1,
+            evidence: Evidence::Outcome,
+            headline: "smallest share of a segment's σ with Ḣ > 0 under NS (higher supports the claim)",
+            higher_is_better: true,
+            run: |r, _| claim1(r),
+        },
+        Spec {
+            id: "2",
+            text: CLAIM2,
+            evidence: Evidence::Outcome,
+            headline: "smallest share of NS's gap to H_d closed by a law on 1→3 or 3→4 (higher supports)",
+            higher_is_better: true,
+            run: |r, _| claim2(r),
+        },
+        Spec {
+            id: "3",
+            text: CLAIM3,
+            evidence: Evidence::Outcome,
+            headline: "smallest share of the common cycle times where TS_Hd's gap is lower (higher supports)",
+            higher_is_better: true,
+            run: |r, _| claim3(r),
+        },
+        Spec {
+            id: "4",
+            text: CLAIM4,
+            evidence: Evidence::Outcome,
+            headline: "segments other than 3→4 where TS_G and TS_GH differ (lower supports)",
+            higher_is_better: false,
+            run: |r, _| claim4(r),
+        },
+        Spec {
+            id: "5",
+            text: CLAIM5,
+            evidence: Evidence::ByConstruction,
+            headline: "largest per-step change of α (lower supports)",
+            higher_is_better: false,
+            run: claim5,
+        },
+        Spec {
+            id: "6",
+            text: CLAIM6,
+            evidence: Evidence::Outcome,
+            headline: "largest path_dev_max of a TS law over NS's (lower supports)",
+            higher_is_better: false,
+            run: |r, _| claim6(r),
+        },
+        Spec {
+            id: "7",
+            text: CLAIM7,
+            evidence: Evidence::Outcome,
+            headline: "largest ratio TS / NS of a level's worst gap over σ ∈ [0.2, 0.95] (lower supports)",
+            higher_is_better: false,
+            run: |r, _| claim7(r),
+        },
+    ];
+    let ids: &[&str] = match set {
+        ClaimSet::SingleTask => &["1", "2", "3", "4", "5", "6"],
+        ClaimSet::Hierarchy => &["5", "7"],
+    };
+    all.into_iter().filter(|s| ids.contains(&s.id)).collect()
+}
+
+/// Wilson score interval (95 %) of `k` successes in `n` trials.
+pub fn wilson(k: usize, n: usize) -> [f64; 2] {
+    if n == 0 {
+        return [f64::NAN; 2];
+    }
+    let (z, nf) = (1.959963984540054, n as f64);
+    let p = k as f64 / nf;
+    let denom = 1.0 + z * z / nf;
+    let centre = (p + z * z / (2.0 * nf)) / denom;
+    let half = z / denom * (p * (1.0 - p) / nf + z * z / (4.0 * nf * nf)).sqrt();
+    [(centre - half).max(0.0), (centre + half).min(1.0)]
+}
+
+/// Evaluate the claims `set` on the cases of one experiment: one row per claim for the file's own choices, then
+/// for each variant in `variants` (methods a variant did not run are taken from the file's own runs); an
+/// experiment with scenarios gets family rows.
+pub fn evaluate(
+    set: ClaimSet,
+    alpha_min: f64,
+    cases: &[&CaseResult],
+    variants: &[String],
+) -> Vec<Claim> {
+    let mut rows = Vec::new();
+    let own: Vec<&CaseResult> = cases.iter().copied().filter(|c| !c.is_variant()).collect();
+    let mut all = vec![(None, own.clone())];
+    for v in variants {
+        let changed: Vec<&CaseResult> = cases
+            .iter()
+            .copied()
+            .filter(|c| c.key.variant.as_ref() == Some(v))
+            .collect();
+        let methods: Vec<&str> = changed.iter().map(|c| c.key.method.as_str()).collect();
+        let mut mine = changed.clone();
+        mine.extend(
+            own.iter()
+                .copied()
+                .filter(|c| !methods.contains(&c.key.method.as_str())),
+        );
+        all.push((Some(v.clone()), mine));
+    }
+    for (variant, mine) in all {
+        let mut scenarios: Vec<Option<usize>> = mine.iter().map(|c| c.key.scenario).collect();
+        scenarios.sort();
+        scenarios.dedup();
+        let groups: Vec<(Option<usize>, Vec<&CaseResult>)> = scenarios
+            .into_iter()
+            .map(|k| {
+                (
+                    k,
+                    mine.iter()
+                        .copied()
+                        .filter(|c| c.key.scenario == k)
+                        .collect(),
+                )
+            })
+            .collect();
+        for spec in specs(set) {
+            let evals: Vec<(Option<usize>, Eval)> = groups
+                .iter()
+                .map(|(k, g)| (*k, (spec.run)(&Runs { cases: g }, alpha_min)))
+                .collect();
+            rows.push(summarise(&spec, variant.clone(), evals));
+        }
+    }
+    rows
+}
+
+/// One row from the evaluations of every geometry of a variant.
+fn summarise(spec: &Spec, variant: Option<String>, evals: Vec<(Option<usize>, Eval)>) -> Claim {
+    let row = |numbers: String, holds: Option<bool>, family: Option<Family>| Claim {
+        id: spec.id.into(),
+        claim: spec.text.into(),
+        variant: variant.clone(),
+        evidence: spec.evidence,
+        numbers,
+        headline: spec.headline.into(),
+        holds,
+        family,
+    };
+    if let [(None, e)] = evals.as_slice() {
+        return row(e.numbers.clone(), e.holds, None);
+    }
+    let judged: Vec<&(Option<usize>, Eval)> =
+        evals.iter().filter(|(_, e)| e.holds.is_some()).collect();
+    if judged.is_empty() {
+        return row("cases not run".into(), None, None);
+    }
+    let n = judged.len();
+    let k = judged.iter().filter(|(_, e)| e.holds == Some(true)).count();
+    let ci95 = wilson(k, n);
+    let mut heads: Vec<f64> = judged
+        .iter()
+        .map(|(_, e)| e.headline)
+        .filter(|h| h.is_finite())
+        .collect();
+    heads.sort_by(f64::total_cmp);
+    let median = match heads.len() {
+        0 => f64::NAN,
+        m if m % 2 == 1 => heads[m / 2],
+        m => 0.5 * (heads[m / 2 - 1] + heads[m / 2]),
+    };
+    // worst: a failing geometry first, then the headline furthest on the claim's losing side
+    let worst = judged
+        .iter()
+        .min_by(|a, b| {
+            let rank = |x: &(Option<usize>, Eval)| {
+                let h = if spec.higher_is_better {
+                    x.1.headline
+                } else {
+                    -x.1.headline
+                };
+                (
+                    x.1.holds == Some(true),
+                    if h.is_nan() { f64::INFINITY } else { h },
+                )
+            };
+            let (ra, rb) = (rank(a), rank(b));
+            ra.0.cmp(&rb.0).then(ra.1.total_cmp(&rb.1))
+        })
+        .expect("non-empty");
+    let worst_id = worst.0.map(|k| format!("scenario={k}")).unwrap_or_default();
+    let holds = if spec.evidence == Evidence::ByConstruction {
+        Some(k == n)
+    } else if ci95[0] > 0.5 {
+        Some(true)
+    } else if ci95[1] < 0.5 {
+        Some(false)
+    } else {
+        None
+    };
+    row(
+        format!("worst ({worst_id}): {}", worst.1.numbers),
+        holds,
+        Some(Family {
+            n,
+            fraction: k as f64 / n as f64,
+            ci95,
+            median,
+            worst: worst_id,
+        }),
+    )
+}
+
+const CLAIM1: &str = "(1) NS without TS: m_u rises over the largest portion of the motion in all motion segments \
+                      (Ḣ > 0 on more than half of each segment's path progress σ, `hdot_pos_frac_sigma@segK`)";
+
+fn claim1(r: &Runs) -> Eval {
     let Some(ns) = r.base("ns") else {
-        return missing("1", text);
+        return missing();
     };
     let fracs: Vec<(String, f64)> = (1..=ns.segment_labels.len())
         .map(|k| {
@@ -117,61 +368,79 @@ fn claim1(r: &Runs) -> Claim {
         .map(|(l, f)| format!("{l} {:.0} %", 100.0 * f))
         .collect::<Vec<_>>()
         .join(", ");
-    row(
-        "1",
-        text,
+    let least = fracs.iter().map(|f| f.1).fold(f64::INFINITY, f64::min);
+    eval(
         format!("Ḣ > 0 over σ: {numbers}"),
         Some(fracs.iter().all(|(_, f)| *f > 0.5)),
+        least,
     )
 }
 
-fn claim2(r: &Runs) -> Claim {
-    let text = "(2) every TS law lowers the mean m_u over σ on 1→3 and 3→4 (by at least 1 % against NS), at the \
-                price of extra cycle time";
+const CLAIM2: &str = "(2) every TS law lowers m_u significantly on 1→3 and 3→4, at the price of extra cycle time: \
+                      each law closes at least 25 % of NS's mean gap to H_d over σ on both segments \
+                      ((h_NS − h_TS) / gap_NS with h the mean m_u over σ; a quarter of the way from NS to m_u,d is \
+                      the least a reader of Fig. 3 would call a significant decrease, and a share does not \
+                      depend on how close NS already is to H_d) and takes longer than NS";
+
+fn claim2(r: &Runs) -> Eval {
     let (Some(ns), Some(ts)) = (
         r.base("ns"),
         TS.iter().map(|m| r.base(m)).collect::<Option<Vec<_>>>(),
     ) else {
-        return missing("2", text);
+        return missing();
     };
     let Some(segs) = PAPER_SEGMENTS
         .iter()
         .map(|l| seg(ns, l))
         .collect::<Option<Vec<_>>>()
     else {
-        return missing("2", text);
+        return missing();
     };
-    let key = |k: usize| format!("h_mean_sigma@seg{k}");
+    let h = |c: &CaseResult, k: usize| c.metric(&format!("h_mean_sigma@seg{k}"));
+    let gap = |c: &CaseResult, k: usize| c.metric(&format!("hd_gap_mean_sigma@seg{k}"));
     let mut nums = vec![format!(
-        "NS: {} kg",
+        "NS: m_u {} kg, gap to H_d {} kg",
         segs.iter()
-            .map(|k| format!("{:.3}", ns.metric(&key(*k))))
+            .map(|k| format!("{:.3}", h(ns, *k)))
+            .collect::<Vec<_>>()
+            .join(" / "),
+        segs.iter()
+            .map(|k| format!("{:.4}", gap(ns, *k)))
             .collect::<Vec<_>>()
             .join(" / ")
     )];
     let mut short = Vec::new();
     let mut slower = true;
+    let mut least = f64::INFINITY;
     for (m, t) in TS.iter().zip(&ts) {
         let mut parts = Vec::new();
         for (k, label) in segs.iter().zip(PAPER_SEGMENTS) {
-            let (base, v) = (ns.metric(&key(*k)), t.metric(&key(*k)));
-            let reduction = 1.0 - v / base;
-            parts.push(format!("{v:.3} ({:+.1} %)", -100.0 * reduction));
-            if reduction.is_nan() || reduction < MIN_REDUCTION {
+            let closed = (h(ns, *k) - h(t, *k)) / gap(ns, *k);
+            least = least.min(if closed.is_nan() {
+                f64::NEG_INFINITY
+            } else {
+                closed
+            });
+            parts.push(format!(
+                "{:.3} kg ({:.0} % closed)",
+                h(t, *k),
+                100.0 * closed
+            ));
+            if closed.is_nan() || closed < MIN_GAP_CLOSED {
                 short.push(format!("{m} on {label}"));
             }
         }
         slower &= t.metric("cycle_time") > ns.metric("cycle_time");
         nums.push(format!(
-            "{m}: {} kg, +{:.0} % time",
+            "{m}: {}, +{:.0} % time",
             parts.join(" / "),
             t.metric("extra_time_pct")
         ));
     }
     if !short.is_empty() {
-        nums.push(format!("below 1 %: {}", short.join(", ")));
+        nums.push(format!("below 25 %: {}", short.join(", ")));
     }
-    row("2", text, nums.join("; "), Some(short.is_empty() && slower))
+    eval(nums.join("; "), Some(short.is_empty() && slower), least)
 }
 
 /// A gain sweep's front: (cycle time, gap) sorted by cycle time, the linear interpolant at `t`.
@@ -213,27 +482,37 @@ pub fn lower_fraction(a: &[(f64, f64)], b: &[(f64, f64)]) -> Option<(f64, f64, f
     Some((below as f64 / n as f64, lo, hi))
 }
 
-fn claim3(r: &Runs) -> Claim {
-    let text = "(3) TS_Hd keeps m_u closest to H_d at equal cycle time: over every cycle time both gain-sweep \
-                fronts cover, its mean gap to H_d over σ is below TS_G's and TS_GH's (fronts linearly \
-                interpolated)";
+const CLAIM3: &str = "(3) TS_Hd keeps m_u closest to H_d at equal cycle time: over every cycle time both gain-sweep \
+                      fronts cover, its mean gap to H_d over σ is below TS_G's and TS_GH's (fronts linearly \
+                      interpolated)";
+
+fn claim3(r: &Runs) -> Eval {
     let hd = front(&r.all("ts_hd"));
     let mut nums = Vec::new();
     let mut holds = true;
+    let mut least = f64::INFINITY;
     for m in ["ts_g", "ts_gh"] {
         let other = front(&r.all(m));
         match lower_fraction(&hd, &other) {
             Some((f, lo, hi)) => {
                 holds &= f == 1.0;
+                least = least.min(f);
                 nums.push(format!(
                     "vs {m}: lower on {:.0} % of {lo:.2}–{hi:.2} s",
                     100.0 * f
                 ));
             }
-            None => return missing("3", text),
+            None => return missing(),
         }
     }
-    row("3", text, nums.join("; "), Some(holds))
+    let widest = [&hd, &front(&r.all("ts_g")), &front(&r.all("ts_gh"))]
+        .iter()
+        .flat_map(|f| f.windows(2).map(|w| w[1].0 - w[0].0))
+        .fold(0.0, f64::max);
+    nums.push(format!(
+        "widest gap between neighbouring sweep points {widest:.2} s"
+    ));
+    eval(nums.join("; "), Some(holds), least)
 }
 
 /// σ at which TS_GH first saw h′_n < 0 on segment k (0-based; 0 for its rest), if it did.
@@ -244,12 +523,12 @@ fn first_concave_sigma(gh: &CaseResult, k: usize) -> Option<f64> {
         .map(|s| s.sigma)
 }
 
-fn claim4(r: &Runs) -> Claim {
-    let text = "(4) TS_G and TS_GH coincide except where a segment passes near a constrained local maximum \
-                (segment durations within 1 %; 'near a maximum': TS_GH's h′_n < 0 on the segment or the rest \
-                before it; the σ where that starts is shown)";
+const CLAIM4: &str = "(4) the performance of TS_G and TS_GH is identical for all motion segments except 3→4 \
+                      (segment durations within 1 %; where TS_GH's h′_n < 0 is shown as the mechanism)";
+
+fn claim4(r: &Runs) -> Eval {
     let (Some(g), Some(gh)) = (r.base("ts_g"), r.base("ts_gh")) else {
-        return missing("4", text);
+        return missing();
     };
     let n = g.segment_labels.len();
     let differing: Vec<usize> = (1..=n)
@@ -272,9 +551,8 @@ fn claim4(r: &Runs) -> Claim {
             v.join(", ")
         }
     };
-    row(
-        "4",
-        text,
+    let others = differing.iter().filter(|k| label(**k) != "3→4").count();
+    eval(
         format!(
             "segments that differ: {}; h′_n < 0 on: {}; {:.2} s in all",
             list(differing.iter().map(|k| label(*k)).collect()),
@@ -286,17 +564,15 @@ fn claim4(r: &Runs) -> Claim {
             ),
             gh.metric("concave_time")
         ),
-        Some(
-            differing
-                .iter()
-                .all(|k| concave.iter().any(|(c, _)| c == k)),
-        ),
+        Some(others == 0),
+        others as f64,
     )
 }
 
-fn claim5(r: &Runs, alpha_min: f64) -> Claim {
-    let text = "(5) α stays in [α_min, 1] and is continuous (largest per-step change < 0.05) — by construction: \
-                the command is clipped and filtered";
+const CLAIM5: &str = "(5) α stays in [α_min, 1] and is continuous (largest per-step change < 0.05) — by \
+                      construction: the command is clipped and filtered, so this is a check, not evidence";
+
+fn claim5(r: &Runs, alpha_min: f64) -> Eval {
     let ts: Vec<&CaseResult> = r
         .cases
         .iter()
@@ -304,7 +580,7 @@ fn claim5(r: &Runs, alpha_min: f64) -> Claim {
         .filter(|c| c.key.method.starts_with("ts_"))
         .collect();
     if ts.is_empty() {
-        return missing("5", text);
+        return missing();
     }
     let alphas = || ts.iter().flat_map(|c| c.samples.iter().map(|s| s.alpha));
     let lo = alphas().fold(f64::INFINITY, f64::min);
@@ -317,25 +593,26 @@ fn claim5(r: &Runs, alpha_min: f64) -> Claim {
                 .map(|w| (w[1].alpha - w[0].alpha).abs())
         })
         .fold(0.0, f64::max);
-    row(
-        "5",
-        text,
+    eval(
         format!(
             "by construction; α ∈ [{lo:.3}, {hi:.3}] over {} TS runs (α_min = {alpha_min}), largest step change {jump:.4}",
             ts.len()
         ),
         Some(lo >= alpha_min - 1e-12 && hi <= 1.0 && jump < MAX_ALPHA_STEP),
+        jump,
     )
 }
 
-fn claim6(r: &Runs) -> Claim {
-    let text = "(6) time scaling leaves the geometry alone: path_dev_max of every TS law ≤ 2 × that of NS \
-                (along-path lag and its time shown beside)";
+const CLAIM6: &str =
+    "(6) time scaling leaves the geometry alone: path_dev_max of every TS law ≤ 2 × that of NS \
+                      (along-path lag and its time shown beside)";
+
+fn claim6(r: &Runs) -> Eval {
     let (Some(ns), Some(ts)) = (
         r.base("ns"),
         TS.iter().map(|m| r.base(m)).collect::<Option<Vec<_>>>(),
     ) else {
-        return missing("6", text);
+        return missing();
     };
     let show = |m: &str, c: &CaseResult| {
         format!(
@@ -348,59 +625,127 @@ fn claim6(r: &Runs) -> Claim {
     let base = ns.metric("path_dev_max");
     let mut nums = vec![show("NS", ns)];
     nums.extend(TS.iter().zip(&ts).map(|(m, c)| show(m, c)));
-    row(
-        "6",
-        text,
+    let ratio = ts
+        .iter()
+        .map(|c| c.metric("path_dev_max") / base)
+        .fold(0.0, f64::max);
+    eval(
         nums.join("; "),
         Some(ts.iter().all(|c| c.metric("path_dev_max") <= 2.0 * base)),
+        ratio,
     )
 }
 
-fn claim7(r: &Runs) -> Claim {
-    let text = "(7) both auxiliary levels converge to their local minima; with time scaling they achieve better \
-                performance (lower mean gap over σ) and converge faster — judged along the path (σ at \
-                convergence; 1 = only after the motion); the time is shown too";
+/// (σ, t) after which |H_l − H_{l,d}| stays within `eps` for the rest of the run, level 2 (`second`) or the
+/// criterion level, from the samples; σ = 1 when that happens only after the motion, NaN if never.
+fn settles(c: &CaseResult, second: bool, eps: f64) -> (f64, f64) {
+    let gap = |s: &crate::run::Sample| if second { s.h2 - s.hd2 } else { s.h - s.hd };
+    let last_moving = c.samples.iter().rposition(|s| s.moving);
+    let mut at = None;
+    for (i, s) in c.samples.iter().enumerate().rev() {
+        if gap(s).abs() <= eps {
+            at = Some((i, s));
+        } else {
+            break;
+        }
+    }
+    match at {
+        None => (f64::NAN, f64::NAN),
+        Some((i, s)) => {
+            let sigma = if s.moving {
+                s.sigma
+            } else if last_moving.is_some_and(|m| i > m) {
+                1.0
+            } else {
+                0.0
+            };
+            (sigma, s.t)
+        }
+    }
+}
+
+const CLAIM7: &str = "(7) both auxiliary levels converge to their local minima, and with time scaling they achieve \
+                      better performance and converge faster: TS_Hd ends within ε of H_{l,d} on both levels, its \
+                      mean gap over σ and its largest gap over σ ∈ [0.2, 0.95] are below NS's on both levels; \
+                      the instant of convergence (in σ and in t) is shown for ε × 0.1 … 10";
+
+fn claim7(r: &Runs) -> Eval {
     let (Some(n), Some(t)) = (r.base("ns"), r.base("ts_hd")) else {
-        return missing("7", text);
+        return missing();
     };
     let both =
         |c: &CaseResult, k: &str| [c.metric(&format!("h2_{k}")), c.metric(&format!("h3_{k}"))];
-    let converged = |c: &CaseResult| both(c, "converge_time").iter().all(|v| v.is_finite());
     let (gn, gt) = (both(n, "gap_mean_sigma"), both(t, "gap_mean_sigma"));
-    let (sn, st) = (both(n, "converge_sigma"), both(t, "converge_sigma"));
-    let (tn, tt) = (both(n, "converge_time"), both(t, "converge_time"));
+    let (bn, bt) = (both(n, "gap_max_band"), both(t, "gap_max_band"));
+    let eps = [n.metric("h2_converge_eps"), n.metric("h3_converge_eps")];
+    let ends_within = |c: &CaseResult| {
+        c.samples
+            .last()
+            .is_some_and(|s| (s.h2 - s.hd2).abs() <= eps[0] && (s.h - s.hd).abs() <= eps[1])
+    };
     let closer = gt[0] < gn[0] && gt[1] < gn[1];
-    let earlier_sigma = st[0] < sn[0] && st[1] < sn[1];
-    let earlier_time = tt[0] < tn[0] && tt[1] < tn[1];
-    row(
-        "7",
-        text,
+    let tighter = bt[0] < bn[0] && bt[1] < bn[1];
+    // the convergence instant over an ε sweep: how often TS is earlier, in σ and in t
+    let (mut earlier_sigma, mut earlier_time, mut total) = (0, 0, 0);
+    for (level, second) in [(0, true), (1, false)] {
+        for f in EPS_SWEEP {
+            let (sn, tn) = settles(n, second, f * eps[level]);
+            let (st, tt) = settles(t, second, f * eps[level]);
+            total += 1;
+            earlier_sigma += usize::from(st < sn || (st.is_finite() && sn.is_nan()));
+            earlier_time += usize::from(tt < tn || (tt.is_finite() && tn.is_nan()));
+        }
+    }
+    let ratio = (bt[0] / bn[0]).max(bt[1] / bn[1]);
+    eval(
         format!(
-            "gap over σ level 2: NS {:.2e} → TS {:.2e} m², level 3: {:.4} → {:.4} kg; converged at σ = {:.2}/{:.2} (NS) vs {:.2}/{:.2} (TS){}; at t = {:.2}/{:.2} s vs {:.2}/{:.2} s{}",
-            gn[0], gt[0], gn[1], gt[1], sn[0], sn[1], st[0], st[1],
-            if earlier_sigma { " (earlier)" } else { " (not earlier)" },
-            tn[0], tn[1], tt[0], tt[1],
-            if earlier_time { " (earlier)" } else { " (not earlier)" },
+            "mean gap over σ level 2: NS {:.2e} → TS {:.2e}, level 3: {:.4} → {:.4} kg; largest gap over σ ∈ [0.2, 0.95] level 2: {:.2e} → {:.2e}, level 3: {:.4} → {:.4} kg; both end within ε: NS {}, TS {}; TS converges earlier for {earlier_sigma} of {total} (level, ε) pairs in σ, {earlier_time} of {total} in t",
+            gn[0], gt[0], gn[1], gt[1], bn[0], bt[0], bn[1], bt[1],
+            if ends_within(n) { "yes" } else { "no" },
+            if ends_within(t) { "yes" } else { "no" },
         ),
-        Some(converged(n) && converged(t) && closer && earlier_sigma),
+        Some(ends_within(t) && closer && tighter),
+        ratio,
     )
 }
 
 /// Markdown table of one experiment's claims.
 pub fn markdown(claims: &[Claim]) -> String {
-    let mut s = String::from("| claim | our numbers | holds |\n|---|---|---|\n");
+    let mut s = String::from(
+        "| claim | variant | our numbers | geometries holding (95 % interval) | verdict |\n|---|---|---|---|---|\n",
+    );
     for c in claims {
-        let verdict = match c.holds {
-            Some(true) => "yes",
-            Some(false) => "**no**",
-            None => "not evaluated",
+        let verdict = match (c.evidence, c.holds) {
+            (Evidence::ByConstruction, Some(true)) => "by construction (checked)",
+            (Evidence::ByConstruction, _) => "**construction violated**",
+            (_, Some(true)) => "holds",
+            (_, Some(false)) => "**fails**",
+            (_, None) if c.family.is_some() => "undecided",
+            (_, None) => "not evaluated",
         };
-        s.push_str(&format!("| {} | {} | {} |\n", c.claim, c.numbers, verdict));
+        let family = match &c.family {
+            Some(f) => format!(
+                "{:.0} % of {} [{:.0}, {:.0} %]; median headline {:.3}",
+                100.0 * f.fraction,
+                f.n,
+                100.0 * f.ci95[0],
+                100.0 * f.ci95[1],
+                f.median
+            ),
+            None => "one geometry".into(),
+        };
+        s.push_str(&format!(
+            "| {} | {} | {} | {family} | {verdict} |\n",
+            c.claim,
+            c.variant.as_deref().unwrap_or("file"),
+            c.numbers
+        ));
     }
     s
 }
 
-/// `claims.json`: `{"<experiment>": [{"id", "claim", "numbers", "holds"}, …]}`, experiments sorted.
+/// `claims.json`: `{"<experiment>": [{"id", "claim", "variant", "evidence", "numbers", "headline", "holds",
+/// and for families "n", "fraction", "ci95", "median", "worst"}, …]}`, experiments sorted.
 pub fn json(claims: &BTreeMap<String, Vec<Claim>>) -> String {
     serde_json::to_string_pretty(claims).unwrap_or_else(|_| "{}".into()) + "\n"
 }
@@ -427,5 +772,20 @@ mod tests {
         assert_eq!(lower_fraction(&a, &a[..1]), None, "one point is no front");
         assert_eq!(lower_fraction(&a[..3], &b), None, "no overlap");
         assert!((interpolate(&a, 6.5) - 0.5 * (1.0 / 6.0 + 1.0 / 7.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn wilson_interval_matches_the_closed_form_values() {
+        // k = 0 of n = 50: [0, z²/(n + z²)]
+        let z2 = 1.959963984540054f64.powi(2);
+        let [lo, hi] = wilson(0, 50);
+        assert_eq!(lo, 0.0);
+        assert!((hi - z2 / (50.0 + z2)).abs() < 1e-12, "{hi}");
+        // symmetric about ½ for k = n/2, and the tabulated value for 25 of 50
+        let [lo, hi] = wilson(25, 50);
+        assert!((lo + hi - 1.0).abs() < 1e-12);
+        assert!((lo - 0.3664).abs() < 1e-4, "{lo}");
+        assert_eq!(wilson(50, 50)[1], 1.0);
+        assert!(wilson(0, 0)[0].is_nan());
     }
 }

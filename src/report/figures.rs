@@ -53,7 +53,7 @@ const LEGEND: u32 = 16;
 
 /// The paper's variants of Fig. 3 (LWR) and Fig. 4 (4R); every other method goes to the baselines figure.
 const PAPER_FIG3: [&str; 5] = ["nominal", "ns", "ts_g", "ts_gh", "ts_hd"];
-const PAPER_FIG4: [&str; 4] = ["nominal", "ns", "ts_hd", "ts_hd_weighted"];
+pub const PAPER_FIG4: [&str; 4] = ["nominal", "ns", "ts_hd", "ts_hd_weighted"];
 
 /// One legend line: a label with its colour, drawn as a line or a marker.
 struct Entry {

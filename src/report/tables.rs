@@ -25,9 +25,6 @@ pub fn metric_definitions() -> String {
     s
 }
 
-/// Where the simulation deviates from the paper, why, and what reverting changes.
-const FIDELITY: &str = include_str!("fidelity.md");
-
 const KNOWN_LIMITATIONS: &str = "\
 - Simulation only: rigid bodies, no joint friction, no sensor noise, no torque ripple. The LWR carries a documented
   armature of 0.01 kg·m² per joint (see the repository README), which is a modelling choice, not an identified value.
@@ -190,6 +187,8 @@ pub struct ExperimentInfo {
     pub alpha_min: f64,
     /// whether it is a scenario study (paired comparisons)
     pub scenarios: bool,
+    /// its declared variants (`[[variants]]`)
+    pub variants: Vec<super::fidelity::VariantInfo>,
 }
 
 /// What `reports/README.md` needs besides the cases.
@@ -210,7 +209,7 @@ pub fn evaluate_comparisons(
         .map(|e| {
             let mine: Vec<&CaseResult> = cases
                 .iter()
-                .filter(|c| c.key.experiment == e.name)
+                .filter(|c| c.key.experiment == e.name && !c.is_variant())
                 .collect();
             let mut pairs = super::comparisons::compare(&mine);
             pairs.extend(super::comparisons::compare_equal_time(&mine));
@@ -232,7 +231,16 @@ pub fn evaluate_claims(
                 .iter()
                 .filter(|c| c.key.experiment == e.name)
                 .collect();
-            Some((e.name.clone(), claims::evaluate(set, e.alpha_min, &mine)))
+            let variants: Vec<String> = e
+                .variants
+                .iter()
+                .filter(|v| v.claims)
+                .map(|v| v.name.clone())
+                .collect();
+            Some((
+                e.name.clone(),
+                claims::evaluate(set, e.alpha_min, &mine, &variants),
+            ))
         })
         .collect()
 }
@@ -288,19 +296,52 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
     let _ = writeln!(s, "## The paper's claims\n");
     let _ = writeln!(
         s,
-        "Each experiment that declares `claims` is evaluated with its own α_min and segments. The criterion \
-         direction u follows the current motion and keeps the last motion's direction through a rest \
-         (`path.u_switch = \"motion_start\"`) unless an experiment says otherwise.\n"
+        "Each experiment that declares `claims` is evaluated with its own α_min and segments, under the file's own \
+         choices (variant `file`) and under every declared variant with `claims = true`. The criterion direction u \
+         follows the current motion and keeps the last motion's direction through a rest \
+         (`path.u_switch = \"motion_start\"`) unless an experiment says otherwise. On a family of geometries \
+         (`[scenarios]`) a claim is judged per geometry; the row gives the share of geometries where it holds, \
+         its 95 % Wilson interval and the median of its headline number (`claims.json`: `fraction`, `ci95`, `n`, \
+         `median`, `worst`), and the numbers of the worst geometry. A family's verdict is *holds* when the \
+         interval lies above ½, *fails* when it lies below ½, *undecided* otherwise. Claims true by construction \
+         (5) are checked and never counted as evidence.\n"
     );
     for (name, rows) in evaluate_claims(ctx, cases) {
         let _ = writeln!(s, "### `{name}`\n");
         s.push_str(&claims::markdown(&rows));
         s.push('\n');
     }
-    s.push_str(FIDELITY);
+    for e in &ctx.experiments {
+        for v in e
+            .variants
+            .iter()
+            .filter(|v| v.paper && e.hierarchy && !e.scenarios)
+        {
+            let _ = writeln!(
+                s,
+                "Fig. 4 of `{}` under the variant that follows the paper's text most closely, `{}` ({}):\n\n\
+                 ![Fig. 4, paper variant](fig4_{}_{}.svg)\n",
+                e.name,
+                v.name,
+                v.set.join(", "),
+                e.name,
+                v.name
+            );
+        }
+    }
+    let with_variants: Vec<(String, Vec<super::fidelity::VariantInfo>)> = ctx
+        .experiments
+        .iter()
+        .filter(|e| !e.variants.is_empty())
+        .map(|e| (e.name.clone(), e.variants.clone()))
+        .collect();
+    s.push_str(&super::fidelity::markdown(&with_variants, cases));
     for e in &ctx.experiments {
         let (name, hierarchy) = (&e.name, &e.hierarchy);
-        let mine: Vec<&CaseResult> = cases.iter().filter(|c| &c.key.experiment == name).collect();
+        let mine: Vec<&CaseResult> = cases
+            .iter()
+            .filter(|c| &c.key.experiment == name && !c.is_variant())
+            .collect();
         let Some(first) = mine.first() else { continue };
         if e.scenarios {
             // a scenario study is summarised by its comparisons; its per-case metrics are in metrics.json

@@ -22,11 +22,13 @@ pub struct Case {
     pub fingerprint: String,
 }
 
-/// What identifies a case: `<experiment>/<method>[/scenario=<k>][/<param>=<value>…]`.
+/// What identifies a case: `<experiment>/<method>[/variant=<name>][/scenario=<k>][/<param>=<value>…]`.
 #[derive(Clone, Debug, PartialEq, PartialOrd)]
 pub struct CaseKey {
     pub experiment: String,
     pub method: String,
+    /// a declared variant of the experiment (`[[variants]]`), None for the file's own choices
+    pub variant: Option<String>,
     /// scenario index k of a `[scenarios]` study
     pub scenario: Option<usize>,
     /// sweep axes (dotted key, value), sorted by key; empty for the file's own parameters
@@ -37,6 +39,9 @@ impl CaseKey {
     /// The case id of metrics.json (`{value:?}` keeps every digit of a sweep value).
     pub fn id(&self) -> String {
         let mut s = format!("{}/{}", self.experiment, self.method);
+        if let Some(v) = &self.variant {
+            s.push_str(&format!("/variant={v}"));
+        }
         if let Some(k) = self.scenario {
             s.push_str(&format!("/scenario={k}"));
         }
@@ -126,6 +131,8 @@ pub struct HierarchySettings {
     pub criterion_converge_eps: f64,
     /// feed forward −Λ̄_l J̄̇_l q̇ on the task levels (decouples them from the levels below)
     pub compensate_coupling: bool,
+    /// the velocity the task levels' damping acts on
+    pub level_damping: crate::control::levels::LevelDamping,
 }
 
 /// One auxiliary task level: H = ½(x − target)², x one world coordinate of a frame's position.
@@ -145,6 +152,8 @@ pub struct LevelSettings {
     pub k_hdot: f64,
     /// |H − H_d| below which the level counts as converged [m²]
     pub converge_eps: f64,
+    /// H's form (units of the gains follow it, see [`crate::study::experiment::LevelConfig`])
+    pub form: crate::control::levels::LevelCriterion,
 }
 
 impl Case {
@@ -193,6 +202,7 @@ impl Case {
         };
         other.key.method == *reference_name
             && other.key.experiment == self.key.experiment
+            && other.key.variant == self.key.variant
             && other.key.scenario == self.key.scenario
             && other.key.sweep == self.key.sweep
             && other.fingerprint == self.fingerprint

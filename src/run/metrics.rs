@@ -71,8 +71,13 @@ pub const DEFINITIONS: &[MetricDef] = &[
     def("h{i}_gap_mean_sigma", "level units", "hierarchy level i: mean of H_i − H_{i,d} over σ", false),
     def("h{i}_final", "level units", "hierarchy level i: H_i at the last step", false),
     def("h{i}_converge_time", "s", "hierarchy level i: first time after which abs(H_i − H_{i,d}) stays within the level's ε for the rest of the run", false),
+    def("h{i}_converge_eps", "level units", "hierarchy level i: the threshold ε of h{i}_converge_time (the file's `converge_eps`)", false),
     def("h{i}_converge_sigma", "–", "hierarchy level i: σ at that time (1 = only after the motion ended)", false),
+    def("h{i}_gap_max_band", "level units", "hierarchy level i: largest abs(H_i − H_{i,d}) while moving with σ in [0.2, 0.95] (a convergence measure without a threshold)", false),
 ];
+
+/// The σ band of `h{i}_gap_max_band`: after the start transient, before the end of the motion.
+pub const CONVERGENCE_BAND: (f64, f64) = (0.2, 0.95);
 
 /// The definition of a metric key as a run writes it (`h3_final`, `h_mean_sigma@seg2`).
 pub fn definition_of(key: &str) -> Option<&'static MetricDef> {
@@ -310,6 +315,7 @@ pub fn level_metrics(
             }
         }
         out.insert(format!("h{name}_converge_time"), converge);
+        out.insert(format!("h{name}_converge_eps"), eps[l]);
         // the same instant as a path parameter (1 = only after the motion ended)
         let converge_sigma = samples
             .iter()
@@ -340,6 +346,13 @@ pub fn level_metrics(
         }
         out.insert(format!("h{name}_mean_sigma"), int_h / span);
         out.insert(format!("h{name}_gap_mean_sigma"), int_gap / span);
+        let (lo, hi) = CONVERGENCE_BAND;
+        let band_max = moving
+            .iter()
+            .filter(|(s, _)| s.sigma >= lo && s.sigma <= hi)
+            .map(|(_, r)| (r.1[l] - r.2[l]).abs())
+            .fold(f64::NAN, f64::max);
+        out.insert(format!("h{name}_gap_max_band"), band_max);
     }
 }
 

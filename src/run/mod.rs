@@ -424,6 +424,16 @@ impl<'a> Runner<'a> {
         })
     }
 
+    /// The plant's state (q, q̇, t) before the next step.
+    pub fn state(&self) -> &crate::sim::State {
+        &self.sim.state
+    }
+
+    /// The samples logged so far, one per step.
+    pub fn samples(&self) -> &[Sample] {
+        &self.samples
+    }
+
     /// The controller cost of the last step (everything but the plant integration).
     pub fn last_step_cost(&self) -> std::time::Duration {
         self.last_step_cost

@@ -73,7 +73,11 @@ pub struct CaseResult {
 impl CaseResult {
     /// A run at the experiment file's own parameters (not a sweep point, not a scenario).
     pub fn is_base(&self) -> bool {
-        self.key.sweep.is_empty() && self.key.scenario.is_none()
+        self.key.sweep.is_empty() && self.key.scenario.is_none() && self.key.variant.is_none()
+    }
+    /// A run of a declared variant (`[[variants]]`): only the claims and the fidelity table read it.
+    pub fn is_variant(&self) -> bool {
+        self.key.variant.is_some()
     }
     /// The value of `metric`, NaN if the run has none.
     pub fn metric(&self, metric: &str) -> f64 {

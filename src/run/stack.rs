@@ -9,7 +9,7 @@
 use super::case::CaseSettings;
 use crate::control::criteria::Criterion;
 use crate::control::impedance::{TaskReference, Wrench};
-use crate::control::levels::{AuxLevel, LevelProbe, Levels, MAX_LEVELS};
+use crate::control::levels::{AuxLevel, LevelDamping, LevelProbe, Levels, MAX_LEVELS};
 use crate::control::redundancy::NullSpace;
 use crate::control::{ImpedanceGains, TaskTerms};
 use crate::error::NumericError;
@@ -88,6 +88,10 @@ pub struct LevelStack {
     pub hd: [f64; MAX_LEVELS],
     /// compensate the inter-level coupling J̄̇_l q̇ of the task levels (see [`LevelStack::coupling`])
     compensate: bool,
+    /// damp the task levels' task velocities J_l q̇ instead of their local velocities v_l
+    damp_task_velocity: bool,
+    /// the velocity each level's damping acts on (v_l, or J_l q̇ for task levels under task damping)
+    damped: Vec<DVector<f64>>,
     /// the levels at q ± ε q̇ (for J̄̇_l q̇ by central differences along the motion)
     ahead: Levels,
     behind: Levels,
@@ -137,6 +141,7 @@ impl Stack {
                         frame: l.frame,
                         axis: l.axis,
                         target: l.target,
+                        form: l.form,
                     })
                     .collect();
                 let levels = Levels::new(model, terms, aux);
@@ -179,6 +184,8 @@ impl Stack {
                 };
                 Stack::Levels(Box::new(LevelStack {
                     compensate: h.compensate_coupling,
+                    damp_task_velocity: h.level_damping == LevelDamping::Task,
+                    damped: per_level(&levels),
                     ahead: probe_levels(),
                     behind: probe_levels(),
                     probe_q: DVector::zeros(n),
@@ -424,6 +431,11 @@ impl LevelStack {
         let last = self.levels.criterion_level();
         for l in 0..=last {
             self.levels.hier.level_velocity(l, qd, &mut self.v[l]);
+            if self.damp_task_velocity && l > 0 && l < last {
+                self.levels.hier.jac[l].mul_to(qd, &mut self.damped[l]);
+            } else {
+                self.damped[l].copy_from(&self.v[l]);
+            }
         }
         if self.compensate {
             self.coupling(model, q, qd)?;
@@ -519,7 +531,7 @@ impl LevelStack {
                     k,
                     g.d,
                     &self.levels.grads[l],
-                    &self.v[l],
+                    &self.damped[l],
                     &mut self.scratch[l],
                     &mut self.tau_last,
                 );
@@ -530,7 +542,7 @@ impl LevelStack {
                     k,
                     g.d,
                     &self.levels.grads[l],
-                    &self.v[l],
+                    &self.damped[l],
                     &mut self.scratch[l],
                     &mut self.tau_aux,
                 );

@@ -80,7 +80,48 @@ pub struct ExperimentFile {
     /// regression tolerances of `tsbench check`: `default` and per metric name (suffix `@segK` ignored)
     #[serde(default)]
     pub tolerances: BTreeMap<String, Tolerance>,
+    /// declared alternatives to this file's own choices, each run as `<experiment>/<method>/variant=<name>…`
+    #[serde(default)]
+    pub variants: Vec<VariantConfig>,
 }
+
+/// A declared alternative to one of the file's choices: the same experiment with `set` applied, for `methods`.
+/// Each variant is a row of the fidelity table (the file's choice, why, and the metrics with and without it,
+/// recomputed by every run) and, in an experiment that tests claims, a set of verdicts of its own.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VariantConfig {
+    /// letters, digits and `_`: the `variant=<name>` part of its case ids
+    pub name: String,
+    /// `"dotted.key" = value` overrides, as `--set` takes them (not `name`, `robot`, `armature`, `ee`,
+    /// `methods`, `sweeps`, `variants`)
+    pub set: BTreeMap<String, toml::Value>,
+    /// methods run under the variant (default: every method of the file)
+    #[serde(default)]
+    pub methods: Option<Vec<String>>,
+    /// also run the file's sweeps of those methods under the variant (default false)
+    #[serde(default)]
+    pub sweeps: bool,
+    /// the file's choice that the variant replaces, in a sentence (the fidelity table's first column)
+    pub deviation: String,
+    /// why the file makes that choice
+    pub why: String,
+    /// metrics the fidelity table shows with and without the variant (default: cycle_time, hd_gap_mean_sigma)
+    #[serde(default)]
+    pub show: Vec<String>,
+    /// the variant follows the paper's text more closely than the file does (the report draws its figure)
+    #[serde(default)]
+    pub paper: bool,
+    /// evaluate the experiment's claims under the variant too (methods it does not run are taken from the
+    /// file's own runs, so `methods` must list every method the variant changes)
+    #[serde(default)]
+    pub claims: bool,
+}
+
+/// Keys a variant may not set: they change the model, the case ids or the variant machinery itself.
+pub const VARIANT_FORBIDDEN_KEYS: [&str; 7] = [
+    "name", "robot", "armature", "ee", "methods", "sweeps", "variants",
+];
 
 /// One sweep: a method and axes `"dotted.key" = [values]` (any numeric key of this file).
 #[derive(Debug, Clone, Deserialize)]
@@ -108,7 +149,9 @@ impl Default for Tolerance {
     }
 }
 
-/// An auxiliary task-space level: minimise H = ½(x − target)², x one position coordinate of a frame.
+/// An auxiliary task-space level: minimise H(x − target), x one position coordinate of a frame, H of the form
+/// `criterion`. Units below are for `half_squared` (H in m²); for `distance` (H in m) read N for N/m, 1/m for
+/// 1/m², s/m for s/m² and m for m².
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LevelConfig {
@@ -127,6 +170,25 @@ pub struct LevelConfig {
     pub k_hdot: f64,
     /// |H − H_d| below which the level counts as converged [m²]
     pub converge_eps: f64,
+    /// "half_squared" (H = ½e², default) or "distance" (H = √(e² + δ²) − δ, the paper's "vertical distance")
+    #[serde(default)]
+    pub criterion: LevelCriterionName,
+    /// δ of the distance form [m] (default 0.001)
+    #[serde(default = "default_smoothing")]
+    pub smoothing: f64,
+}
+
+/// `hierarchy.levels[i].criterion`.
+#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum LevelCriterionName {
+    #[default]
+    HalfSquared,
+    Distance,
+}
+
+fn default_smoothing() -> f64 {
+    0.001
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -144,6 +206,9 @@ pub struct HierarchyConfig {
     /// feed forward −Λ̄_l J̄̇_l q̇ on the task levels so the levels below cannot disturb them (default true)
     #[serde(default = "yes")]
     pub compensate_coupling: bool,
+    /// "local" (default) or "task": see [`crate::control::levels::LevelDamping`]
+    #[serde(default)]
+    pub level_damping: crate::control::levels::LevelDamping,
 }
 
 fn default_combine() -> Combine {

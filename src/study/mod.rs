@@ -554,6 +554,20 @@ pub fn write_reports(
                 claims: l.base.claims,
                 alpha_min: l.settings.scaling.alpha_min,
                 scenarios: l.base.scenarios.is_some(),
+                variants: l
+                    .base
+                    .variants
+                    .iter()
+                    .map(|v| crate::report::fidelity::VariantInfo {
+                        name: v.name.clone(),
+                        set: v.set.iter().map(|(k, x)| format!("{k} = {x}")).collect(),
+                        deviation: v.deviation.clone(),
+                        why: v.why.clone(),
+                        show: v.show.clone(),
+                        paper: v.paper,
+                        claims: v.claims,
+                    })
+                    .collect(),
             })
             .collect(),
     };
@@ -591,7 +605,7 @@ pub fn write_reports(
         for l in loaded.iter().filter(|l| l.base.scenarios.is_none()) {
             let mine: Vec<&CaseResult> = cases
                 .iter()
-                .filter(|c| c.key.experiment == l.base.name)
+                .filter(|c| c.key.experiment == l.base.name && !c.is_variant())
                 .collect();
             crate::report::figures::experiment_figures(
                 dir,
@@ -601,6 +615,29 @@ pub fn write_reports(
                 &mine,
             )
             .map_err(|e| format!("figures of {}: {e}", l.base.name))?;
+            for v in l.base.variants.iter().filter(|v| v.paper) {
+                let Some(h) = &l.settings.hierarchy else {
+                    continue;
+                };
+                let mine: Vec<&CaseResult> = cases
+                    .iter()
+                    .filter(|c| {
+                        c.key.experiment == l.base.name
+                            && c.key.variant.as_ref() == Some(&v.name)
+                            && c.key.sweep.is_empty()
+                            && c.key.scenario.is_none()
+                            && crate::report::figures::PAPER_FIG4.contains(&c.key.method.as_str())
+                    })
+                    .collect();
+                crate::report::figures::fig4(
+                    &dir.join(format!("fig4_{}_{}.svg", l.base.name, v.name)),
+                    &l.model,
+                    l.settings.frame,
+                    &mine,
+                    h.levels.first().map(|x| x.target).unwrap_or(0.0),
+                )
+                .map_err(|e| format!("Fig. 4 of {} under {}: {e}", l.base.name, v.name))?;
+            }
         }
         Ok(())
     })

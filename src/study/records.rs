@@ -74,6 +74,8 @@ struct Header {
     id: String,
     experiment: String,
     method: String,
+    #[serde(default)]
+    variant: Option<String>,
     scenario: Option<usize>,
     sweep: Vec<(String, u64)>,
     params: serde_json::Value,
@@ -119,6 +121,7 @@ pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
         id: r.id.clone(),
         experiment: r.key.experiment.clone(),
         method: r.key.method.clone(),
+        variant: r.key.variant.clone(),
         scenario: r.key.scenario,
         sweep: r
             .key
@@ -171,6 +174,7 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
         key: CaseKey {
             experiment: h.experiment,
             method: h.method,
+            variant: h.variant,
             scenario: h.scenario,
             sweep: h
                 .sweep

@@ -3,8 +3,11 @@
 //! any simulation, so a bad file is refused with its path, the key, the value and what is allowed, and nothing is
 //! simulated.
 
-use super::experiment::{set_dotted, ExperimentError, ExperimentFile};
+use super::experiment::{
+    set_dotted, ExperimentError, ExperimentFile, LevelCriterionName, VARIANT_FORBIDDEN_KEYS,
+};
 use super::validate::{bad, task_space, validate_file};
+use crate::control::levels::LevelCriterion;
 use crate::control::ImpedanceGains;
 use crate::methods::table::{Driver, MethodInfo, MethodTable, ResolveInput};
 use crate::robot::model::Model;
@@ -111,6 +114,12 @@ pub fn settings(
                     k_h: l.k_h,
                     k_hdot: l.k_hdot,
                     converge_eps: l.converge_eps,
+                    form: match l.criterion {
+                        LevelCriterionName::HalfSquared => LevelCriterion::HalfSquared,
+                        LevelCriterionName::Distance => LevelCriterion::Distance {
+                            smoothing: l.smoothing,
+                        },
+                    },
                 });
             }
             if task.dim() + levels.len() >= n {
@@ -129,6 +138,7 @@ pub fn settings(
                 combine: h.combine,
                 criterion_converge_eps: h.criterion_converge_eps,
                 compensate_coupling: h.compensate_coupling,
+                level_damping: h.level_damping,
             })
         }
     };
@@ -315,6 +325,7 @@ pub fn cases(
             key: CaseKey {
                 experiment: base.name.clone(),
                 method: m.clone(),
+                variant: None,
                 scenario: None,
                 sweep: vec![],
             },
@@ -348,6 +359,7 @@ pub fn cases(
                 key: CaseKey {
                     experiment: base.name.clone(),
                     method: sweep.method.clone(),
+                    variant: None,
                     scenario: None,
                     sweep: axes
                         .iter()
@@ -394,6 +406,7 @@ pub fn cases(
             })
             .collect();
     }
+    out.extend(variant_cases(path, raw, base, model, table)?);
     let mut seen = std::collections::BTreeSet::new();
     for c in &out {
         if !seen.insert(c.id()) {
@@ -402,6 +415,102 @@ pub fn cases(
                 "sweeps",
                 format!("duplicate case id `{}`", c.id()),
             ));
+        }
+    }
+    Ok(out)
+}
+
+/// The cases of every `[[variants]]` entry: the file with the variant's overrides, its methods and (if asked)
+/// their sweeps, expanded like the file itself and tagged `variant=<name>`.
+fn variant_cases(
+    path: &Path,
+    raw: &toml::Table,
+    base: &ExperimentFile,
+    model: &Model,
+    table: &MethodTable,
+) -> Result<Vec<Case>, ExperimentError> {
+    let mut out = Vec::new();
+    let mut names = std::collections::BTreeSet::new();
+    for (vi, v) in base.variants.iter().enumerate() {
+        let key = format!("variants[{vi}]");
+        if v.name.is_empty()
+            || !v
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_')
+            || !names.insert(v.name.clone())
+        {
+            return Err(bad(
+                path,
+                &format!("{key}.name"),
+                format!(
+                    "`{}`: allowed: a unique name of letters, digits and `_`",
+                    v.name
+                ),
+            ));
+        }
+        let methods = v.methods.clone().unwrap_or_else(|| base.methods.clone());
+        if methods.is_empty() {
+            return Err(bad(
+                path,
+                &format!("{key}.methods"),
+                "allowed: at least one method".into(),
+            ));
+        }
+        let mut point = raw.clone();
+        point.remove("variants");
+        for (k, value) in &v.set {
+            let top = k.split('.').next().unwrap_or(k);
+            if VARIANT_FORBIDDEN_KEYS.contains(&top) {
+                return Err(bad(
+                    path,
+                    &format!("{key}.set.{k}"),
+                    format!(
+                        "a variant may not set `{top}`: allowed: any other key of the file (not {})",
+                        VARIANT_FORBIDDEN_KEYS.join(", ")
+                    ),
+                ));
+            }
+            let o = super::Override {
+                key: k.clone(),
+                value: value.clone(),
+            };
+            super::apply_override(&mut point, &o)
+                .map_err(|m| bad(path, &format!("{key}.set"), m))?;
+        }
+        point.insert(
+            "methods".into(),
+            toml::Value::Array(methods.iter().cloned().map(toml::Value::String).collect()),
+        );
+        let sweeps: Vec<toml::Value> = match point.get("sweeps").and_then(|s| s.as_array()) {
+            Some(all) if v.sweeps => all
+                .iter()
+                .filter(|s| {
+                    s.get("method")
+                        .and_then(|m| m.as_str())
+                        .is_some_and(|m| methods.iter().any(|x| x == m))
+                })
+                .cloned()
+                .collect(),
+            _ => Vec::new(),
+        };
+        point.insert("sweeps".into(), toml::Value::Array(sweeps));
+        let f = parse_file(path, &point, None)?;
+        check_file(path, &f, table).map_err(|e| match e {
+            ExperimentError::Invalid {
+                path,
+                key: k,
+                message,
+            } => ExperimentError::Invalid {
+                path,
+                key: format!("{key} ({k})"),
+                message,
+            },
+            other => other,
+        })?;
+        for mut c in cases(path, &point, &f, model, table)? {
+            c.key.variant = Some(v.name.clone());
+            out.push(c);
         }
     }
     Ok(out)

@@ -260,6 +260,7 @@ fn validate_hierarchy(path: &Path, f: &ExperimentFile) -> Result<(), ExperimentE
         ] {
             finite_nonneg(path, &key(k), v)?;
         }
+        finite_positive(path, &key("smoothing"), l.smoothing, "[m]")?;
     }
     finite_nonneg(
         path,
