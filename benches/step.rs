@@ -4,7 +4,8 @@
 //! Fixed names: `lwr_terms` (every per-step dynamics term), `lwr_ts_hd_step`, `lwr_qp_scaling_step` and
 //! `r4_hierarchy_step` (the controller part of a real control step of a running case, stepped through
 //! `run::Runner` exactly as a run does, the plant integration excluded as in `timings.json`), `planar64_terms`
-//! (CRBA + RNEA + Jacobian + Cholesky on a 64-DOF planar chain); the rest are components.
+//! (CRBA + RNEA + Jacobian + Cholesky on a 64-DOF planar chain), `lwr_oracle_eval_step` (a step of an oracle
+//! evaluation: the LWR run by a schedule, H_d searches off); the rest are components.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{DVector, Vector3};
@@ -42,7 +43,11 @@ fn load(file: &str, method: &str) -> tsbench::study::LoadedExperiment {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("experiments")
         .join(file);
-    let sets = [format!(r#"methods=["{method}"]"#), "sweeps=[]".to_string()];
+    let sets = [
+        format!(r#"methods=["{method}"]"#),
+        "sweeps=[]".to_string(),
+        "variants=[]".to_string(),
+    ];
     let overrides: Vec<tsbench::study::Override> =
         sets.iter().map(|s| s.parse().unwrap()).collect();
     tsbench::study::load_with(&[path], &Default::default(), &overrides)
@@ -68,7 +73,41 @@ fn step_case(l: &tsbench::study::LoadedExperiment, iters: u64) -> Duration {
     total
 }
 
+/// Time `iters` control steps of an oracle evaluation: the LWR case run by a schedule (TS_Hd's realized α(τ) on
+/// 8 knots a segment, as the oracle's start) with the H_d searches off, as the oracle's evaluations run.
+fn oracle_eval_steps(l: &tsbench::study::LoadedExperiment, iters: u64) -> Duration {
+    use std::sync::Arc;
+    use tsbench::scaling::schedule::{Schedule, Timeline};
+    let case = &l.cases[0];
+    let hd = tsbench::run::run(&l.model, case).unwrap();
+    let path = tsbench::run::setup::build_path(&case.settings, &l.model);
+    let realized: Vec<(f64, f64)> = hd.samples.iter().map(|s| (s.clock, s.alpha)).collect();
+    let base = Schedule::constant(&Timeline::of(&path), 8, 1.0, case.settings.scaling.alpha_min);
+    let driver = tsbench::methods::table::Driver::Schedule(Arc::new(base.project(&realized)));
+    let start = || {
+        Runner::new(&l.model, case, &driver)
+            .unwrap()
+            .without_hd_search()
+    };
+    let mut runner = start();
+    let mut total = Duration::ZERO;
+    let mut done = 0;
+    while done < iters {
+        if runner.step().unwrap() == StepStatus::Finished {
+            runner = start();
+            continue;
+        }
+        total += runner.last_step_cost();
+        done += 1;
+    }
+    total
+}
+
 fn whole_steps(c: &mut Criterion) {
+    let l = load("lwr_pick_place.toml", "ts_hd");
+    c.bench_function("lwr_oracle_eval_step", |b| {
+        b.iter_custom(|iters| oracle_eval_steps(&l, iters))
+    });
     for (name, file, method) in [
         ("lwr_ts_hd_step", "lwr_pick_place.toml", "ts_hd"),
         ("lwr_qp_scaling_step", "lwr_pick_place.toml", "qp_scaling"),

@@ -41,6 +41,7 @@ fn main() {
                 &[
                     r#"methods=["ts_hd"]"#,
                     "sweeps=[]",
+                    "variants=[]",
                     "path.rest=0.0",
                     "settle_time=0.0",
                     r#"path.points=[{name="1",position=[0.55,-0.25,0.55]},{name="2",position=[0.55,-0.25,0.53]}]"#,
@@ -56,6 +57,7 @@ fn main() {
                 &[
                     r#"methods=["ts_hd"]"#,
                     "sweeps=[]",
+                    "variants=[]",
                     "settle_time=0.0",
                     r#"path.points=[{name="start",position=[0.8535533905932737,0.3535533905932738,0.0]},{name="end",position=[0.8535533905932737,0.3335533905932738,0.0]}]"#,
                 ],

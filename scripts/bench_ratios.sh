@@ -17,7 +17,7 @@ terms = us("lwr_terms")
 print("| bench | median [µs] | ratio | target |")
 print("|---|---|---|---|")
 for name, target in [("lwr_terms", None), ("lwr_ts_hd_step", 2.5), ("lwr_qp_scaling_step", None),
-                     ("r4_hierarchy_step", 8.0), ("planar64_terms", None)]:
+                     ("r4_hierarchy_step", 8.0), ("planar64_terms", None), ("lwr_oracle_eval_step", 3.0)]:
     t = us(name)
     ratio = f"{t / terms:.1f}× lwr_terms" if name != "lwr_terms" else "1"
     goal = f"≤ {target}× lwr_terms" if target else "–"

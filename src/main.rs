@@ -182,7 +182,8 @@ fn run_and_report(r: RunRequest) -> Result<(), Failure> {
         overrides: overrides.iter().map(study::override_text).collect(),
     });
     let started = std::time::Instant::now();
-    let cases = study::run_cases_cached(&loaded, !quiet, cache)?;
+    let refine = only.is_empty() && shard.is_none();
+    let cases = study::run_cases_cached(&loaded, !quiet, cache, refine)?;
     study::write_reports(out, &loaded, &cases, command, manifest.as_ref())
         .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
     if !quiet {
@@ -205,11 +206,11 @@ fn check(a: &CheckArgs) -> Result<(), Failure> {
     };
     let loaded = study::load_with(&files, &Default::default(), &a.study.set)?;
     study::check_study_size(&loaded, a.study.allow_large)?;
-    let cases = study::run_cases_cached(&loaded, !a.study.quiet, a.study.cache.as_deref())?;
+    let cases = study::run_cases_cached(&loaded, !a.study.quiet, a.study.cache.as_deref(), true)?;
     let tolerance = |case: &str, metric: &str| {
         loaded
             .iter()
-            .find(|l| l.cases.iter().any(|c| c.id() == case))
+            .find(|l| case.split('/').next() == Some(l.base.name.as_str()))
             .map(|l| l.base.tolerance(metric))
             .unwrap_or_default()
     };

@@ -440,4 +440,14 @@ fn bad_variants_levels_and_scenario_shapes_are_refused_naming_the_key() {
         &["scenarios={count=2,seed=1,shape=\"file_path\",peak_speed=[0.5,0.2]}"],
         &["`scenarios`", "peak_speed", "lo ≤ hi"],
     );
+    refused(
+        &r4(),
+        &["refine={max_gap=0.0}"],
+        &["`refine`", "max_gap > 0 [s]"],
+    );
+    refused(
+        &r4(),
+        &["sweeps=[{method=\"ts_hd\",axes={\"scaling.laws.ts_hd.k_h\"=[1.0],\"scaling.laws.ts_hd.k_hdot\"=[1.0]},refine=true}]"],
+        &["`sweeps[0].refine`", "a sweep of one axis"],
+    );
 }

@@ -19,7 +19,8 @@ fn load(methods: &str) -> LoadedExperiment {
 #[test]
 fn matched_constant_reuses_its_reference_and_matches_its_cycle_time() {
     let l = load(r#"["ts_hd","constant_matched"]"#);
-    let results = tsbench::study::run_cases_cached(std::slice::from_ref(&l), false, None).unwrap();
+    let results =
+        tsbench::study::run_cases_cached(std::slice::from_ref(&l), false, None, true).unwrap();
     let by_method = |m: &str| results.iter().find(|r| r.key.method == m).unwrap();
     let reference = by_method("ts_hd");
     let matched = by_method("constant_matched");

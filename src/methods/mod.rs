@@ -12,6 +12,7 @@
 //! add one line to [`table::builtin`] (or to a [`table::MethodTable`] of your own).
 
 pub mod constant;
+pub mod oracle;
 pub mod priority_switch;
 pub mod projector;
 pub mod qp_relax;

@@ -64,6 +64,16 @@ pub enum Driver {
         /// cycle-time tolerance [s]
         tol: f64,
     },
+    /// α(τ) of an open-loop schedule over the nominal timeline (what the oracle evaluates)
+    Schedule(Arc<crate::scaling::schedule::Schedule>),
+    /// the offline optimum over schedules at a cycle-time budget (`crate::run::oracle`)
+    Oracle {
+        /// the reference whose cycle time is the budget (None: `params.budget`) and whose realized α(τ) is
+        /// the search's start
+        reference: Box<Driver>,
+        reference_name: String,
+        params: crate::methods::oracle::OracleParams,
+    },
 }
 
 /// Resolves another method of the same experiment by name.

@@ -278,7 +278,9 @@ fn references_and_laws() -> Vec<MethodInfo> {
 
 /// The baselines of SPEC §8 and the switch-triggered slowdown.
 fn baselines() -> Vec<MethodInfo> {
-    use super::{constant, priority_switch, projector, qp_relax, qp_scaling, switch_slowdown};
+    use super::{
+        constant, oracle, priority_switch, projector, qp_relax, qp_scaling, switch_slowdown,
+    };
     vec![
             MethodInfo {
                 name: "constant",
@@ -301,6 +303,17 @@ fn baselines() -> Vec<MethodInfo> {
                 runs: Runs::Everywhere,
                 resolve: constant::resolve_matched,
                 defaults: constant::matched_defaults,
+            },
+            MethodInfo {
+                name: "oracle",
+                family: Family::Clock,
+                label: "offline optimum",
+                colour: (0, 190, 255),
+                doc: "the best open-loop schedule α(τ) at a cycle-time budget (Nelder–Mead over whole runs; a bound, not a controller)",
+                params_key: Some("baselines.oracle"),
+                runs: Runs::Everywhere,
+                resolve: oracle::resolve,
+                defaults: oracle::defaults,
             },
             MethodInfo {
                 name: "qp_scaling",

@@ -4,5 +4,6 @@ pub mod claims;
 pub mod comparisons;
 pub mod fidelity;
 pub mod figures;
+pub mod headroom;
 pub mod tables;
 pub mod write;

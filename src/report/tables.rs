@@ -363,6 +363,17 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
             s,
             "Trade-off fronts (Pareto-optimal points ringed):\n\n![fronts](fronts_{name}.svg)\n"
         );
+        let headroom = super::headroom::evaluate(&mine);
+        if !headroom.is_empty() {
+            let _ = writeln!(
+                s,
+                "Headroom: how much of what slowing down can buy each clock method captures at its own cycle \
+                 time, (J_const − J_m) / (J_const − J_oracle), J the oracle's objective, the fronts of the \
+                 constant slowdowns and of the offline oracle interpolated in cycle time (`headroom.json`):\n"
+            );
+            s.push_str(&super::headroom::markdown(&headroom));
+            s.push('\n');
+        }
     }
     let _ = writeln!(s, "\n## Metrics\n\n{}", metric_definitions());
     let _ = writeln!(s, "## Known limitations\n\n{KNOWN_LIMITATIONS}");

@@ -20,6 +20,11 @@ pub struct Case {
     pub scenario_redraws: Option<usize>,
     /// the experiment's parameter tables as resolved (part of the cache key)
     pub fingerprint: String,
+    /// the file (with overrides and its variant applied, before any sweep point) the case was expanded from:
+    /// what a refinement point is resolved from
+    pub source: std::sync::Arc<toml::Table>,
+    /// the drawn scenario of a `[scenarios]` case
+    pub scenario: Option<std::sync::Arc<Scenario>>,
 }
 
 /// What identifies a case: `<experiment>/<method>[/variant=<name>][/scenario=<k>][/<param>=<value>…]`.
@@ -177,8 +182,9 @@ impl Case {
     /// Upper bound of the physics steps this case simulates (a matched constant runs up to 32 whole runs): the
     /// study-size estimate.
     pub fn cost_bound(&self) -> f64 {
-        let runs = match self.driver {
+        let runs = match &self.driver {
             Driver::Matched { .. } => 32.0,
+            Driver::Oracle { params, .. } => params.max_evaluations as f64 + 2.0,
             _ => 1.0,
         };
         self.run_bound() * runs
@@ -186,8 +192,9 @@ impl Case {
 
     /// Expected cost in the same unit, for scheduling and sharding: a matched constant typically needs 3 runs.
     pub fn expected_cost(&self) -> f64 {
-        let runs = match self.driver {
+        let runs = match &self.driver {
             Driver::Matched { .. } => 3.0,
+            Driver::Oracle { params, .. } => params.max_evaluations as f64 + 2.0,
             _ => 1.0,
         };
         self.run_bound() * runs
@@ -207,5 +214,45 @@ impl Case {
             && other.key.sweep == self.key.sweep
             && other.fingerprint == self.fingerprint
             && format!("{:?}", other.settings) == format!("{:?}", self.settings)
+    }
+}
+
+/// One drawn task of a `[scenarios]` study (see `crate::study::scenarios`).
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    pub points: Vec<(String, Vector3<f64>)>,
+    pub orientation: Matrix3<f64>,
+    /// IK solution at the first point (possibly moved along the self-motion for a random start) [rad]
+    pub initial_q: DVector<f64>,
+    pub start_at_minimum: bool,
+    /// draws rejected before this one
+    pub redraws: usize,
+    /// drawn rest [s], peak speed [m/s] and first level's target [m] (None: the file's)
+    pub rest: Option<f64>,
+    pub peak_speed: Option<f64>,
+    pub level_target: Option<f64>,
+}
+
+impl Scenario {
+    /// The settings of this scenario on top of `base`.
+    pub fn apply(&self, base: &CaseSettings) -> CaseSettings {
+        let s = self;
+        let mut st = base.clone();
+        st.path.points = s.points.clone();
+        st.path.orientation = Some(s.orientation);
+        st.path.initial_q = s.initial_q.clone();
+        st.path.start_at_minimum = s.start_at_minimum;
+        if let Some(r) = s.rest {
+            st.path.rest = r;
+        }
+        if let Some(v) = s.peak_speed {
+            st.path.peak_speed = v;
+        }
+        if let (Some(t), Some(h)) = (s.level_target, st.hierarchy.as_mut()) {
+            if let Some(first) = h.levels.first_mut() {
+                first.target = t;
+            }
+        }
+        st
     }
 }

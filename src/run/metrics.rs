@@ -42,7 +42,7 @@ pub const DEFINITIONS: &[MetricDef] = &[
     def("h_max", "kg", "largest H while moving", true),
     def("h_final", "kg", "H at the last simulated step (per segment: at its last moving step)", true),
     def("hdot_pos_frac", "–", "fraction of moving steps with Ḣ = ∇H q̇ > 0", true),
-    def("hdot_pos_frac_sigma", "–", "fraction of the path progress σ (moving phase) over which Ḣ > 0: Σ Δσ·[Ḣ > 0] / Σ Δσ, Ḣ at the start of each step", true),
+    def("hdot_pos_frac_sigma", "–", "fraction of the path progress σ (moving phase) over which Ḣ > 0: Σ Δσ·[Ḣ > 0] / Σ Δσ, Ḣ at the start of each step; the run value weighted by segment length", true),
     def("path_dev_max", "m", "largest distance of the end-effector from the geometric segment (not from the timed reference)", true),
     def("orient_dev_max", "rad", "largest ‖log(R_d Rᵀ)‖ (pose tasks only)", true),
     def("track_err_max", "m", "largest ‖x_d(τ) − x‖ to the method's own reference", true),
@@ -67,6 +67,11 @@ pub const DEFINITIONS: &[MetricDef] = &[
     def("matched_c", "–", "constant_matched only: the matched constant c", false),
     def("matched_cycle_error", "s", "constant_matched only: cycle time minus the reference's", false),
     def("matched_runs", "–", "constant_matched only: whole runs spent by the matching search", false),
+    def("oracle_budget", "s", "oracle only: the cycle-time budget (the reference's cycle time or the file's `budget`)", false),
+    def("oracle_evaluations", "–", "oracle only: whole closed-loop runs the search spent", false),
+    def("oracle_objective_start", "objective units", "oracle only: the objective of the start (the reference's realized α(τ) projected onto the knots, on the budget)", false),
+    def("oracle_objective_best", "objective units", "oracle only: the best objective the search found (≤ oracle_objective_start by construction); the case's metrics are those of its rerun", false),
+    def("oracle_reference_objective", "objective units", "oracle only: the objective of the reference method's own run", false),
     def("h{i}_mean_sigma", "level units", "hierarchy level i (2 = first auxiliary level): mean of H_i over σ", false),
     def("h{i}_gap_mean_sigma", "level units", "hierarchy level i: mean of H_i − H_{i,d} over σ", false),
     def("h{i}_final", "level units", "hierarchy level i: H_i at the last step", false),
@@ -180,7 +185,9 @@ pub fn compute_metrics(
     } else {
         0.0
     };
-    let mut weighted = (0.0, 0.0, 0.0);
+    // per-segment means over σ, weighted by segment length (σ restarts at 0 on every segment, so one window
+    // over the whole run would subtract the jumps back)
+    let mut weighted = (0.0, 0.0, 0.0, 0.0);
     for (k, seg) in path.segments.iter().enumerate() {
         let s: Vec<&Sample> = samples
             .iter()
@@ -191,6 +198,7 @@ pub fn compute_metrics(
         weighted.0 += l * m["h_mean_sigma"];
         weighted.1 += l * m["hd_gap_mean_sigma"];
         weighted.2 += l;
+        weighted.3 += l * m["hdot_pos_frac_sigma"];
         for (key, v) in m {
             out.insert(format!("{key}@seg{}", k + 1), v);
         }
@@ -199,6 +207,7 @@ pub fn compute_metrics(
     let mut whole = window_metrics(&all, dt, alpha_min);
     whole.insert("h_mean_sigma".into(), weighted.0 / weighted.2);
     whole.insert("hd_gap_mean_sigma".into(), weighted.1 / weighted.2);
+    whole.insert("hdot_pos_frac_sigma".into(), weighted.3 / weighted.2);
     whole.insert(
         "h_final".into(),
         samples.last().map(|s| s.h).unwrap_or(f64::NAN),

@@ -8,6 +8,7 @@ pub mod case;
 pub mod energy;
 pub mod matched;
 pub mod metrics;
+pub mod oracle;
 pub mod result;
 pub mod setup;
 pub mod stack;
@@ -66,6 +67,9 @@ pub fn run_given_reference(
         Driver::Matched { reference, tol, .. } => {
             matched::run_matched(model, case, reference, *tol, reference_cycle_time)
         }
+        Driver::Oracle {
+            reference, params, ..
+        } => oracle::run_oracle(model, case, reference, params),
         driver => run_driver(model, case, driver, None),
     }
 }
@@ -111,6 +115,8 @@ struct Decider {
     params: ScalingParams,
     filter: AlphaFilter,
     method_state: Option<MethodState>,
+    /// an open-loop schedule α(τ) (the oracle's evaluations)
+    schedule: Option<std::sync::Arc<crate::scaling::schedule::Schedule>>,
 }
 
 impl Decider {
@@ -142,12 +148,17 @@ impl Decider {
             )),
             _ => None,
         };
+        let schedule = match driver {
+            Driver::Schedule(s) => Some(s.clone()),
+            _ => None,
+        };
         Self {
             law,
             combine,
             filter: AlphaFilter::new(params.filter_time_constant),
             params,
             method_state,
+            schedule,
         }
     }
 
@@ -181,6 +192,10 @@ impl Decider {
             blend,
             on_clock: true,
         };
+        if let Some(schedule) = &self.schedule {
+            let (alpha, alpha_dot) = schedule.alpha_at(clock);
+            return on_path(alpha, alpha_dot, 0.0);
+        }
         if let Some(ms) = self.method_state.as_mut() {
             let (h, hd, grad) = stack.criterion();
             ms.fill_snapshot(stack.terms(), grad, h, hd, q, qd, dt);
@@ -424,6 +439,12 @@ impl<'a> Runner<'a> {
         })
     }
 
+    /// Switch the H_d searches off (H_d is NaN in every sample): for runs whose user reads no H_d metric.
+    pub fn without_hd_search(mut self) -> Self {
+        self.stack.set_hd_search(false);
+        self
+    }
+
     /// The plant's state (q, q̇, t) before the next step.
     pub fn state(&self) -> &crate::sim::State {
         &self.sim.state
@@ -598,6 +619,7 @@ impl<'a> Runner<'a> {
             q_end: self.sim.state.q.iter().copied().collect(),
             step_cost_us: result::percentiles(self.durations),
             energy: Some(self.energy),
+            oracle: None,
         })
     }
 }

@@ -68,6 +68,8 @@ pub struct CaseResult {
     pub step_cost_us: [f64; 2],
     /// the energy bookkeeping of the run (`run::energy`); None for a result read back from a record
     pub energy: Option<super::energy::EnergyMonitor>,
+    /// an oracle case's best knots and convergence (None otherwise and for a result read back from a record)
+    pub oracle: Option<super::oracle::OracleRecord>,
 }
 
 impl CaseResult {

@@ -68,6 +68,8 @@ pub struct SingleStack {
     /// criterion gain and damping rate (see [`CaseSettings::nullspace`])
     k_ns: f64,
     d_ns: f64,
+    /// run the H_d search every step (off: H_d is NaN, for runs that do not use it)
+    hd_search: bool,
 }
 
 /// A hierarchy with auxiliary task levels between the primary task and the criterion.
@@ -98,6 +100,8 @@ pub struct LevelStack {
     probe_q: DVector<f64>,
     /// −J̄̇_l q̇ of the task levels (index 0 and the criterion level unused)
     coupling: Vec<DVector<f64>>,
+    /// run the H_{l,d} searches every step (off: every H_{l,d} is NaN, for runs that do not use them)
+    hd_search: bool,
 }
 
 /// Joint-space length of the central difference that gives J̄̇_l q̇ [rad].
@@ -130,6 +134,7 @@ impl Stack {
                     last_hd: f64::NAN,
                     k_ns: settings.nullspace.k_ns,
                     d_ns: settings.nullspace.d_ns,
+                    hd_search: true,
                     terms,
                 }))
             }
@@ -200,6 +205,7 @@ impl Stack {
                     tau_last: DVector::zeros(n),
                     tau_free: DVector::zeros(n),
                     hd: [f64::NAN; MAX_LEVELS],
+                    hd_search: true,
                     levels,
                 }))
             }
@@ -219,6 +225,14 @@ impl Stack {
         match self {
             Stack::Single(_) => 1,
             Stack::Levels(s) => s.levels.criterion_level(),
+        }
+    }
+
+    /// Whether the H_d searches run (on by default; off for evaluations that never read H_d).
+    pub fn set_hd_search(&mut self, on: bool) {
+        match self {
+            Stack::Single(s) => s.hd_search = on,
+            Stack::Levels(s) => s.hd_search = on,
         }
     }
 
@@ -360,8 +374,13 @@ impl SingleStack {
             slope: self.grad.dot(&self.descent),
             task_values: &[],
         };
-        let hd = self.search.find_from(model, crit, q, &pose, u, Some(start));
-        counts.record(&hd);
+        let hd_value = if self.hd_search {
+            let hd = self.search.find_from(model, crit, q, &pose, u, Some(start));
+            counts.record(&hd);
+            hd.value
+        } else {
+            f64::NAN
+        };
         let curvature = match curvature_step {
             Some(probe) => self
                 .curvature
@@ -370,10 +389,10 @@ impl SingleStack {
             None => 0.0,
         };
         self.last_h = h;
-        self.last_hd = hd.value;
+        self.last_hd = hd_value;
         inputs[0] = LawInputs {
             h,
-            h_d: hd.value,
+            h_d: hd_value,
             minimal_gradient_norm: self.h_n.norm(),
             e_hdot: sync_error(hdot_x, hdot_ns),
             curvature,
@@ -453,14 +472,18 @@ impl LevelStack {
                 slope: g.dot(&self.descent),
                 task_values: &self.levels.x,
             };
-            let r = self.searches[l - 1].find_from(model, crit, q, &pose, u, Some(start));
-            counts.record(&r);
-            self.hd[l] = r.value;
+            self.hd[l] = if self.hd_search {
+                let r = self.searches[l - 1].find_from(model, crit, q, &pose, u, Some(start));
+                counts.record(&r);
+                r.value
+            } else {
+                f64::NAN
+            };
             let hdot_1 = self.levels.hier.rate(0, g, &self.v[0]);
             let hdot_l = self.levels.hier.rate(l, g, &self.v[l]);
             inputs[l - 1] = LawInputs {
                 h: self.levels.values[l],
-                h_d: r.value,
+                h_d: self.hd[l],
                 minimal_gradient_norm: self.h_n[l].norm(),
                 e_hdot: sync_error(hdot_1, hdot_l),
                 curvature: 0.0,

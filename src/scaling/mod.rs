@@ -6,6 +6,7 @@
 //! The laws themselves (TS_G, TS_GH, TS_Hd, …) are in [`crate::scaling::laws`]; this module holds what they share.
 
 pub mod laws;
+pub mod schedule;
 pub mod search;
 
 use crate::control::criteria::Criterion;

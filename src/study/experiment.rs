@@ -83,6 +83,9 @@ pub struct ExperimentFile {
     /// declared alternatives to this file's own choices, each run as `<experiment>/<method>/variant=<name>…`
     #[serde(default)]
     pub variants: Vec<VariantConfig>,
+    /// front refinement of the sweeps with `refine = true`
+    #[serde(default)]
+    pub refine: RefineConfig,
 }
 
 /// A declared alternative to one of the file's choices: the same experiment with `set` applied, for `methods`.
@@ -129,6 +132,43 @@ pub const VARIANT_FORBIDDEN_KEYS: [&str; 7] = [
 pub struct SweepConfig {
     pub method: String,
     pub axes: BTreeMap<String, Vec<f64>>,
+    /// add points where the front is coarse, as the file's `[refine]` says (one-axis sweeps only)
+    #[serde(default)]
+    pub refine: bool,
+}
+
+/// `[refine]`: front refinement of the one-axis sweeps with `refine = true`. After the declared points ran,
+/// wherever two points neighbouring in the axis value (the file's own value included) lie more than `max_gap`
+/// apart in cycle time, a point is added between them (the geometric mean of the two values when both are
+/// positive, else their mean, rounded to three significant digits), per variant and scenario, for up to `rounds`
+/// rounds. Added points are ordinary sweep cases (`…/<param>=<value>`); only a whole run adds them (`--only` and
+/// `--shard` run the declared points).
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RefineConfig {
+    /// largest cycle-time gap between neighbouring points [s] (default 0.5)
+    #[serde(default = "half_second")]
+    pub max_gap: f64,
+    /// rounds of refinement at most (default 4: a gap shrinks by up to 16×; 0 turns refinement off)
+    #[serde(default = "four_rounds")]
+    pub rounds: usize,
+}
+
+impl Default for RefineConfig {
+    fn default() -> Self {
+        Self {
+            max_gap: half_second(),
+            rounds: four_rounds(),
+        }
+    }
+}
+
+fn half_second() -> f64 {
+    0.5
+}
+
+fn four_rounds() -> usize {
+    4
 }
 
 /// |new − old| ≤ atol + rtol·|old|.
@@ -332,6 +372,21 @@ pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
 }
 
 /// Set `a.b.c = value` in a TOML table; the key must already exist with a numeric value.
+/// The number at `dotted` in `table`, if there is one.
+pub fn get_dotted(table: &toml::Table, dotted: &str) -> Option<f64> {
+    let mut parts: Vec<&str> = dotted.split('.').collect();
+    let last = parts.pop()?;
+    let mut t = table;
+    for p in parts {
+        t = t.get(p)?.as_table()?;
+    }
+    match t.get(last)? {
+        toml::Value::Float(v) => Some(*v),
+        toml::Value::Integer(v) => Some(*v as f64),
+        _ => None,
+    }
+}
+
 pub fn set_dotted(table: &mut toml::Table, dotted: &str, value: f64) -> Result<(), String> {
     let mut parts: Vec<&str> = dotted.split('.').collect();
     let last = parts.pop().ok_or("empty key")?;

@@ -333,15 +333,18 @@ pub fn cases_json(loaded: &[LoadedExperiment]) -> String {
 
 /// Run every case of every experiment (parallel over cases, deterministic order).
 pub fn run_cases(loaded: &[LoadedExperiment], progress: bool) -> Result<Vec<CaseResult>, String> {
-    run_cases_cached(loaded, progress, None)
+    run_cases_cached(loaded, progress, None, true)
 }
 
 /// [`run_cases`] with a cache directory: a case whose record (keyed by [`records::cache_key`]) is there is
-/// read instead of simulated, and every simulated case is stored as soon as it finishes.
+/// read instead of simulated, and every simulated case is stored as soon as it finishes. With `refine`, the
+/// sweeps that ask for it get their refinement points after the declared cases ran (a whole run only: a
+/// selection of cases cannot see whole fronts).
 pub fn run_cases_cached(
     loaded: &[LoadedExperiment],
     progress: bool,
     cache: Option<&Path>,
+    refine: bool,
 ) -> Result<Vec<CaseResult>, String> {
     let table = MethodTable::default();
     let jobs: Vec<(&LoadedExperiment, &Case)> = loaded
@@ -374,8 +377,121 @@ pub fn run_cases_cached(
     indexed.extend(run_round(&jobs, &second, &indexed, cache, &table, &bar));
     indexed.sort_by_key(|(i, _)| *i);
     let results: Vec<Result<CaseResult, String>> = indexed.into_iter().map(|(_, r)| r).collect();
+    let mut results: Vec<CaseResult> = results.into_iter().collect::<Result<_, _>>()?;
+    if refine {
+        let mut cases: Vec<(usize, &Case)> = loaded
+            .iter()
+            .enumerate()
+            .flat_map(|(li, l)| l.cases.iter().map(move |c| (li, c)))
+            .collect();
+        let rounds = loaded
+            .iter()
+            .filter(|l| l.base.sweeps.iter().any(|s| s.refine))
+            .map(|l| l.base.refine.rounds)
+            .max()
+            .unwrap_or(0);
+        let mut added: Vec<Vec<(usize, Case)>> = Vec::new();
+        for round in 0..rounds {
+            let new = refinement_points(loaded, &cases, &results, round, &table)?;
+            if new.is_empty() {
+                break;
+            }
+            bar.inc_length(new.len() as u64);
+            let round_jobs: Vec<Job> = new.iter().map(|(li, c)| (&loaded[*li], c)).collect();
+            let mut order: Vec<usize> = (0..round_jobs.len()).collect();
+            order.sort_by(|&a, &b| {
+                let cost = |i: usize| round_jobs[i].1.expected_cost();
+                cost(b).total_cmp(&cost(a)).then(a.cmp(&b))
+            });
+            let mut out = run_round(&round_jobs, &order, &[], cache, &table, &bar);
+            out.sort_by_key(|(i, _)| *i);
+            for (_, r) in out {
+                results.push(r?);
+            }
+            added.push(new);
+            // the cases of this round are templates of the next one
+            cases = loaded
+                .iter()
+                .enumerate()
+                .flat_map(|(li, l)| l.cases.iter().map(move |c| (li, c)))
+                .chain(added.iter().flatten().map(|(li, c)| (*li, c)))
+                .collect();
+        }
+    }
     bar.finish_and_clear();
-    results.into_iter().collect()
+    Ok(results)
+}
+
+/// Rounds a refinement value to three significant digits (readable, deterministic case ids).
+fn three_digits(v: f64) -> f64 {
+    format!("{v:.2e}").parse().unwrap_or(v)
+}
+
+/// The refinement points of one round: for every sweep with `refine = true` (and rounds of its file's `[refine]`
+/// left), per variant and scenario, a point between each two neighbouring values whose cycle times differ by
+/// more than `max_gap`.
+/// `cases[i]` is the case of `results[i]` with the index of its experiment.
+fn refinement_points(
+    loaded: &[LoadedExperiment],
+    cases: &[(usize, &Case)],
+    results: &[CaseResult],
+    round: usize,
+    table: &MethodTable,
+) -> Result<Vec<(usize, Case)>, String> {
+    type Group<'a> = BTreeMap<(Option<String>, Option<usize>), Vec<(f64, f64, &'a Case)>>;
+    let mut new = Vec::new();
+    for (li, l) in loaded.iter().enumerate() {
+        let r = l.base.refine;
+        for sweep in l.base.sweeps.iter().filter(|s| s.refine) {
+            let Some(axis) = sweep.axes.keys().next() else {
+                continue;
+            };
+            if round >= r.rounds {
+                continue;
+            }
+            let mut groups: Group = BTreeMap::new();
+            for ((i, case), result) in cases.iter().zip(results) {
+                if *i != li || case.key.method != sweep.method {
+                    continue;
+                }
+                let value = match case.key.sweep.as_slice() {
+                    [] => experiment::get_dotted(&case.source, axis),
+                    [(a, v)] if a == axis => Some(*v),
+                    _ => None,
+                };
+                let t = result.metric("cycle_time");
+                if let Some(v) = value.filter(|_| t.is_finite()) {
+                    groups
+                        .entry((case.key.variant.clone(), case.key.scenario))
+                        .or_default()
+                        .push((v, t, case));
+                }
+            }
+            for points in groups.values_mut() {
+                points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                points.dedup_by(|a, b| a.0 == b.0);
+                for w in points.windows(2) {
+                    let ((a, ta, template), (b, tb, _)) = (w[0], w[1]);
+                    if (tb - ta).abs() <= r.max_gap {
+                        continue;
+                    }
+                    let mid = if a > 0.0 && b > 0.0 {
+                        (a * b).sqrt()
+                    } else {
+                        0.5 * (a + b)
+                    };
+                    let v = three_digits(mid);
+                    if v <= a || v >= b {
+                        continue;
+                    }
+                    let c = resolve::refined_point(&l.path, &l.model, table, template, axis, v)
+                        .map_err(|e| e.to_string())?;
+                    new.push((li, c));
+                }
+            }
+        }
+    }
+    Ok(new)
 }
 
 type Job<'a> = (&'a LoadedExperiment, &'a Case);
@@ -598,6 +714,51 @@ pub fn write_reports(
                 .map_err(|e| format!("forest plot of {name}: {e}"))?;
         }
         w("timings.json", crate::report::tables::timings_json(cases))?;
+        let headroom: BTreeMap<String, Vec<crate::report::headroom::Headroom>> = loaded
+            .iter()
+            .map(|l| {
+                let mine: Vec<&CaseResult> = cases
+                    .iter()
+                    .filter(|c| c.key.experiment == l.base.name)
+                    .collect();
+                (
+                    l.base.name.clone(),
+                    crate::report::headroom::evaluate(&mine),
+                )
+            })
+            .filter(|(_, rows)| !rows.is_empty())
+            .collect();
+        if !headroom.is_empty() {
+            w(
+                "headroom.json",
+                serde_json::to_string_pretty(&headroom).map_err(|e| e.to_string())? + "\n",
+            )?;
+        }
+        for l in loaded {
+            let found: Vec<serde_json::Value> = cases
+                .iter()
+                .filter(|c| c.key.experiment == l.base.name)
+                .filter_map(|c| {
+                    c.oracle.as_ref().map(|o| {
+                        serde_json::json!({
+                            "id": c.id,
+                            "budget": c.metric("oracle_budget"),
+                            "objective_start": c.metric("oracle_objective_start"),
+                            "objective_best": c.metric("oracle_objective_best"),
+                            "knot_times": o.knot_times,
+                            "knots_u": o.knots_u,
+                            "history": o.history,
+                        })
+                    })
+                })
+                .collect();
+            if !found.is_empty() {
+                w(
+                    &format!("oracle_{}.json", l.base.name),
+                    serde_json::to_string_pretty(&found).map_err(|e| e.to_string())? + "\n",
+                )?;
+            }
+        }
         w(
             "README.md",
             crate::report::tables::render_readme(&ctx, cases),

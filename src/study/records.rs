@@ -195,6 +195,7 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
         q_end: unbits(&h.q_end),
         step_cost_us: h.step_cost_us,
         energy: None,
+        oracle: None,
     }))
 }
 

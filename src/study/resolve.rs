@@ -290,6 +290,7 @@ pub fn cases(
     table: &MethodTable,
 ) -> Result<Vec<Case>, ExperimentError> {
     let base_settings = settings(path, base, model)?;
+    let source = std::sync::Arc::new(raw.clone());
     let mut total = base.methods.len();
     for (si, sweep) in base.sweeps.iter().enumerate() {
         let key = format!("sweeps[{si}]");
@@ -301,6 +302,13 @@ pub fn cases(
                 path,
                 &key,
                 "allowed: at least one axis with at least one value".into(),
+            ));
+        }
+        if sweep.refine && sweep.axes.len() != 1 {
+            return Err(bad(
+                path,
+                &format!("{key}.refine"),
+                format!("{} axes: allowed: a sweep of one axis", sweep.axes.len()),
             ));
         }
         let points = sweep
@@ -317,6 +325,17 @@ pub fn cases(
                     format!("the sweeps expand into more than {MAX_CASES} cases"),
                 )
             })?;
+    }
+    let r = base.refine;
+    if !(r.max_gap.is_finite() && r.max_gap > 0.0) || r.rounds > 8 {
+        return Err(bad(
+            path,
+            "refine",
+            format!(
+                "max_gap = {}, rounds = {}: allowed: max_gap > 0 [s], rounds 0 … 8",
+                r.max_gap, r.rounds
+            ),
+        ));
     }
     let mut out: Vec<Case> = Vec::with_capacity(total);
     for m in &base.methods {
@@ -335,6 +354,8 @@ pub fn cases(
             params,
             scenario_redraws: None,
             fingerprint: fingerprint(base),
+            source: source.clone(),
+            scenario: None,
         });
     }
     for (si, sweep) in base.sweeps.iter().enumerate() {
@@ -373,6 +394,8 @@ pub fn cases(
                 params,
                 scenario_redraws: None,
                 fingerprint: fingerprint(&f),
+                source: source.clone(),
+                scenario: None,
             });
         }
     }
@@ -387,8 +410,8 @@ pub fn cases(
                 ),
             ));
         }
-        let drawn: Vec<super::scenarios::Scenario> = (0..cfg.count)
-            .map(|k| super::scenarios::draw(model, &base_settings, cfg, k))
+        let drawn: Vec<std::sync::Arc<super::scenarios::Scenario>> = (0..cfg.count)
+            .map(|k| super::scenarios::draw(model, &base_settings, cfg, k).map(std::sync::Arc::new))
             .collect::<Result<_, _>>()
             .map_err(|m| bad(path, "scenarios", m))?;
         out = out
@@ -399,8 +422,9 @@ pub fn cases(
                         scenario: Some(k),
                         ..c.key.clone()
                     },
-                    settings: super::scenarios::apply(&c.settings, s),
+                    settings: s.apply(&c.settings),
                     scenario_redraws: Some(s.redraws),
+                    scenario: Some(s.clone()),
                     ..c.clone()
                 })
             })
@@ -514,4 +538,41 @@ fn variant_cases(
         }
     }
     Ok(out)
+}
+
+/// A sweep point added after the declared ones ran (front refinement, [`super::experiment::RefineConfig`]):
+/// `template`'s source file with `axis = value`, resolved exactly as a declared sweep point is, for the same
+/// method, variant and scenario.
+pub fn refined_point(
+    path: &Path,
+    model: &Model,
+    table: &MethodTable,
+    template: &Case,
+    axis: &str,
+    value: f64,
+) -> Result<Case, ExperimentError> {
+    let mut point = (*template.source).clone();
+    set_dotted(&mut point, axis, value).map_err(|m| bad(path, axis, m))?;
+    let mut f = parse_file(path, &point, None)?;
+    f.sweeps.clear();
+    check_file(path, &f, table)?;
+    let (info, driver, params) = method(path, &f, table, &template.key.method)?;
+    let mut settings = settings(path, &f, model)?;
+    if let Some(s) = &template.scenario {
+        settings = s.apply(&settings);
+    }
+    Ok(Case {
+        key: CaseKey {
+            sweep: vec![(axis.to_string(), value)],
+            ..template.key.clone()
+        },
+        settings,
+        method: info,
+        driver,
+        params,
+        scenario_redraws: template.scenario_redraws,
+        fingerprint: fingerprint(&f),
+        source: template.source.clone(),
+        scenario: template.scenario.clone(),
+    })
 }

@@ -256,21 +256,7 @@ impl Stream {
     }
 }
 
-/// One drawn task.
-#[derive(Clone, Debug)]
-pub struct Scenario {
-    pub points: Vec<(String, Vector3<f64>)>,
-    pub orientation: Matrix3<f64>,
-    /// IK solution at the first point (possibly moved along the self-motion for a random start) [rad]
-    pub initial_q: DVector<f64>,
-    pub start_at_minimum: bool,
-    /// draws rejected before this one
-    pub redraws: usize,
-    /// drawn rest [s], peak speed [m/s] and first level's target [m] (None: the file's)
-    pub rest: Option<f64>,
-    pub peak_speed: Option<f64>,
-    pub level_target: Option<f64>,
-}
+pub use crate::run::case::Scenario;
 
 /// Whether q keeps `margin` from every joint limit.
 fn inside(model: &Model, q: &DVector<f64>, margin: f64) -> bool {
@@ -511,23 +497,7 @@ fn draw_pick_place(
 
 /// The settings of scenario `s` on top of `base`.
 pub fn apply(base: &CaseSettings, s: &Scenario) -> CaseSettings {
-    let mut st = base.clone();
-    st.path.points = s.points.clone();
-    st.path.orientation = Some(s.orientation);
-    st.path.initial_q = s.initial_q.clone();
-    st.path.start_at_minimum = s.start_at_minimum;
-    if let Some(r) = s.rest {
-        st.path.rest = r;
-    }
-    if let Some(v) = s.peak_speed {
-        st.path.peak_speed = v;
-    }
-    if let (Some(t), Some(h)) = (s.level_target, st.hierarchy.as_mut()) {
-        if let Some(first) = h.levels.first_mut() {
-            first.target = t;
-        }
-    }
-    st
+    s.apply(base)
 }
 
 /// The path of a scenario, for checks (segment lengths, nominal duration).

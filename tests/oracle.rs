@@ -1,0 +1,202 @@
+//! The offline oracle over time-scaling schedules: the equal-time map in closed loop, the optimiser on a known
+//! minimum, never worse than its start, thread-count independence, and how much the knot count matters.
+
+use std::path::Path;
+use std::sync::Arc;
+use tsbench::methods::table::Driver;
+use tsbench::run::{run, run_driver};
+use tsbench::scaling::schedule::{Schedule, Timeline};
+use tsbench::study::{load_with, LoadedExperiment, Override};
+
+fn load(file: &str, sets: &[&str]) -> LoadedExperiment {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("experiments")
+        .join(file);
+    let mut all = vec![
+        r#"methods=["ts_hd","oracle"]"#.to_string(),
+        "sweeps=[]".to_string(),
+        "variants=[]".to_string(),
+    ];
+    all.extend(sets.iter().map(|s| s.to_string()));
+    let overrides: Vec<Override> = all.iter().map(|s| s.parse().unwrap()).collect();
+    load_with(&[path], &Default::default(), &overrides)
+        .unwrap()
+        .remove(0)
+}
+
+fn case<'a>(l: &'a LoadedExperiment, method: &str) -> &'a tsbench::run::Case {
+    l.cases.iter().find(|c| c.key.method == method).unwrap()
+}
+
+#[test]
+fn the_equal_time_map_meets_the_budget_in_closed_loop_within_one_step() {
+    let l = load("planar4r_hierarchy.toml", &[]);
+    let c = case(&l, "ts_hd");
+    let path = tsbench::run::setup::build_path(&c.settings, &l.model);
+    let base = Schedule::constant(&Timeline::of(&path), 8, 1.0, c.settings.scaling.alpha_min);
+    let mut x = 0.61_f64;
+    for budget in [2.2, 3.0, 4.5] {
+        let raw: Vec<f64> = (0..base.len())
+            .map(|_| {
+                x = (x * 9.73 + 0.17).fract();
+                0.5 + 3.0 * x
+            })
+            .collect();
+        let u = base.equal_time(&raw, budget).unwrap();
+        let schedule = base.with_values(&u);
+        let r = run_driver(&l.model, c, &Driver::Schedule(Arc::new(schedule)), None).unwrap();
+        let t = r.metrics["cycle_time"];
+        assert!(
+            (t - budget).abs() <= c.settings.dt + 1e-12,
+            "budget {budget} s, simulated {t} s"
+        );
+    }
+}
+
+#[test]
+fn the_search_finds_the_minimum_of_a_quadratic_in_the_oracles_dimension() {
+    // the 4R's problem has 8 knots; an ill-conditioned quadratic with its minimum inside the box
+    let centre: Vec<f64> = (0..8).map(|i| 1.2 + 0.25 * i as f64).collect();
+    let f = |x: &[f64]| -> f64 {
+        x.iter()
+            .zip(&centre)
+            .enumerate()
+            .map(|(i, (a, c))| (1.0 + i as f64) * (a - c).powi(2))
+            .sum()
+    };
+    let found = tsbench::run::oracle::minimise(&f, &[1.0; 8], 0.3, 1.0 / 0.3, 3000);
+    assert!(found.best_value <= found.start_value);
+    assert!(found.best_value < 1e-8, "{}", found.best_value);
+    for (a, c) in found.best.iter().zip(&centre) {
+        assert!((a - c).abs() < 1e-4, "{a} against {c}");
+    }
+    assert!(found.history.len() <= 3000);
+    assert!(
+        found.history.windows(2).all(|w| w[1] <= w[0]),
+        "the best never gets worse"
+    );
+}
+
+/// The oracle at TS_Hd's cycle time: (oracle result, TS_Hd result).
+fn oracle_against_ts_hd(
+    file: &str,
+    evaluations: usize,
+) -> (tsbench::run::CaseResult, tsbench::run::CaseResult) {
+    let l = load(
+        file,
+        &[&format!(
+            "baselines.oracle={{max_evaluations={evaluations}}}"
+        )],
+    );
+    (
+        run(&l.model, case(&l, "oracle")).unwrap(),
+        run(&l.model, case(&l, "ts_hd")).unwrap(),
+    )
+}
+
+/// How far the start (TS_Hd's realized α(τ) projected onto 8 knots a segment) may lie above TS_Hd's own mean
+/// m_u over σ: the projection error of the schedule family, measured −3.6e-4 kg (4R, below TS_Hd), 5.2e-4 kg
+/// (LWR) and 9.6e-4 kg (asymmetric LWR); the bound leaves twice the largest.
+const PROJECTION_TOLERANCE: f64 = 2e-3;
+
+fn check_oracle(file: &str, evaluations: usize) {
+    let (o, hd) = oracle_against_ts_hd(file, evaluations);
+    let m = &o.metrics;
+    let (start, best) = (m["oracle_objective_start"], m["oracle_objective_best"]);
+    eprintln!(
+        "{file}: TS_Hd {} kg, start {start} kg, best {best} kg, {} evaluations",
+        hd.metrics["h_mean_sigma"], m["oracle_evaluations"]
+    );
+    assert!(best <= start, "never worse than its start");
+    assert_eq!(
+        m["h_mean_sigma"].to_bits(),
+        best.to_bits(),
+        "the rerun with every metric reproduces the best evaluation"
+    );
+    assert_eq!(m["oracle_budget"], hd.metrics["cycle_time"]);
+    assert!(
+        (m["cycle_time"] - hd.metrics["cycle_time"]).abs() <= 0.0011,
+        "equal time"
+    );
+    assert!(
+        start - hd.metrics["h_mean_sigma"] <= PROJECTION_TOLERANCE,
+        "the start reproduces TS_Hd up to the projection error"
+    );
+    assert!(best <= hd.metrics["h_mean_sigma"] + PROJECTION_TOLERANCE);
+    assert!(m["oracle_evaluations"] <= evaluations as f64);
+}
+
+#[test]
+fn the_oracle_is_never_worse_than_its_start_on_the_4r() {
+    check_oracle("planar4r_hierarchy.toml", 40);
+}
+
+#[test]
+fn the_oracle_is_never_worse_than_its_start_on_both_lwr_geometries() {
+    // the start simplex of 48 knots and a few Nelder–Mead steps: what a CI run affords
+    check_oracle("lwr_pick_place.toml", 52);
+    check_oracle("lwr_pick_place_asym.toml", 52);
+}
+
+#[test]
+fn thread_count_does_not_change_a_bit() {
+    let l = load(
+        "planar4r_hierarchy.toml",
+        &["baselines.oracle={max_evaluations=20}"],
+    );
+    let c = case(&l, "oracle");
+    let in_pool = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run(&l.model, c).unwrap())
+    };
+    let (a, b) = (in_pool(1), in_pool(2));
+    assert_eq!(a.metrics.len(), b.metrics.len());
+    for (k, v) in &a.metrics {
+        assert_eq!(v.to_bits(), b.metrics[k].to_bits(), "{k}");
+    }
+    assert_eq!(a.oracle.unwrap().history, b.oracle.unwrap().history);
+}
+
+#[test]
+fn doubling_the_knots_barely_moves_the_projected_schedule() {
+    // TS_Hd's realized α(τ) on 8 and on 16 knots a segment, each on TS_Hd's cycle time: the family is rich
+    // enough when the two objectives differ by less than the oracle's gains are worth reporting
+    for file in ["planar4r_hierarchy.toml", "lwr_pick_place.toml"] {
+        let l = load(file, &[]);
+        let c = case(&l, "ts_hd");
+        let hd = run(&l.model, c).unwrap();
+        let budget = hd.metrics["cycle_time"];
+        let path = tsbench::run::setup::build_path(&c.settings, &l.model);
+        let realized: Vec<(f64, f64)> = hd.samples.iter().map(|s| (s.clock, s.alpha)).collect();
+        let objective = |knots: usize| {
+            let base = Schedule::constant(
+                &Timeline::of(&path),
+                knots,
+                1.0,
+                c.settings.scaling.alpha_min,
+            );
+            let u = base.equal_time(&base.project(&realized).u, budget).unwrap();
+            let r = run_driver(
+                &l.model,
+                c,
+                &Driver::Schedule(Arc::new(base.with_values(&u))),
+                None,
+            )
+            .unwrap();
+            r.metrics["h_mean_sigma"]
+        };
+        let (eight, sixteen) = (objective(8), objective(16));
+        eprintln!(
+            "{file}: TS_Hd {} kg, 8 knots {eight} kg, 16 knots {sixteen} kg",
+            hd.metrics["h_mean_sigma"]
+        );
+        // measured 7e-5 kg (4R) and 3.9e-4 kg (LWR)
+        assert!(
+            (eight - sixteen).abs() < 1e-3,
+            "{file}: {eight} vs {sixteen}"
+        );
+    }
+}
