@@ -82,7 +82,12 @@ fn oracle_eval_steps(l: &tsbench::study::LoadedExperiment, iters: u64) -> Durati
     let hd = tsbench::run::run(&l.model, case).unwrap();
     let path = tsbench::run::setup::build_path(&case.settings, &l.model);
     let realized: Vec<(f64, f64)> = hd.samples.iter().map(|s| (s.clock, s.alpha)).collect();
-    let base = Schedule::constant(&Timeline::of(&path), 8, 1.0, case.settings.scaling.alpha_min);
+    let base = Schedule::constant(
+        &Timeline::of(&path),
+        8,
+        1.0,
+        case.settings.scaling.alpha_min,
+    );
     let driver = tsbench::methods::table::Driver::Schedule(Arc::new(base.project(&realized)));
     let start = || {
         Runner::new(&l.model, case, &driver)

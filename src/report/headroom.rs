@@ -37,10 +37,30 @@ fn front(cases: &[&CaseResult], metric: &str) -> Vec<(f64, f64)> {
     pts
 }
 
-/// Linear interpolation on a front; NaN outside it.
+/// How far beyond a front's end (relative to the cycle time) a time still takes the end's value: the matched
+/// constant and the oracle meet their budget within one control period, so a method's own cycle time can lie
+/// just past them.
+const END_TOLERANCE: f64 = 1e-3;
+
+/// Linear interpolation on a front; NaN outside it (beyond [`END_TOLERANCE`] of its ends).
 fn at(front: &[(f64, f64)], t: f64) -> f64 {
-    if front.len() < 2 || t < front[0].0 || t > front[front.len() - 1].0 {
+    if front.len() < 2 {
         return f64::NAN;
+    }
+    let (first, last) = (front[0], front[front.len() - 1]);
+    if t < first.0 {
+        return if t >= first.0 * (1.0 - END_TOLERANCE) {
+            first.1
+        } else {
+            f64::NAN
+        };
+    }
+    if t > last.0 {
+        return if t <= last.0 * (1.0 + END_TOLERANCE) {
+            last.1
+        } else {
+            f64::NAN
+        };
     }
     let i = front.partition_point(|p| p.0 < t).clamp(1, front.len() - 1);
     let (a, b) = (front[i - 1], front[i]);
@@ -55,6 +75,75 @@ pub fn evaluate(cases: &[&CaseResult]) -> Vec<Headroom> {
         .copied()
         .filter(|c| !c.is_variant() && c.key.scenario.is_none())
         .collect();
+    of_geometry(&own)
+}
+
+/// A method's headroom over the scenarios of a study.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HeadroomSummary {
+    pub method: String,
+    /// scenarios where both fronts cover the method's cycle time and there is headroom
+    pub n: usize,
+    pub mean: f64,
+    /// percentile bootstrap of the mean over the scenarios, 95 %
+    pub ci95: [f64; 2],
+    pub median: f64,
+}
+
+/// The headroom of every clock method per scenario of a study, summarised over the scenarios; empty without
+/// oracle cases.
+pub fn evaluate_study(cases: &[&CaseResult]) -> Vec<HeadroomSummary> {
+    let mut scenarios: Vec<usize> = cases
+        .iter()
+        .filter(|c| !c.is_variant())
+        .filter_map(|c| c.key.scenario)
+        .collect();
+    scenarios.sort();
+    scenarios.dedup();
+    let mut per: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
+    for k in scenarios {
+        let group: Vec<&CaseResult> = cases
+            .iter()
+            .copied()
+            .filter(|c| !c.is_variant() && c.key.scenario == Some(k))
+            .collect();
+        for h in of_geometry(&group) {
+            let v = per.entry(h.method).or_default();
+            if h.headroom_captured.is_finite() {
+                v.push(h.headroom_captured);
+            }
+        }
+    }
+    per.into_iter()
+        .map(|(method, v)| {
+            let mut stream =
+                crate::study::scenarios::Stream::new(super::comparisons::BOOTSTRAP_SEED, 0);
+            let (mean, ci95) = if v.is_empty() {
+                (f64::NAN, [f64::NAN; 2])
+            } else {
+                super::comparisons::bootstrap_mean(&v, &mut stream)
+            };
+            let mut sorted = v.clone();
+            sorted.sort_by(f64::total_cmp);
+            let median = match sorted.len() {
+                0 => f64::NAN,
+                m if m % 2 == 1 => sorted[m / 2],
+                m => 0.5 * (sorted[m / 2 - 1] + sorted[m / 2]),
+            };
+            HeadroomSummary {
+                method,
+                n: v.len(),
+                mean,
+                ci95,
+                median,
+            }
+        })
+        .collect()
+}
+
+/// The headroom of every clock method among the cases of one geometry (the base runs; sweeps make the fronts).
+fn of_geometry(own: &[&CaseResult]) -> Vec<Headroom> {
+    let own: Vec<&CaseResult> = own.to_vec();
     let oracle: Vec<&CaseResult> = own
         .iter()
         .copied()
@@ -87,7 +176,7 @@ pub fn evaluate(cases: &[&CaseResult]) -> Vec<Headroom> {
     let constant_front = front(&constant, &metric);
     own.iter()
         .filter(|c| {
-            c.is_base()
+            c.key.sweep.is_empty()
                 && c.method.family == Family::Clock
                 && !["constant", "constant_matched", "oracle"].contains(&c.key.method.as_str())
         })
@@ -139,4 +228,90 @@ pub fn markdown(rows: &[Headroom]) -> String {
         );
     }
     s
+}
+
+/// The markdown table of a study's headroom.
+pub fn study_markdown(rows: &[HeadroomSummary]) -> String {
+    let mut s = String::from(
+        "| method | scenarios | mean headroom captured (95 % interval) | median |\n|---|---|---|---|\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| `{}` | {} | {:.0} % [{:.0}, {:.0} %] | {:.0} % |",
+            r.method,
+            r.n,
+            100.0 * r.mean,
+            100.0 * r.ci95[0],
+            100.0 * r.ci95[1],
+            100.0 * r.median
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::CaseKey;
+
+    fn case(method: &str, sweep: Option<f64>, t: f64, j: f64) -> CaseResult {
+        let table = crate::methods::table::builtin();
+        let info = *table.get(method).expect("a built-in method");
+        let key = CaseKey {
+            experiment: "e".into(),
+            method: method.into(),
+            variant: None,
+            scenario: None,
+            sweep: sweep
+                .map(|v| vec![("x".to_string(), v)])
+                .unwrap_or_default(),
+        };
+        CaseResult {
+            id: key.id(),
+            key,
+            method: info,
+            params: serde_json::json!({ "objective": "h_mean_sigma" }),
+            samples: Vec::new(),
+            metrics: [
+                ("cycle_time".to_string(), t),
+                ("h_mean_sigma".to_string(), j),
+            ]
+            .into(),
+            segment_labels: Vec::new(),
+            q_start: Vec::new(),
+            q_end: Vec::new(),
+            step_cost_us: [0.0; 2],
+            energy: None,
+            oracle: None,
+        }
+    }
+
+    #[test]
+    fn headroom_interpolates_both_fronts_at_the_methods_cycle_time() {
+        // constant front J = 3 − 0.1 T, oracle front J = 2.8 − 0.1 T (both through ns at T = 6)
+        let cases = [
+            case("ns", None, 6.0, 2.4),
+            case("constant_matched", None, 8.0, 2.2),
+            case("constant", None, 10.0, 2.0),
+            case("oracle", None, 8.0, 2.0),
+            case("oracle", Some(20.0), 10.0, 1.8),
+            case("ts_hd", None, 9.0, 2.0),
+            case("ts_g", None, 12.0, 1.5),
+        ];
+        let refs: Vec<&CaseResult> = cases.iter().collect();
+        let rows = evaluate(&refs);
+        let hd = rows.iter().find(|r| r.method == "ts_hd").unwrap();
+        // at 9 s: constant 2.1, oracle 1.9, TS_Hd 2.0 → half the headroom
+        assert!((hd.constant - 2.1).abs() < 1e-12 && (hd.oracle - 1.9).abs() < 1e-12);
+        assert!((hd.headroom_captured - 0.5).abs() < 1e-12);
+        let g = rows.iter().find(|r| r.method == "ts_g").unwrap();
+        assert!(g.headroom_captured.is_nan(), "beyond both fronts");
+        assert!(!rows
+            .iter()
+            .any(|r| r.method == "oracle" || r.method == "constant"));
+        // just past a front's end (one control period) still counts
+        assert!((at(&[(6.0, 2.4), (8.0, 2.2)], 8.001) - 2.2).abs() < 1e-12);
+        assert!(at(&[(6.0, 2.4), (8.0, 2.2)], 8.1).is_nan());
+    }
 }

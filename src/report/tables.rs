@@ -346,6 +346,16 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
         if e.scenarios {
             // a scenario study is summarised by its comparisons; its per-case metrics are in metrics.json
             let _ = writeln!(s, "\n## `{name}`\n\n{} cases over scenarios; see the scenario study above and `metrics.json`.\n", mine.len());
+            let study = super::headroom::evaluate_study(&mine);
+            if !study.is_empty() {
+                let _ = writeln!(
+                    s,
+                    "Headroom captured per scenario, (J_const − J_m) / (J_const − J_oracle) at the method's cycle \
+                     time, over the scenarios (`headroom.json`):\n"
+                );
+                s.push_str(&super::headroom::study_markdown(&study));
+                s.push('\n');
+            }
             continue;
         }
         let _ = writeln!(s, "\n## `{name}`\n");

@@ -714,19 +714,22 @@ pub fn write_reports(
                 .map_err(|e| format!("forest plot of {name}: {e}"))?;
         }
         w("timings.json", crate::report::tables::timings_json(cases))?;
-        let headroom: BTreeMap<String, Vec<crate::report::headroom::Headroom>> = loaded
+        let headroom: BTreeMap<String, serde_json::Value> = loaded
             .iter()
-            .map(|l| {
+            .filter_map(|l| {
                 let mine: Vec<&CaseResult> = cases
                     .iter()
                     .filter(|c| c.key.experiment == l.base.name)
                     .collect();
-                (
-                    l.base.name.clone(),
-                    crate::report::headroom::evaluate(&mine),
-                )
+                let value = if l.base.scenarios.is_some() {
+                    let rows = crate::report::headroom::evaluate_study(&mine);
+                    (!rows.is_empty()).then(|| serde_json::json!({ "over_scenarios": rows }))
+                } else {
+                    let rows = crate::report::headroom::evaluate(&mine);
+                    (!rows.is_empty()).then(|| serde_json::json!(rows))
+                };
+                value.map(|v| (l.base.name.clone(), v))
             })
-            .filter(|(_, rows)| !rows.is_empty())
             .collect();
         if !headroom.is_empty() {
             w(
