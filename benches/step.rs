@@ -55,10 +55,8 @@ fn load(file: &str, method: &str) -> tsbench::study::LoadedExperiment {
         .remove(0)
 }
 
-/// Time `iters` control steps of the case's run (restarting it, untimed, when it finishes).
-fn step_case(l: &tsbench::study::LoadedExperiment, iters: u64) -> Duration {
-    let case = &l.cases[0];
-    let start = || Runner::new(&l.model, case, &case.driver).unwrap();
+/// Time `iters` control steps of the runs `start` makes (restarting, untimed, when one finishes).
+fn step_runs<'a>(iters: u64, start: impl Fn() -> Runner<'a>) -> Duration {
     let mut runner = start();
     let mut total = Duration::ZERO;
     let mut done = 0;
@@ -71,6 +69,12 @@ fn step_case(l: &tsbench::study::LoadedExperiment, iters: u64) -> Duration {
         done += 1;
     }
     total
+}
+
+/// Time `iters` control steps of the case's run.
+fn step_case(l: &tsbench::study::LoadedExperiment, iters: u64) -> Duration {
+    let case = &l.cases[0];
+    step_runs(iters, || Runner::new(&l.model, case, &case.driver).unwrap())
 }
 
 /// Time `iters` control steps of an oracle evaluation: the LWR case run by a schedule (TS_Hd's realized α(τ) on
@@ -89,23 +93,11 @@ fn oracle_eval_steps(l: &tsbench::study::LoadedExperiment, iters: u64) -> Durati
         case.settings.scaling.alpha_min,
     );
     let driver = tsbench::methods::table::Driver::Schedule(Arc::new(base.project(&realized)));
-    let start = || {
+    step_runs(iters, || {
         Runner::new(&l.model, case, &driver)
             .unwrap()
             .without_hd_search()
-    };
-    let mut runner = start();
-    let mut total = Duration::ZERO;
-    let mut done = 0;
-    while done < iters {
-        if runner.step().unwrap() == StepStatus::Finished {
-            runner = start();
-            continue;
-        }
-        total += runner.last_step_cost();
-        done += 1;
-    }
-    total
+    })
 }
 
 fn whole_steps(c: &mut Criterion) {
