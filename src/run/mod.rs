@@ -400,6 +400,8 @@ impl<'a> Runner<'a> {
                 }
             })?;
         let decider = Decider::new(model, case, driver, &path);
+        let mut stack = stack;
+        stack.set_law_inputs(decider.schedule.is_none());
         let curvature_step = decider.curvature_probe(st);
         let settings = SimSettings {
             control_dt: st.dt,

@@ -70,6 +70,8 @@ pub struct SingleStack {
     d_ns: f64,
     /// run the H_d search every step (off: H_d is NaN, for runs that do not use it)
     hd_search: bool,
+    /// compute the law inputs (h_n, e_Ḣ, the search's start); off for an open-loop schedule, which reads none
+    law_inputs: bool,
 }
 
 /// A hierarchy with auxiliary task levels between the primary task and the criterion.
@@ -135,6 +137,7 @@ impl Stack {
                     k_ns: settings.nullspace.k_ns,
                     d_ns: settings.nullspace.d_ns,
                     hd_search: true,
+                    law_inputs: true,
                     terms,
                 }))
             }
@@ -233,6 +236,14 @@ impl Stack {
         match self {
             Stack::Single(s) => s.hd_search = on,
             Stack::Levels(s) => s.hd_search = on,
+        }
+    }
+
+    /// Whether the law inputs are computed (on by default; off for a driver that reads none of them, an open-loop
+    /// schedule: the torque, the samples and the metrics do not depend on them). Single task only.
+    pub fn set_law_inputs(&mut self, on: bool) {
+        if let Stack::Single(s) = self {
+            s.law_inputs = on;
         }
     }
 
@@ -360,6 +371,16 @@ impl SingleStack {
         let h = crit
             .evaluate(model, &mut self.terms, u, &mut self.grad)
             .map_err(StackError::Criterion)?;
+        if !self.law_inputs && !self.hd_search && curvature_step.is_none() {
+            self.last_h = h;
+            self.last_hd = f64::NAN;
+            inputs[0] = LawInputs {
+                h,
+                h_d: f64::NAN,
+                ..Default::default()
+            };
+            return Ok(());
+        }
         self.ns.update(&self.terms).map_err(StackError::Terms)?;
         self.ns.minimal_gradient(&self.grad, &mut self.h_n);
         let (hdot_x, hdot_ns) = self.ns.hdot_split(&self.terms, &self.grad, qd);
