@@ -1,4 +1,4 @@
-//! Per-step cost (SPEC §12, issue "speed"): `cargo bench --bench step`, then `scripts/bench_ratios.sh` for the
+//! Per-step cost: `cargo bench --bench step`, then `scripts/bench_ratios.sh` for the
 //! ratios against their targets. Numbers go to the README, never into tests.
 //!
 //! Fixed names: `lwr_terms` (every per-step dynamics term), `lwr_ts_hd_step`, `lwr_qp_scaling_step` and

@@ -41,7 +41,7 @@ fn crba_equals_rnea_columns_on_every_robot() {
     }
 }
 
-/// Closed-form M(q) of the planar 4R with point masses at link centres (SPEC §3).
+/// Closed-form M(q) of the planar 4R with point masses at link centres (paper Sec. V-B).
 fn planar4r_mass_matrix(q: &DVector<f64>) -> DMatrix<f64> {
     let (l, m) = (0.5, 0.5);
     let n = 4;

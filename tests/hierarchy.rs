@@ -1,5 +1,5 @@
 //! Hierarchy-consistent Jacobians on the planar 4R (levels: EE x/y, height of joint 3, one remaining DOF) and
-//! on the LWR (pose, elbow): the properties of SPEC §6.
+//! on the LWR (pose, elbow): the properties of Dietrich, Ott, Albu-Schäffer 2013 (paper Sec. V).
 
 mod common;
 use common::*;

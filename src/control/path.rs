@@ -1,4 +1,4 @@
-//! Geometric paths with nominal minimum-jerk timing and the trajectory clock (SPEC §5).
+//! Geometric paths with nominal minimum-jerk timing and the trajectory clock.
 //!
 //! A path is a sequence of straight segments x_p(σ) = a + σ (b − a), σ ∈ [0, 1], each preceded by a rest of
 //! `rest` seconds (nominal time). Nominal timing per segment: σ(τ) = 10s³ − 15s⁴ + 6s⁵, s = τ/T, with

@@ -1,4 +1,4 @@
-//! The methods and how each changes the shared controller (the fairness rule, SPEC §8): every method sees the
+//! The methods and how each changes the shared controller (the fairness rule): every method sees the
 //! same per-step state, and changes exactly one input — the clock α ([`Input::Clock`]), the impedance set-point
 //! ([`Input::SetPoint`]) or the null-space activation ([`Input::NullSpaceBlend`]).
 //!

@@ -7,7 +7,7 @@ use crate::scaling::laws::{Combine, LawGains, TimeScalingLaw};
 use serde::de::DeserializeOwned;
 use std::sync::Arc;
 
-/// Which input of the shared controller a method changes (SPEC §8).
+/// Which input of the shared controller a method changes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Family {
     /// changes nothing: α = 1 (the nominal references `nominal` and `ns`)

@@ -276,7 +276,7 @@ fn references_and_laws() -> Vec<MethodInfo> {
     ]
 }
 
-/// The baselines of SPEC §8 and the switch-triggered slowdown.
+/// The baselines and the switch-triggered slowdown.
 fn baselines() -> Vec<MethodInfo> {
     use super::{
         constant, oracle, priority_switch, projector, qp_relax, qp_scaling, switch_slowdown,
@@ -287,7 +287,7 @@ fn baselines() -> Vec<MethodInfo> {
                 family: Family::Clock,
                 label: "constant α",
                 colour: (140, 90, 40),
-                doc: "α ≡ c (SPEC §8a)",
+                doc: "α ≡ c, a uniform slowdown",
                 params_key: Some("baselines.constant"),
                 runs: Runs::Everywhere,
                 resolve: constant::resolve,

@@ -1,4 +1,4 @@
-//! Criteria H(q) for the auxiliary task, with gradients (SPEC §4).
+//! Criteria H(q) for the auxiliary task, with gradients.
 //!
 //! Registry: [`criterion_by_name`]. To add a criterion, implement [`Criterion`] in one file of this directory and
 //! add one line to [`REGISTRY`] (`tests/extending.rs` checks the joint-limit criterion added this way).
