@@ -301,11 +301,7 @@ fn summarise(spec: &Spec, variant: Option<String>, evals: Vec<(Option<usize>, Ev
         .filter(|h| h.is_finite())
         .collect();
     heads.sort_by(f64::total_cmp);
-    let median = match heads.len() {
-        0 => f64::NAN,
-        m if m % 2 == 1 => heads[m / 2],
-        m => 0.5 * (heads[m / 2 - 1] + heads[m / 2]),
-    };
+    let median = super::median_of_sorted(&heads);
     // worst: a failing geometry first, then the headline furthest on the claim's losing side
     let worst = judged
         .iter()

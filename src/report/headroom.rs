@@ -125,11 +125,7 @@ pub fn evaluate_study(cases: &[&CaseResult]) -> Vec<HeadroomSummary> {
             };
             let mut sorted = v.clone();
             sorted.sort_by(f64::total_cmp);
-            let median = match sorted.len() {
-                0 => f64::NAN,
-                m if m % 2 == 1 => sorted[m / 2],
-                m => 0.5 * (sorted[m / 2 - 1] + sorted[m / 2]),
-            };
+            let median = super::median_of_sorted(&sorted);
             HeadroomSummary {
                 method,
                 n: v.len(),

@@ -7,3 +7,12 @@ pub mod figures;
 pub mod headroom;
 pub mod tables;
 pub mod write;
+
+/// The median of `values` sorted ascending (NaN for none).
+pub fn median_of_sorted(values: &[f64]) -> f64 {
+    match values.len() {
+        0 => f64::NAN,
+        m if m % 2 == 1 => values[m / 2],
+        m => 0.5 * (values[m / 2 - 1] + values[m / 2]),
+    }
+}
