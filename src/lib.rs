@@ -4,6 +4,7 @@
 
 pub mod control;
 pub mod error;
+mod front;
 pub mod methods;
 pub mod report;
 pub mod robot;
@@ -12,4 +13,6 @@ pub mod scaling;
 pub mod sim;
 pub mod study;
 
+pub use error::Error;
+pub use front::{Experiment, RunOptions, Study, WriteOptions};
 pub use robot::{Data, Model};

@@ -1,9 +1,10 @@
 //! The `tsbench` command line.
 
 use clap::{Args, Parser, Subcommand};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use tsbench::{robot::urdf, study};
+use tsbench::methods::table::MethodTable;
+use tsbench::{robot::urdf, study, Experiment, RunOptions, WriteOptions};
 
 #[derive(Parser)]
 #[command(
@@ -42,6 +43,9 @@ struct MergeArgs {
     /// output directory of the merged study
     #[arg(long)]
     out: PathBuf,
+    /// replace an output directory that holds another study's results
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Args)]
@@ -87,9 +91,9 @@ struct RunArgs {
     /// the k-th of N cost-balanced parts of the study, e.g. 1/2
     #[arg(long)]
     shard: Option<study::Shard>,
-    /// output directory
-    #[arg(long, default_value = "reports")]
-    out: PathBuf,
+    /// output directory (default: runs/<experiment file stems joined by +>)
+    #[arg(long)]
+    out: Option<PathBuf>,
     #[command(flatten)]
     study: StudyOptions,
 }
@@ -97,8 +101,11 @@ struct RunArgs {
 #[derive(Args)]
 struct AllArgs {
     /// output directory
-    #[arg(long, default_value_os_t = root().join("reports"))]
+    #[arg(long, default_value = "reports")]
     out: PathBuf,
+    /// folder of the experiment files
+    #[arg(long, default_value = "experiments")]
+    experiments: PathBuf,
     #[command(flatten)]
     study: StudyOptions,
 }
@@ -106,7 +113,7 @@ struct AllArgs {
 #[derive(Args)]
 struct CheckArgs {
     /// golden metrics file
-    #[arg(long, default_value_os_t = root().join("reports").join("metrics.json"))]
+    #[arg(long, default_value = "reports/metrics.json")]
     golden: PathBuf,
     /// experiment files (default: every file in experiments/)
     experiments: Vec<PathBuf>,
@@ -120,19 +127,21 @@ struct StudyOptions {
     /// override a key of every experiment file: dotted.key=value (TOML value), repeatable
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<study::Override>,
-    /// run a study larger than the documented limit (see README "Reliability")
+    /// run a study larger than the documented limit (see README "Large studies")
     #[arg(long)]
     allow_large: bool,
     /// reuse finished cases from this directory and store new ones there (keyed by their resolved parameters)
     #[arg(long)]
     cache: Option<PathBuf>,
-    /// no progress bar
+    /// worker threads (default: one per core); the results do not depend on it
+    #[arg(long)]
+    threads: Option<usize>,
+    /// replace an output directory that holds another study's results
+    #[arg(long)]
+    force: bool,
+    /// no progress bar and no summary
     #[arg(long)]
     quiet: bool,
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 /// Failure of a command: input errors exit 2, regressions exit 1.
@@ -147,51 +156,66 @@ impl From<String> for Failure {
     }
 }
 
-/// What `run` and `all` share.
-struct RunRequest<'a> {
-    cache: Option<&'a std::path::Path>,
-    files: &'a [PathBuf],
-    only: &'a [String],
-    shard: Option<study::Shard>,
-    overrides: &'a [study::Override],
-    allow_large: bool,
-    out: &'a std::path::Path,
-    quiet: bool,
-    command: &'a str,
+impl From<tsbench::Error> for Failure {
+    fn from(e: tsbench::Error) -> Self {
+        Failure::Input(e.to_string())
+    }
 }
 
-fn run_and_report(r: RunRequest) -> Result<(), Failure> {
-    let RunRequest {
-        cache,
-        files,
-        only,
+/// The default output directory of `tsbench run`: `runs/<stem>[+<stem>…]` (never `reports/`).
+fn default_out(files: &[PathBuf]) -> PathBuf {
+    let stems: Vec<String> = files
+        .iter()
+        .map(|f| {
+            f.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "experiment".into())
+        })
+        .collect();
+    let name = if stems.len() <= 3 {
+        stems.join("+")
+    } else {
+        format!("{}+{}-more", stems[0], stems.len() - 1)
+    };
+    Path::new("runs").join(name)
+}
+
+fn run_options(o: &StudyOptions, only: &[String], shard: Option<study::Shard>) -> RunOptions {
+    RunOptions {
+        only: only.to_vec(),
         shard,
-        overrides,
-        allow_large,
-        out,
-        quiet,
-        command,
-    } = r;
-    let mut loaded = study::load_with(files, &Default::default(), overrides)?;
-    study::select(&mut loaded, only, shard)?;
-    study::check_study_size(&loaded, allow_large)?;
-    let _lock = tsbench::report::write::claim_output(out)?;
-    // a partial run keeps what `tsbench merge` needs
-    let manifest = (!only.is_empty() || shard.is_some()).then(|| study::Manifest {
-        files: files.to_vec(),
-        overrides: overrides.iter().map(study::override_text).collect(),
-    });
+        threads: o.threads,
+        progress: !o.quiet,
+        cache: o.cache.clone(),
+        allow_large: o.allow_large,
+    }
+}
+
+/// Load, run and write a study; print its summary and where the report is.
+fn run_and_report(
+    files: &[PathBuf],
+    options: &StudyOptions,
+    run: RunOptions,
+    out: &Path,
+    command: &str,
+) -> Result<(), Failure> {
+    let experiment = Experiment::load(files, &options.set, &MethodTable::default())?;
     let started = std::time::Instant::now();
-    let refine = only.is_empty() && shard.is_none();
-    let cases = study::run_cases_cached(&loaded, !quiet, cache, refine)?;
-    study::write_reports(out, &loaded, &cases, command, manifest.as_ref())
-        .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
-    if !quiet {
+    let study = experiment.run(&run)?;
+    study.write_reports(
+        out,
+        &WriteOptions {
+            force: options.force,
+            command: Some(command.into()),
+        },
+    )?;
+    if !options.quiet {
+        eprint!("{}", study.summary());
         eprintln!(
-            "{} cases in {:.1} s; wrote {}",
-            cases.len(),
+            "{} cases in {:.1} s; report: {}",
+            study.results().len(),
             started.elapsed().as_secs_f64(),
-            out.display()
+            out.join("README.md").display()
         );
     }
     Ok(())
@@ -200,21 +224,22 @@ fn run_and_report(r: RunRequest) -> Result<(), Failure> {
 fn check(a: &CheckArgs) -> Result<(), Failure> {
     let golden = study::read_golden(&a.golden)?;
     let files = if a.experiments.is_empty() {
-        study::experiment_files(&root().join("experiments"))?
+        study::experiment_files(Path::new("experiments"))?
     } else {
         a.experiments.clone()
     };
-    let loaded = study::load_with(&files, &Default::default(), &a.study.set)?;
-    study::check_study_size(&loaded, a.study.allow_large)?;
-    let cases = study::run_cases_cached(&loaded, !a.study.quiet, a.study.cache.as_deref(), true)?;
+    let experiment = Experiment::load(&files, &a.study.set, &MethodTable::default())?;
+    let study = experiment.run(&run_options(&a.study, &[], None))?;
     let tolerance = |case: &str, metric: &str| {
-        loaded
+        experiment
+            .experiments()
             .iter()
             .find(|l| case.split('/').next() == Some(l.base.name.as_str()))
             .map(|l| l.base.tolerance(metric))
             .unwrap_or_default()
     };
-    let violations = study::compare(&golden, &cases, tolerance);
+    let cases = study.results();
+    let violations = study::compare(&golden, cases, tolerance);
     let n_metrics: usize = cases.iter().map(|c| c.metrics.len()).sum();
     if violations.is_empty() {
         println!(
@@ -236,7 +261,7 @@ fn check(a: &CheckArgs) -> Result<(), Failure> {
 }
 
 fn list() -> Result<(), Failure> {
-    println!("robots (experiments/robots/*.urdf):");
+    println!("robots (built in; any other is a path to a URDF file):");
     for name in urdf::known_robots() {
         match urdf::load_robot(&name) {
             Ok(m) => println!(
@@ -265,8 +290,11 @@ fn list() -> Result<(), Failure> {
             println!("  {:<26} [{key}] {}", "", (m.defaults)());
         }
     }
+    let Ok(files) = study::experiment_files(Path::new("experiments")) else {
+        println!("experiments: none in ./experiments");
+        return Ok(());
+    };
     println!("experiments (experiments/*.toml):");
-    let files = study::experiment_files(&root().join("experiments"))?;
     for f in files {
         match study::load_experiment(&f) {
             Ok(l) => println!(
@@ -283,7 +311,7 @@ fn list() -> Result<(), Failure> {
 
 #[derive(Args)]
 struct ModelArgs {
-    /// robot name (experiments/robots/<name>.urdf) or path to a URDF file
+    /// built-in robot name (`tsbench list`) or path to a URDF file
     #[arg(long)]
     robot: String,
     /// end-effector frame (URDF link name)
@@ -383,37 +411,34 @@ fn run_model(a: &ModelArgs) -> Result<(), String> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), Failure> = match &cli.command {
-        Command::Run(a) => run_and_report(RunRequest {
-            cache: a.study.cache.as_deref(),
-            files: &a.experiments,
-            only: &a.only,
-            shard: a.shard,
-            overrides: &a.study.set,
-            allow_large: a.study.allow_large,
-            out: &a.out,
-            quiet: a.study.quiet,
-            command: "tsbench run",
-        }),
-        Command::All(a) => study::experiment_files(&root().join("experiments"))
+        Command::Run(a) => {
+            let out = a.out.clone().unwrap_or_else(|| default_out(&a.experiments));
+            run_and_report(
+                &a.experiments,
+                &a.study,
+                run_options(&a.study, &a.only, a.shard),
+                &out,
+                "tsbench run",
+            )
+        }
+        Command::All(a) => study::experiment_files(&a.experiments)
             .map_err(Failure::from)
             .and_then(|files| {
-                run_and_report(RunRequest {
-                    cache: a.study.cache.as_deref(),
-                    files: &files,
-                    only: &[],
-                    shard: None,
-                    overrides: &a.study.set,
-                    allow_large: a.study.allow_large,
-                    out: &a.out,
-                    quiet: a.study.quiet,
-                    command: "cargo run --release -- all",
-                })
+                run_and_report(
+                    &files,
+                    &a.study,
+                    run_options(&a.study, &[], None),
+                    &a.out,
+                    "cargo run --release -- all",
+                )
             }),
         Command::Check(a) => check(a),
         Command::List => list(),
         Command::Model(a) => run_model(a).map_err(Failure::Input),
         Command::Cases(a) => cases(a),
-        Command::Merge(a) => study::merge(&a.dirs, &a.out).map_err(Failure::Input),
+        Command::Merge(a) => {
+            tsbench::report::output::merge(&a.dirs, &a.out, a.force).map_err(Failure::from)
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

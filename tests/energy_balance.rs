@@ -90,7 +90,7 @@ fn the_kinetic_energy_balances_against_the_ports_on_both_robots() {
                     e.ports.scaling
                 );
                 assert_eq!(r.metrics["tank_energy_min"], e.tank_min);
-                assert_eq!(r.samples.last().unwrap().tank, e.tank);
+                assert_eq!(r.samples.last().unwrap().tank, Some(e.tank));
             }
         }
     }
@@ -109,7 +109,10 @@ fn the_tank_law_keeps_the_tank_non_negative_where_ts_hd_empties_it() {
         let r = run_only(name, "ts_hd_tank", &[]);
         let e = energy(&r);
         assert!(e.tank_min >= -1e-12, "{name}: tank minimum {}", e.tank_min);
-        assert!(r.samples.iter().all(|s| s.tank >= -1e-12));
+        assert!(r
+            .samples
+            .iter()
+            .all(|s| s.tank.is_some_and(|t| t >= -1e-12)));
         assert!(r.metrics["cycle_time"].is_finite());
     }
     // with an initial charge the limit binds later: never slower than with an empty tank

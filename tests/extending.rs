@@ -273,7 +273,8 @@ fn a_law_with_its_own_parameters_is_one_table_line() {
     ];
     let err = load_with(&[experiment("lwr_pick_place")], &table, &bad)
         .err()
-        .unwrap();
+        .unwrap()
+        .to_string();
     assert!(
         err.contains("scaling.laws.ts_deadband") && err.contains("dead_bnd"),
         "{err}"
@@ -285,7 +286,8 @@ fn a_law_with_its_own_parameters_is_one_table_line() {
         &bad[1..],
     )
     .err()
-    .unwrap();
+    .unwrap()
+    .to_string();
     assert!(
         err.contains(
             "unknown table; allowed: ts_deadline, ts_g, ts_gh, ts_hd, ts_hd_tank, ts_sync"
@@ -362,7 +364,8 @@ fn a_law_runs_on_the_hierarchy() {
         ],
     )
     .err()
-    .unwrap();
+    .unwrap()
+    .to_string();
     assert!(
         err.contains("`ts_gh` cannot run on this experiment: h′_n"),
         "{err}"

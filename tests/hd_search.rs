@@ -5,12 +5,12 @@ mod common;
 use common::*;
 use nalgebra::{DVector, Vector3};
 use tsbench::control::criteria::{Criterion, ReflectedMass};
+use tsbench::control::hd_search::{HdSearch, HdSettings, HdStatus};
 use tsbench::control::redundancy::NullSpace;
 use tsbench::control::{orientation_error, TaskSpace, TaskTerms};
 use tsbench::error::NumericError;
 use tsbench::robot::spatial::Se3;
 use tsbench::scaling::laws::{ts_g, ts_gh, LawInputs, TimeScalingLaw};
-use tsbench::scaling::search::{HdSearch, HdSettings, HdStatus};
 use tsbench::scaling::{CurvatureProbe, MinimalCurvature, ScalingParams};
 use tsbench::Model;
 
@@ -254,7 +254,7 @@ fn gradient_hessian_curvature_is_positive_through_the_first_rest_at_the_start_mi
         .samples
         .iter()
         .take_while(|s| s.segment == 0 && !s.moving && s.sigma == 0.0)
-        .map(|s| s.curvature)
+        .map(|s| s.curvature.expect("TS_GH computes h′_n at every step"))
         .collect();
     assert!(rest.len() >= 250, "first rest has {} samples", rest.len());
     let worst = rest.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -313,7 +313,7 @@ struct WalledProbe {
     grad: DVector<f64>,
 }
 
-impl tsbench::scaling::search::Probe for WalledProbe {
+impl tsbench::control::hd_search::Probe for WalledProbe {
     fn eval(
         &mut self,
         _: &Model,
@@ -358,7 +358,7 @@ fn trials_the_projection_cannot_bring_back_are_rejected() {
         dq: DVector::zeros(7),
         grad: DVector::zeros(7),
     };
-    let mut search = tsbench::scaling::search::ManifoldSearch::with_probe(
+    let mut search = tsbench::control::hd_search::ManifoldSearch::with_probe(
         &model,
         probe,
         HdSettings {

@@ -231,9 +231,9 @@ fn level_projection_with_chord_steps_lands_on_the_task_values_it_holds() {
     // checked by a fresh evaluation, as must the projection of a probe that never held q0's matrices (its
     // first step is a Newton step at the trial).
     use tsbench::control::criteria::criterion_by_name;
+    use tsbench::control::hd_search::Probe;
     use tsbench::control::levels::{AuxLevel, LevelProbe, Levels};
     use tsbench::control::{TaskSpace, TaskTerms};
-    use tsbench::scaling::search::Probe;
     let model = robot("planar4r");
     let crit = criterion_by_name("reflected_mass").unwrap();
     let ee = model.frame_id("ee").unwrap();

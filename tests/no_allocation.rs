@@ -3,12 +3,12 @@
 mod common;
 use nalgebra::{DVector, Vector3, Vector6};
 use tsbench::control::criteria::{Criterion, ReflectedMass};
+use tsbench::control::hd_search::{HdSearch, HdSettings};
 use tsbench::control::impedance::TaskReference;
 use tsbench::control::redundancy::NullSpace;
 use tsbench::control::{ImpedanceGains, TaskSpace, TaskTerms};
 use tsbench::robot::algorithms;
 use tsbench::scaling::laws::{ts_g, ts_gh, ts_hd, LawInputs, TimeScalingLaw};
-use tsbench::scaling::search::{HdSearch, HdSettings};
 use tsbench::scaling::{sync_error, AlphaFilter, CurvatureProbe, MinimalCurvature, ScalingParams};
 use tsbench::sim::{SimSettings, Simulator};
 

@@ -148,7 +148,7 @@ fn sigma_weighted_rising_fraction_is_recomputable_from_the_trace() {
 }
 
 /// Load `name` with overrides.
-fn load_with(name: &str, sets: &[&str]) -> Result<LoadedExperiment, String> {
+fn load_with(name: &str, sets: &[&str]) -> Result<LoadedExperiment, tsbench::Error> {
     let file = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("experiments/{name}.toml"));
     let overrides: Vec<tsbench::study::Override> =
         sets.iter().map(|s| s.parse().unwrap()).collect();
@@ -204,7 +204,8 @@ fn the_deadline_law_meets_its_budget_where_the_criterion_wants_more_time() {
         ],
     )
     .err()
-    .unwrap();
+    .unwrap()
+    .to_string();
     assert!(
         err.contains("`scaling.laws.ts_deadline`") && err.contains("nominal cycle time 5.99"),
         "{err}"
@@ -219,6 +220,7 @@ fn the_deadline_law_meets_its_budget_where_the_criterion_wants_more_time() {
         ],
     )
     .err()
-    .unwrap();
+    .unwrap()
+    .to_string();
     assert!(err.contains("exactly one of `budget`"), "{err}");
 }

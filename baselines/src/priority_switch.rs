@@ -56,7 +56,7 @@ impl Activation {
         }
     }
 
-    /// Update with the criterion error e_H over dt [s]; returns S(h).
+    /// Update with the criterion error e_H over dt \[s\]; returns S(h).
     pub fn update(&mut self, e_h: f64, dt: f64) -> f64 {
         if e_h > self.e_on {
             self.on = true;

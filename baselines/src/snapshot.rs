@@ -3,7 +3,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-/// Per-step problem data. Units: q [rad], velocities [rad/s], task [m] (and [rad] for orientation rows).
+/// Per-step problem data. Units: q \[rad\], velocities [rad/s], task \[m\] (and \[rad\] for orientation rows).
 #[derive(Clone, Debug)]
 pub struct Snapshot {
     /// joint-space inertia M (n×n)
@@ -28,7 +28,7 @@ pub struct Snapshot {
     pub q_min: DVector<f64>,
     pub q_max: DVector<f64>,
     pub qd_max: DVector<f64>,
-    /// control period [s]
+    /// control period \[s\]
     pub dt: f64,
     /// the method's previous scaling value (s or α) [-]
     pub previous_scale: f64,

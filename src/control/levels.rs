@@ -1,5 +1,5 @@
 //! All priority levels of a hierarchy evaluated at one configuration (paper Sec. V), and the probe that lets the
-//! one manifold search ([`crate::scaling::search`]) find H_{l,d} of one level.
+//! one manifold search ([`crate::control::hd_search`]) find H_{l,d} of one level.
 //!
 //! Levels: 0 = primary (Cartesian impedance), 1 … A = task-space criteria H_l = ½(x_l − x_l*)² of one position
 //! coordinate of a frame, A + 1 = the configuration-space criterion (e.g. reflected mass). H_{l,d}: descent along
@@ -7,13 +7,13 @@
 
 use super::terms::same_bits;
 use crate::control::criteria::Criterion;
+use crate::control::hd_search::{project_to_task, Probe, TaskProjection, CONVERGED_TASK_ERROR};
 use crate::control::hierarchy::Hierarchy;
 use crate::control::{orientation_error, TaskTerms};
 use crate::error::NumericError;
 use crate::robot::algorithms::{frame_jacobian, frame_placement};
 use crate::robot::model::Model;
 use crate::robot::spatial::Se3;
-use crate::scaling::search::{project_to_task, Probe, TaskProjection, CONVERGED_TASK_ERROR};
 use nalgebra::{Cholesky, DMatrix, DVector, Matrix6, Vector3, Vector6, U6};
 use serde::Deserialize;
 
@@ -26,7 +26,7 @@ pub struct AuxLevel {
     pub frame: usize,
     /// position coordinate 0, 1, 2
     pub axis: usize,
-    /// target of that coordinate [m]
+    /// target of that coordinate \[m\]
     pub target: f64,
     /// how H_l measures the error e = x − target
     pub form: LevelCriterion,
@@ -43,12 +43,12 @@ pub enum LevelDamping {
     Task,
 }
 
-/// The form of an auxiliary level's criterion H_l(e), e = x_l − target [m].
+/// The form of an auxiliary level's criterion H_l(e), e = x_l − target \[m\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LevelCriterion {
-    /// H = ½e² [m²]; ∂H/∂x = e
+    /// H = ½e² \[m²\]; ∂H/∂x = e
     HalfSquared,
-    /// H = √(e² + δ²) − δ [m] with smoothing length δ [m] > 0: the distance |e| for |e| ≫ δ, smooth at e = 0
+    /// H = √(e² + δ²) − δ \[m\] with smoothing length δ \[m\] > 0: the distance |e| for |e| ≫ δ, smooth at e = 0
     /// (pseudo-Huber); ∂H/∂x = e / √(e² + δ²), of magnitude below 1
     Distance { smoothing: f64 },
 }
@@ -170,7 +170,7 @@ impl Levels {
     }
 }
 
-/// Probe of one level l ≥ 1 of a hierarchy for [`crate::scaling::search::ManifoldSearch`]: descent
+/// Probe of one level l ≥ 1 of a hierarchy for [`crate::control::hd_search::ManifoldSearch`]: descent
 /// d = −J̄_l^{M+} h_{n,l}, stationarity |d|, projection onto the primary pose and the task values of the
 /// auxiliary levels above l.
 pub struct LevelProbe {

@@ -2,6 +2,7 @@
 //! projection, the priority hierarchy, the criteria H(q) and the path with its trajectory clock.
 
 pub mod criteria;
+pub mod hd_search;
 pub mod hierarchy;
 pub mod impedance;
 pub mod levels;

@@ -10,13 +10,13 @@ use nalgebra::{Matrix3, Vector3};
 /// A straight segment with its nominal duration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Segment {
-    /// start point [m]
+    /// start point \[m\]
     pub start: Vector3<f64>,
-    /// end point [m]
+    /// end point \[m\]
     pub end: Vector3<f64>,
-    /// nominal motion duration T [s]
+    /// nominal motion duration T \[s\]
     pub duration: f64,
-    /// rest before the motion [s] (nominal time)
+    /// rest before the motion \[s\] (nominal time)
     pub rest: f64,
     /// human-readable label such as "1→2"
     pub label: String,
@@ -36,7 +36,7 @@ impl Segment {
             Vector3::x()
         }
     }
-    /// Distance [m] of `p` from the segment (the geometric path, not the timed reference).
+    /// Distance \[m\] of `p` from the segment (the geometric path, not the timed reference).
     pub fn distance(&self, p: &Vector3<f64>) -> f64 {
         let d = self.end - self.start;
         let l2 = d.norm_squared();
@@ -73,12 +73,12 @@ pub enum DirectionSwitch {
     RestStart,
 }
 
-/// Nominal motion duration of a straight segment of `length` [m] at peak speed `v_peak` [m/s]: T = 1.875 L / v.
+/// Nominal motion duration of a straight segment of `length` \[m\] at peak speed `v_peak` [m/s]: T = 1.875 L / v.
 pub fn segment_duration(length: f64, v_peak: f64) -> f64 {
     1.875 * length / v_peak
 }
 
-/// Nominal duration of the path through `points` [s]: Σ (rest + T) over the segments (the cycle time at α ≡ 1).
+/// Nominal duration of the path through `points` \[s\]: Σ (rest + T) over the segments (the cycle time at α ≡ 1).
 pub fn nominal_duration(points: &[(String, Vector3<f64>)], v_peak: f64, rest: f64) -> f64 {
     points
         .windows(2)
@@ -113,7 +113,7 @@ pub struct PathPoint {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Reference {
     pub point: PathPoint,
-    /// x_d [m]
+    /// x_d \[m\]
     pub position: Vector3<f64>,
     /// ẋ_d [m/s]
     pub velocity: Vector3<f64>,
@@ -122,7 +122,7 @@ pub struct Reference {
 }
 
 impl Path {
-    /// Segments through `points` at peak speed `v_peak` [m/s], each preceded by `rest` [s].
+    /// Segments through `points` at peak speed `v_peak` [m/s], each preceded by `rest` \[s\].
     pub fn through(
         points: &[(String, Vector3<f64>)],
         v_peak: f64,
@@ -153,12 +153,12 @@ impl Path {
         }
     }
 
-    /// Nominal duration of the whole timeline [s] (the cycle time at α ≡ 1).
+    /// Nominal duration of the whole timeline \[s\] (the cycle time at α ≡ 1).
     pub fn nominal_duration(&self) -> f64 {
         self.segments.iter().map(|s| s.rest + s.duration).sum()
     }
 
-    /// Locate clock time τ [s] on the path (τ beyond the end holds the last point).
+    /// Locate clock time τ \[s\] on the path (τ beyond the end holds the last point).
     pub fn locate(&self, tau: f64) -> PathPoint {
         let mut t0 = 0.0;
         for (i, seg) in self.segments.iter().enumerate() {

@@ -25,10 +25,8 @@ fn padded<const M: usize>(b: &SMatrix<f64, M, M>, fill_identity: bool) -> Matrix
 /// l_ij = (a_ij − Σ_{k<j} l_ik l_jk) / l_jj in ascending k, l_jj = √(a_jj − Σ_{k<j} l_jk²); then per identity
 /// column e_c the forward substitution by column updates (rows above c stay +0 in nalgebra too, so they are
 /// skipped) and the back substitution with the dot product summed from 0 upward. A test compares both bit for
-/// bit, so Λ and (JJᵀ)⁻¹ are unchanged while costing less. The factor is the same, bit for bit, as
-/// `robot::algorithms::cholesky`'s compile-time kernel; calling that kernel here instead was measured at +1.8 to
-/// +2.8 % instructions on `lwr_terms` (its finiteness checks, zeroed upper triangle and slice set-up), so this
-/// copy stays. The solves differ from that module's in rounding order and cannot be shared.
+/// bit. The factor equals `robot::algorithms::cholesky`'s compile-time kernel, which is not called here because its
+/// finiteness checks and set-up cost more at this size; the solves differ from it in rounding order.
 fn spd_block_inverse<const M: usize>(a: &Matrix6<f64>) -> Option<Matrix6<f64>> {
     // l[j][i]: column j, row i (column-major like nalgebra's storage)
     let mut l = [[0.0f64; M]; M];

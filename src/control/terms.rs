@@ -59,7 +59,7 @@ pub struct TaskTerms {
     pub twist: Vector6<f64>,
     /// J̇_full q̇ [m/s²; rad/s²]
     pub jdot_qdot: Vector6<f64>,
-    /// the configuration q of the last update [rad]
+    /// the configuration q of the last update \[rad\]
     pub configuration: DVector<f64>,
     /// M, its factor, the pose and J are those of `configuration` (see [`TaskTerms::ensure_mass_and_jacobian`])
     mass_current: bool,

@@ -26,7 +26,7 @@ impl Default for ConstantParams {
 pub struct MatchedParams {
     /// method whose cycle time is matched: a clock or reference method of the same experiment (default `ts_hd`)
     pub reference: String,
-    /// cycle-time tolerance of the search [s] (default 1e-3)
+    /// cycle-time tolerance of the search \[s\] (default 1e-3)
     pub tol: f64,
 }
 

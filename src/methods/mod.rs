@@ -119,7 +119,7 @@ pub struct Context<'a> {
     /// the shared snapshot (filled by [`MethodState::fill_snapshot`]; task rows are the method's to set)
     pub snap: &'a mut Snapshot,
     pub path: &'a Path,
-    /// trajectory clock τ [s]
+    /// trajectory clock τ \[s\]
     pub clock: f64,
     pub terms: &'a TaskTerms,
     pub setpoint: &'a mut SetPoint,

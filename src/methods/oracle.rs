@@ -41,7 +41,7 @@ impl OracleObjective {
 pub struct OracleParams {
     /// knots of u = 1/α over each segment's nominal moving time, both ends included (default 8)
     pub knots_per_segment: usize,
-    /// cycle-time budget [s]; absent: the cycle time of `reference` times 1 + `budget_pct`/100
+    /// cycle-time budget \[s\]; absent: the cycle time of `reference` times 1 + `budget_pct`/100
     pub budget: Option<f64>,
     /// budget relative to the reference's cycle time [%] when `budget` is absent (default 0: equal time)
     pub budget_pct: f64,

@@ -61,7 +61,7 @@ pub enum Driver {
     Matched {
         reference: Box<Driver>,
         reference_name: String,
-        /// cycle-time tolerance [s]
+        /// cycle-time tolerance \[s\]
         tol: f64,
     },
     /// α(τ) of an open-loop schedule over the nominal timeline (what the oracle evaluates)
@@ -85,11 +85,11 @@ pub struct ResolveInput<'a> {
     pub table: Option<&'a toml::Value>,
     /// `scaling.alpha_min`
     pub alpha_min: f64,
-    /// `scaling.filter_time_constant` [s]
+    /// `scaling.filter_time_constant` \[s\]
     pub filter_time_constant: f64,
-    /// control period [s]
+    /// control period \[s\]
     pub dt: f64,
-    /// nominal duration of the path (cycle time at α ≡ 1) [s]
+    /// nominal duration of the path (cycle time at α ≡ 1) \[s\]
     pub nominal_duration: f64,
     /// resolve another method of the same experiment (the reference of `constant_matched`)
     pub other: &'a ResolveOther<'a>,

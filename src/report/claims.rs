@@ -5,18 +5,10 @@
 //! `metrics.json` (and, for claims 4 and 5, the traces).
 
 use crate::run::CaseResult;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// Which of the paper's claims an experiment tests.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ClaimSet {
-    /// Sec. IV, the LWR pick and place: claims 1–6
-    SingleTask,
-    /// Sec. V-B, the planar hierarchy: claims 5 and 7
-    Hierarchy,
-}
+pub use crate::study::experiment::ClaimSet;
 
 /// How a claim's verdict counts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -515,7 +507,7 @@ fn claim3(r: &Runs) -> Eval {
 fn first_concave_sigma(gh: &CaseResult, k: usize) -> Option<f64> {
     gh.samples
         .iter()
-        .find(|s| s.segment == k && s.curvature < 0.0)
+        .find(|s| s.segment == k && s.curvature.is_some_and(|c| c < 0.0))
         .map(|s| s.sigma)
 }
 
@@ -635,7 +627,7 @@ fn claim6(r: &Runs) -> Eval {
 /// (σ, t) after which |H_l − H_{l,d}| stays within `eps` for the rest of the run, level 2 (`second`) or the
 /// criterion level, from the samples; σ = 1 when that happens only after the motion, NaN if never.
 fn settles(c: &CaseResult, second: bool, eps: f64) -> (f64, f64) {
-    let gap = |s: &crate::run::Sample| if second { s.h2 - s.hd2 } else { s.h - s.hd };
+    let gap = |s: &crate::run::Sample| if second { level2_gap(s) } else { s.h - s.hd };
     let last_moving = c.samples.iter().rposition(|s| s.moving);
     let mut at = None;
     for (i, s) in c.samples.iter().enumerate().rev() {
@@ -660,6 +652,14 @@ fn settles(c: &CaseResult, second: bool, eps: f64) -> (f64, f64) {
     }
 }
 
+/// H_2 − H_{2,d} of a sample (NaN without a second level).
+fn level2_gap(s: &crate::run::Sample) -> f64 {
+    match (s.h2, s.hd2) {
+        (Some(h), Some(hd)) => h - hd,
+        _ => f64::NAN,
+    }
+}
+
 const CLAIM7: &str = "(7) both auxiliary levels converge to their local minima, and with time scaling they achieve \
                       better performance and converge faster: TS_Hd ends within ε of H_{l,d} on both levels, its \
                       mean gap over σ and its largest gap over σ ∈ [0.2, 0.95] are below NS's on both levels; \
@@ -677,7 +677,7 @@ fn claim7(r: &Runs) -> Eval {
     let ends_within = |c: &CaseResult| {
         c.samples
             .last()
-            .is_some_and(|s| (s.h2 - s.hd2).abs() <= eps[0] && (s.h - s.hd).abs() <= eps[1])
+            .is_some_and(|s| level2_gap(s).abs() <= eps[0] && (s.h - s.hd).abs() <= eps[1])
     };
     let closer = gt[0] < gn[0] && gt[1] < gn[1];
     let tighter = bt[0] < bn[0] && bt[1] < bn[1];

@@ -299,7 +299,7 @@ pub fn fig4(path: &Path, model: &Model, ee: usize, cases: &[&CaseResult], plane_
     let (lo, hi) = range(
         cases
             .iter()
-            .flat_map(|c| c.samples.iter().map(|s| s.x2))
+            .flat_map(|c| c.samples.iter().filter_map(|s| s.x2))
             .chain([plane_y]),
     );
     let mut chart = chart_on(
@@ -312,7 +312,7 @@ pub fn fig4(path: &Path, model: &Model, ee: usize, cases: &[&CaseResult], plane_
     for c in cases {
         let (color, _) = method_style(c);
         chart.draw_series(LineSeries::new(
-            c.samples.iter().map(|s| (s.t, s.x2)),
+            c.samples.iter().filter_map(|s| s.x2.map(|x| (s.t, x))),
             color.stroke_width(2),
         ))?;
     }

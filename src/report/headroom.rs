@@ -15,7 +15,7 @@ use std::fmt::Write;
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Headroom {
     pub method: String,
-    /// its cycle time [s]
+    /// its cycle time \[s\]
     pub cycle_time: f64,
     /// its objective and both fronts' at its cycle time
     pub objective: f64,

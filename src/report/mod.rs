@@ -5,6 +5,7 @@ pub mod comparisons;
 pub mod fidelity;
 pub mod figures;
 pub mod headroom;
+pub mod output;
 pub mod tables;
 pub mod write;
 

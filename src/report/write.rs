@@ -45,11 +45,13 @@ fn trace_csv(c: &CaseResult) -> String {
         "t,clock,segment,moving,sigma,alpha,h,hd,hdot,path_dev,orient_dev,track_err,h2,hd2,curvature,tank\n";
     let mut s = String::with_capacity(header.len() + 160 * c.samples.len());
     s.push_str(header);
+    // an empty cell: the column does not apply to this case or step
+    let opt = |v: Option<f64>| v.map(|x| format!("{x:.6e}")).unwrap_or_default();
     for x in &c.samples {
         // writing into a String cannot fail
         let _ = writeln!(
             s,
-            "{:.4},{:.6},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3e},{:.3e},{:.3e},{:.6e},{:.6e},{:.6e},{:.6e}",
+            "{:.4},{:.6},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3e},{:.3e},{:.3e},{},{},{},{}",
             x.t,
             x.clock,
             x.segment + 1,
@@ -62,10 +64,10 @@ fn trace_csv(c: &CaseResult) -> String {
             x.path_dev,
             x.orient_dev,
             x.track_err,
-            x.h2,
-            x.hd2,
-            x.curvature,
-            x.tank
+            opt(x.h2),
+            opt(x.hd2),
+            opt(x.curvature),
+            opt(x.tank)
         );
     }
     s

@@ -36,9 +36,9 @@ pub struct Data {
     /// scratch vector of length n
     pub scratch: DVector<f64>,
     /// faer workspace for M's factorisation, from `FAER_CHOLESKY_MIN_DOF` joints on
-    pub faer_cholesky: Option<crate::robot::algorithms::cholesky::FaerCholesky>,
-    /// the q [rad] that `joint_local` and `joint_world` were computed at (NaN before the first pass): forward
-    /// kinematics at the same q, bit for bit, is skipped (a quarter of the study's passes repeat the last q)
+    pub faer_cholesky: Option<crate::robot::algorithms::faer_cholesky::FaerCholesky>,
+    /// the q \[rad\] that `joint_local` and `joint_world` were computed at (NaN before the first pass): forward
+    /// kinematics at the same q, bit for bit, is skipped
     pub kinematics_q: DVector<f64>,
 }
 
@@ -67,8 +67,8 @@ impl Data {
             gravity: DVector::zeros(n),
             ddq: DVector::zeros(n),
             scratch: DVector::zeros(n),
-            faer_cholesky: (n >= crate::robot::algorithms::cholesky::FAER_CHOLESKY_MIN_DOF)
-                .then(|| crate::robot::algorithms::cholesky::FaerCholesky::new(n)),
+            faer_cholesky: (n >= crate::robot::algorithms::faer_cholesky::FAER_CHOLESKY_MIN_DOF)
+                .then(|| crate::robot::algorithms::faer_cholesky::FaerCholesky::new(n)),
             kinematics_q: DVector::from_element(n, f64::NAN),
         }
     }

@@ -20,7 +20,7 @@ pub struct ModelReport {
     pub jacobian: Vec<Vec<f64>>,
     pub ee_position: [f64; 3],
     pub ee_rotation: Vec<Vec<f64>>,
-    /// reflected mass along `direction` [kg]; `null` if the direction cannot be moved (infinite)
+    /// reflected mass along `direction` \[kg\]; `null` if the direction cannot be moved (infinite)
     pub reflected_mass: Option<f64>,
 }
 

@@ -34,9 +34,9 @@ pub struct Model {
     pub inertias: Vec<Inertia>,
     /// reflected rotor inertia added to diag M [kg·m²]; zero unless set (a documented modelling choice)
     pub armature: Vec<f64>,
-    /// lower position limit [rad] (−∞ for continuous joints)
+    /// lower position limit \[rad\] (−∞ for continuous joints)
     pub lower_limits: Vec<f64>,
-    /// upper position limit [rad] (+∞ for continuous joints)
+    /// upper position limit \[rad\] (+∞ for continuous joints)
     pub upper_limits: Vec<f64>,
     /// velocity limit [rad/s]
     pub velocity_limits: Vec<f64>,
@@ -71,7 +71,7 @@ impl Model {
         self.support[i].binary_search(&k).is_ok()
     }
 
-    /// Total moving mass [kg].
+    /// Total moving mass \[kg\].
     pub fn total_mass(&self) -> f64 {
         self.inertias.iter().map(|y| y.mass).sum()
     }

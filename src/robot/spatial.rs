@@ -13,7 +13,7 @@ pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
 }
 
-/// Rigid placement `aMb`: rotation `rotation` (a from b) and translation `translation` [m] of b's origin in a.
+/// Rigid placement `aMb`: rotation `rotation` (a from b) and translation `translation` \[m\] of b's origin in a.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Se3 {
     pub rotation: Matrix3<f64>,
@@ -41,7 +41,7 @@ impl Se3 {
         }
     }
 
-    /// Placement from URDF `xyz` [m] and `rpy` [rad] (fixed-axis roll, pitch, yaw: R = Rz(y) Ry(p) Rx(r)).
+    /// Placement from URDF `xyz` \[m\] and `rpy` \[rad\] (fixed-axis roll, pitch, yaw: R = Rz(y) Ry(p) Rx(r)).
     pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
         let rotation = *Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]).matrix();
         Self {
@@ -50,7 +50,7 @@ impl Se3 {
         }
     }
 
-    /// Pure rotation by `angle` [rad] about the unit `axis`.
+    /// Pure rotation by `angle` \[rad\] about the unit `axis`.
     #[inline]
     pub fn from_axis_angle(axis: &Unit<Vector3<f64>>, angle: f64) -> Self {
         Self {
@@ -160,7 +160,7 @@ impl Motion {
         }
     }
 
-    /// Dual pairing `mᵀ f` (power [W]).
+    /// Dual pairing `mᵀ f` (power \[W\]).
     #[inline]
     pub fn dot(&self, f: &Force) -> f64 {
         self.angular.dot(&f.angular) + self.linear.dot(&f.linear)
@@ -188,7 +188,7 @@ impl Motion {
 pub struct Force {
     /// moment about the frame origin [N·m]
     pub angular: Vector3<f64>,
-    /// force [N]
+    /// force \[N\]
     pub linear: Vector3<f64>,
 }
 
@@ -209,9 +209,9 @@ impl Force {
 /// Spatial inertia of a rigid body: mass, centre of mass and rotational inertia about the centre of mass.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Inertia {
-    /// mass [kg]
+    /// mass \[kg\]
     pub mass: f64,
-    /// centre of mass in the body frame [m]
+    /// centre of mass in the body frame \[m\]
     pub com: Vector3<f64>,
     /// rotational inertia about the centre of mass, body axes [kg·m²]
     pub inertia_com: Matrix3<f64>,
@@ -272,7 +272,7 @@ impl Inertia {
 /// origin. Inertias of different bodies expressed at the same origin simply add.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct OriginInertia {
-    /// mass [kg]
+    /// mass \[kg\]
     pub mass: f64,
     /// first moment m c [kg·m]
     pub first_moment: Vector3<f64>,

@@ -4,67 +4,67 @@
 //! its moving ancestor), arbitrary joint origins (xyz + rpy), arbitrary axes, inertial origins with rpy.
 //! tsbench extension: an optional `<gravity xyz="gx gy gz"/>` element directly under `<robot>` sets the
 //! gravitational acceleration [m/s²] (default 0 0 −9.81). Other URDF tools ignore unknown elements.
-//! Robot names resolve to `experiments/robots/<name>.urdf`.
+//! Robot names are the built-in robots ([`BUILTIN_ROBOTS`], compiled into the binary).
 
 use crate::error::ModelError;
 use crate::robot::model::{Frame, Model};
 use crate::robot::spatial::{Inertia, Se3};
 use nalgebra::{Matrix3, SymmetricEigen, Unit, Vector3};
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Default gravitational acceleration [m/s²].
 pub const STANDARD_GRAVITY: f64 = 9.81;
 
-/// Directory holding the named robots, relative to the crate root.
-pub fn robots_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("experiments")
-        .join("robots")
-}
+/// Robots built into the binary: name and URDF text (their files are `experiments/robots/<name>.urdf`).
+pub const BUILTIN_ROBOTS: &[(&str, &str)] = &[
+    ("lwr4", include_str!("../../experiments/robots/lwr4.urdf")),
+    (
+        "planar4r",
+        include_str!("../../experiments/robots/planar4r.urdf"),
+    ),
+];
 
-/// Names of the robots in [`robots_dir`], sorted.
+/// Names of the built-in robots, sorted.
 pub fn known_robots() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(robots_dir())
-        .map(|rd| {
-            rd.filter_map(|e| e.ok())
-                .filter_map(|e| {
-                    let p = e.path();
-                    (p.extension().and_then(|x| x.to_str()) == Some("urdf"))
-                        .then(|| p.file_stem().and_then(|s| s.to_str()).map(str::to_owned))
-                        .flatten()
-                })
-                .collect()
-        })
-        .unwrap_or_default();
+    let mut names: Vec<String> = BUILTIN_ROBOTS.iter().map(|(n, _)| n.to_string()).collect();
     names.sort();
     names
 }
 
-/// Resolve a robot given as a name (`lwr4`) or as a path to a URDF file.
-pub fn resolve_robot(name_or_path: &str) -> Result<PathBuf, ModelError> {
-    let as_path = Path::new(name_or_path);
-    if name_or_path.ends_with(".urdf") || name_or_path.contains('/') {
-        return Ok(as_path.to_path_buf());
+/// Whether `name_or_path` names a URDF file rather than a built-in robot.
+fn is_path(name_or_path: &str) -> bool {
+    name_or_path.ends_with(".urdf") || name_or_path.contains('/') || name_or_path.contains('\\')
+}
+
+/// Load a robot by built-in name (`lwr4`) or URDF path; a relative path is taken against `base_dir` (the
+/// experiment file's folder) when given, else against the current directory.
+pub fn load_robot_from(name_or_path: &str, base_dir: Option<&Path>) -> Result<Model, ModelError> {
+    if is_path(name_or_path) {
+        let p = Path::new(name_or_path);
+        let path = match base_dir {
+            Some(dir) if p.is_relative() => dir.join(p),
+            _ => p.to_path_buf(),
+        };
+        return load_urdf_file(&path);
     }
-    let p = robots_dir().join(format!("{name_or_path}.urdf"));
-    if p.is_file() {
-        Ok(p)
-    } else {
-        Err(ModelError::UnknownRobot {
+    match BUILTIN_ROBOTS.iter().find(|(n, _)| *n == name_or_path) {
+        Some((name, text)) => {
+            load_urdf_str(text, Path::new(&format!("experiments/robots/{name}.urdf")))
+        }
+        None => Err(ModelError::UnknownRobot {
             name: name_or_path.to_owned(),
             known: known_robots().join(", "),
-        })
+        }),
     }
 }
 
-/// Load a robot by name or path.
+/// Load a robot by built-in name or by a path taken against the current directory.
 pub fn load_robot(name_or_path: &str) -> Result<Model, ModelError> {
-    let path = resolve_robot(name_or_path)?;
-    load_urdf_file(&path)
+    load_robot_from(name_or_path, None)
 }
 
-/// Largest URDF file read [bytes].
+/// Largest URDF file read \[bytes\].
 pub const MAX_URDF_BYTES: u64 = 16 << 20;
 
 /// Deepest element nesting accepted (a URDF needs 4; the XML parser recurses per level).
@@ -121,78 +121,20 @@ fn finite3(v: &[f64; 3]) -> bool {
 
 /// Parse URDF text; `path` is used in error messages only.
 pub fn load_urdf_str(text: &str, path: &Path) -> Result<Model, ModelError> {
-    let err_path = || path.to_path_buf();
-    let structure = |message: String| ModelError::Structure {
-        path: err_path(),
-        message,
-    };
     let depth = xml_depth(text);
     if depth > MAX_XML_DEPTH {
-        return Err(structure(format!(
-            "elements nested {depth} deep: allowed: at most {MAX_XML_DEPTH}"
-        )));
+        return Err(ModelError::Structure {
+            path: path.to_path_buf(),
+            message: format!("elements nested {depth} deep: allowed: at most {MAX_XML_DEPTH}"),
+        });
     }
     let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Read {
-        path: err_path(),
+        path: path.to_path_buf(),
         message: e.to_string(),
     })?;
     let gravity = parse_gravity(text, path)?;
-
     check_names_and_limits(&robot, path)?;
-    let link_index: HashMap<&str, usize> = robot
-        .links
-        .iter()
-        .enumerate()
-        .map(|(i, l)| (l.name.as_str(), i))
-        .collect();
-    let mut child_of: HashMap<&str, usize> = HashMap::new();
-    let mut children: HashMap<&str, Vec<usize>> = HashMap::new();
-    for (j, joint) in robot.joints.iter().enumerate() {
-        for l in [&joint.parent.link, &joint.child.link] {
-            if !link_index.contains_key(l.as_str()) {
-                return Err(ModelError::Structure {
-                    path: err_path(),
-                    message: format!("joint `{}` refers to unknown link `{l}`", joint.name),
-                });
-            }
-        }
-        if child_of.insert(joint.child.link.as_str(), j).is_some() {
-            return Err(ModelError::Structure {
-                path: err_path(),
-                message: format!(
-                    "link `{}` is the child of more than one joint",
-                    joint.child.link
-                ),
-            });
-        }
-        children
-            .entry(joint.parent.link.as_str())
-            .or_default()
-            .push(j);
-        if !finite3(&joint.origin.xyz.0) || !finite3(&joint.origin.rpy.0) {
-            return Err(ModelError::NonFinite {
-                path: err_path(),
-                key: format!("joint `{}` origin", joint.name),
-            });
-        }
-    }
-    let roots: Vec<&str> = robot
-        .links
-        .iter()
-        .map(|l| l.name.as_str())
-        .filter(|n| !child_of.contains_key(n))
-        .collect();
-    if roots.len() != 1 {
-        return Err(ModelError::Structure {
-            path: err_path(),
-            message: format!(
-                "expected exactly one root link, found {}: [{}]",
-                roots.len(),
-                roots.join(", ")
-            ),
-        });
-    }
-
+    let graph = LinkGraph::new(&robot, path)?;
     let mut model = Model {
         name: robot.name.clone(),
         nv: 0,
@@ -210,20 +152,122 @@ pub fn load_urdf_str(text: &str, path: &Path) -> Result<Model, ModelError> {
         frames: vec![],
         support: vec![],
     };
+    add_subtree(&mut model, &robot, &graph, path)?;
+    if model.nv == 0 {
+        return Err(ModelError::NoJoints { robot: model.name });
+    }
+    if model.frames.len() != robot.links.len() {
+        let reached: std::collections::HashSet<&str> =
+            model.frames.iter().map(|f| f.name.as_str()).collect();
+        let detached: Vec<&str> = robot
+            .links
+            .iter()
+            .map(|l| l.name.as_str())
+            .filter(|n| !reached.contains(n))
+            .collect();
+        return Err(ModelError::Structure {
+            path: path.to_path_buf(),
+            message: format!(
+                "links not connected to the root `{}` (a detached cycle of joints?): [{}]",
+                graph.root,
+                detached.join(", ")
+            ),
+        });
+    }
+    model.rebuild_support();
+    Ok(model)
+}
 
-    // Depth-first from the root, so that parents[i] < i. A stack entry is a link to visit, the joint that leads
-    // to it (None for the root) and its placement in the frame of the moving body it belongs to.
+/// The links of a URDF as a tree: each link's index, the joints leaving it, and the one root.
+struct LinkGraph<'r> {
+    link_index: HashMap<&'r str, usize>,
+    children: HashMap<&'r str, Vec<usize>>,
+    root: &'r str,
+}
+
+impl<'r> LinkGraph<'r> {
+    /// Check that every joint joins known links, that no link has two parent joints, that joint origins are finite
+    /// and that there is exactly one root.
+    fn new(robot: &'r urdf_rs::Robot, path: &Path) -> Result<Self, ModelError> {
+        let structure = |message: String| ModelError::Structure {
+            path: path.to_path_buf(),
+            message,
+        };
+        let link_index: HashMap<&str, usize> = robot
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (l.name.as_str(), i))
+            .collect();
+        let mut child_of: HashMap<&str, usize> = HashMap::new();
+        let mut children: HashMap<&str, Vec<usize>> = HashMap::new();
+        for (j, joint) in robot.joints.iter().enumerate() {
+            for l in [&joint.parent.link, &joint.child.link] {
+                if !link_index.contains_key(l.as_str()) {
+                    return Err(structure(format!(
+                        "joint `{}` refers to unknown link `{l}`",
+                        joint.name
+                    )));
+                }
+            }
+            if child_of.insert(joint.child.link.as_str(), j).is_some() {
+                return Err(structure(format!(
+                    "link `{}` is the child of more than one joint",
+                    joint.child.link
+                )));
+            }
+            children
+                .entry(joint.parent.link.as_str())
+                .or_default()
+                .push(j);
+            if !finite3(&joint.origin.xyz.0) || !finite3(&joint.origin.rpy.0) {
+                return Err(ModelError::NonFinite {
+                    path: path.to_path_buf(),
+                    key: format!("joint `{}` origin", joint.name),
+                });
+            }
+        }
+        let roots: Vec<&str> = robot
+            .links
+            .iter()
+            .map(|l| l.name.as_str())
+            .filter(|n| !child_of.contains_key(n))
+            .collect();
+        if roots.len() != 1 {
+            return Err(structure(format!(
+                "expected exactly one root link, found {}: [{}]",
+                roots.len(),
+                roots.join(", ")
+            )));
+        }
+        Ok(Self {
+            link_index,
+            children,
+            root: roots[0],
+        })
+    }
+}
+
+/// Add the moving joints, frames and lumped inertias depth-first from the root, so that parents[i] < i.
+fn add_subtree(
+    model: &mut Model,
+    robot: &urdf_rs::Robot,
+    graph: &LinkGraph,
+    path: &Path,
+) -> Result<(), ModelError> {
+    // a stack entry: a link to visit, the joint that leads to it (None for the root), the moving body it belongs
+    // to and its placement in that body's frame
     let mut stack: Vec<(&str, Option<usize>, Option<usize>, Se3)> =
-        vec![(roots[0], None, None, Se3::identity())];
+        vec![(graph.root, None, None, Se3::identity())];
     while let Some((link_name, via_joint, parent_body, placement)) = stack.pop() {
         let (body, placement) = match via_joint {
             Some(j) if robot.joints[j].joint_type != urdf_rs::JointType::Fixed => {
-                let idx = add_joint(&mut model, &robot.joints[j], parent_body, placement, path)?;
+                let idx = add_joint(model, &robot.joints[j], parent_body, placement, path)?;
                 (Some(idx), Se3::identity())
             }
             _ => (parent_body, placement),
         };
-        let link = &robot.links[link_index[link_name]];
+        let link = &robot.links[graph.link_index[link_name]];
         model.frames.push(Frame {
             name: link.name.clone(),
             parent: body,
@@ -233,8 +277,9 @@ pub fn load_urdf_str(text: &str, path: &Path) -> Result<Model, ModelError> {
             let y = link_inertia(link, path)?;
             model.inertias[b] = model.inertias[b].add(&placement.act_inertia(&y));
         }
-        // push children in reverse so they are visited in file order
-        for &j in children
+        // children pushed in reverse so that they are visited in file order
+        for &j in graph
+            .children
             .get(link_name)
             .map(|v| v.as_slice())
             .unwrap_or(&[])
@@ -250,26 +295,7 @@ pub fn load_urdf_str(text: &str, path: &Path) -> Result<Model, ModelError> {
             ));
         }
     }
-    if model.nv == 0 {
-        return Err(ModelError::NoJoints { robot: model.name });
-    }
-    if model.frames.len() != robot.links.len() {
-        let reached: std::collections::HashSet<&str> =
-            model.frames.iter().map(|f| f.name.as_str()).collect();
-        let detached: Vec<&str> = robot
-            .links
-            .iter()
-            .map(|l| l.name.as_str())
-            .filter(|n| !reached.contains(n))
-            .collect();
-        return Err(structure(format!(
-            "links not connected to the root `{}` (a detached cycle of joints?): [{}]",
-            roots[0],
-            detached.join(", ")
-        )));
-    }
-    model.rebuild_support();
-    Ok(model)
+    Ok(())
 }
 
 /// Unique link and joint names, no joint that is its own parent, finite revolute limits with lower ≤ upper.

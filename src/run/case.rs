@@ -1,10 +1,10 @@
 //! One case with every parameter typed and validated: what the step loop runs. Built from an experiment file in
 //! one place (`crate::study::resolve`); the runner, the methods and the laws never see the file.
 
+use crate::control::hd_search::HdSettings;
 use crate::control::{ImpedanceGains, TaskSpace};
 use crate::methods::table::{Driver, MethodInfo};
 use crate::scaling::laws::Combine;
-use crate::scaling::search::HdSettings;
 use nalgebra::{DVector, Matrix3, Vector3};
 
 /// A runnable case: experiment, method, sweep point and everything resolved.
@@ -67,11 +67,11 @@ pub struct CaseSettings {
     pub task: TaskSpace,
     /// criterion name (validated against the criteria registry)
     pub criterion: String,
-    /// control period [s]
+    /// control period \[s\]
     pub dt: f64,
     /// physics substeps per control period
     pub substeps: usize,
-    /// simulated time after the clock reaches the end of the path [s]
+    /// simulated time after the clock reaches the end of the path \[s\]
     pub settle_time: f64,
     pub path: PathSettings,
     pub impedance: ImpedanceGains,
@@ -84,15 +84,15 @@ pub struct CaseSettings {
 /// The path: named points in sequence order, timing and start configuration.
 #[derive(Clone, Debug)]
 pub struct PathSettings {
-    /// (name, position [m]) in the order visited
+    /// (name, position \[m\]) in the order visited
     pub points: Vec<(String, Vector3<f64>)>,
     /// peak speed of every segment [m/s]
     pub peak_speed: f64,
-    /// rest before each segment [s]
+    /// rest before each segment \[s\]
     pub rest: f64,
     /// constant orientation; None: that of the end-effector at `initial_q`
     pub orientation: Option<Matrix3<f64>>,
-    /// seed of the inverse kinematics for the start configuration [rad]
+    /// seed of the inverse kinematics for the start configuration \[rad\]
     pub initial_q: DVector<f64>,
     /// move the start along the self-motion manifold to the local minimum of H first
     pub start_at_minimum: bool,
@@ -114,13 +114,13 @@ pub struct NullSpaceGains {
 pub struct ScalingSettings {
     /// lower bound α_min ∈ (0, 1] [-]
     pub alpha_min: f64,
-    /// time constant of the critically damped α filter [s]
+    /// time constant of the critically damped α filter \[s\]
     pub filter_time_constant: f64,
-    /// probe distance of h′_n [rad]
+    /// probe distance of h′_n \[rad\]
     pub hess_step: f64,
     /// how h′_n probes the manifold
     pub hess_probe: crate::scaling::HessProbe,
-    /// initial energy of the scaling's energy tank [J]
+    /// initial energy of the scaling's energy tank \[J\]
     pub tank_initial: f64,
 }
 
@@ -146,7 +146,7 @@ pub struct LevelSettings {
     pub frame: usize,
     /// 0 = x, 1 = y, 2 = z
     pub axis: usize,
-    /// target of that coordinate [m]
+    /// target of that coordinate \[m\]
     pub target: f64,
     /// gain on −(J̄^{M+})ᵀ∇H [N/m]
     pub k: f64,
@@ -155,7 +155,7 @@ pub struct LevelSettings {
     /// time-scaling gains of this level [1/m²], [s/m²]
     pub k_h: f64,
     pub k_hdot: f64,
-    /// |H − H_d| below which the level counts as converged [m²]
+    /// |H − H_d| below which the level counts as converged \[m²\]
     pub converge_eps: f64,
     /// H's form (units of the gains follow it, see [`crate::study::experiment::LevelConfig`])
     pub form: crate::control::levels::LevelCriterion,
@@ -222,12 +222,12 @@ impl Case {
 pub struct Scenario {
     pub points: Vec<(String, Vector3<f64>)>,
     pub orientation: Matrix3<f64>,
-    /// IK solution at the first point (possibly moved along the self-motion for a random start) [rad]
+    /// IK solution at the first point (possibly moved along the self-motion for a random start) \[rad\]
     pub initial_q: DVector<f64>,
     pub start_at_minimum: bool,
     /// draws rejected before this one
     pub redraws: usize,
-    /// drawn rest [s], peak speed [m/s] and first level's target [m] (None: the file's)
+    /// drawn rest \[s\], peak speed [m/s] and first level's target \[m\] (None: the file's)
     pub rest: Option<f64>,
     pub peak_speed: Option<f64>,
     pub level_target: Option<f64>,

@@ -18,7 +18,7 @@
 //! feed-forward (the continuous closed loop is Λë + Dė + Ke = 0 whatever α does), which is why the port is
 //! defined on the physical energy, where the scaling does act.
 //!
-//! **Tank.** E_{k+1} = E_k − P_α,k Δt with E₀ = `scaling.tank_initial` [J] and P_α,k from the velocity measured
+//! **Tank.** E_{k+1} = E_k − P_α,k Δt with E₀ = `scaling.tank_initial` \[J\] and P_α,k from the velocity measured
 //! at step k: the causal form a controller can enforce. `ts_hd_tank` limits α̇ so that E never becomes
 //! negative; every other clock method only monitors it. The ledger's `scaling` port is the same energy by the
 //! trapezoid rule; the two differ by the change of ẋ within each step.
@@ -29,7 +29,7 @@ use crate::control::TaskTerms;
 use crate::robot::algorithms::energy::kinetic_energy;
 use nalgebra::{DVector, Vector6};
 
-/// Work of the held torque's ports over a run (trapezoid rule over each step) [J].
+/// Work of the held torque's ports over a run (trapezoid rule over each step) \[J\].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PortLedger {
     /// Jᵀ(K e + D ė): the impedance spring and damper
@@ -67,14 +67,14 @@ struct HeldPorts {
 /// The per-run monitor: tank, injected energy, port ledger and the kinetic-energy balance.
 #[derive(Clone, Debug)]
 pub struct EnergyMonitor {
-    /// tank energy E [J]
+    /// tank energy E \[J\]
     pub tank: f64,
-    /// smallest E so far [J]
+    /// smallest E so far \[J\]
     pub tank_min: f64,
-    /// Σ max(P_α,k, 0) Δt [J]
+    /// Σ max(P_α,k, 0) Δt \[J\]
     pub injected: f64,
     pub ports: PortLedger,
-    /// kinetic energy at the first and at the latest step [J]
+    /// kinetic energy at the first and at the latest step \[J\]
     pub kinetic_start: f64,
     pub kinetic: f64,
     held: HeldPorts,
@@ -222,7 +222,7 @@ impl EnergyMonitor {
         self.tank_min = self.tank_min.min(self.tank);
     }
 
-    /// ΔT over the run minus the ports' work [J]: the plant's integration error (the last step is still open).
+    /// ΔT over the run minus the ports' work \[J\]: the plant's integration error (the last step is still open).
     pub fn balance_residual(&self) -> f64 {
         (self.kinetic - self.kinetic_start) - self.ports.sum()
     }

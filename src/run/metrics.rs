@@ -110,7 +110,7 @@ pub fn definition_of(key: &str) -> Option<&'static MetricDef> {
     })
 }
 
-/// Along-path lag [m]: (σ_ref − σ_ee)·L with σ_ee the projection of the end-effector onto the segment.
+/// Along-path lag \[m\]: (σ_ref − σ_ee)·L with σ_ee the projection of the end-effector onto the segment.
 pub fn along_path_lag(
     task: TaskSpace,
     seg: &crate::control::path::Segment,
@@ -138,7 +138,7 @@ pub fn torque_fraction(model: &Model, tau: &DVector<f64>) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Smallest distance of any joint to its position limits [rad] (infinite for continuous joints).
+/// Smallest distance of any joint to its position limits \[rad\] (infinite for continuous joints).
 pub fn limit_margin(model: &Model, q: &DVector<f64>) -> f64 {
     (0..model.nv)
         .map(|i| (q[i] - model.lower_limits[i]).min(model.upper_limits[i] - q[i]))

@@ -278,31 +278,50 @@ fn law_command(
     }
 }
 
+/// What one control step decided and commanded, at its state.
+#[derive(Clone, Copy)]
+struct StepOutcome<'s> {
+    d: &'s Decision,
+    /// time [s] and trajectory clock τ [s]
+    t: f64,
+    clock: f64,
+    q: &'s DVector<f64>,
+    qd: &'s DVector<f64>,
+    /// commanded torque [N·m]
+    tau: &'s DVector<f64>,
+    /// h′_n of the step (None for laws that do not compute it)
+    curvature: Option<f64>,
+    /// energy tank after the step [J]
+    tank: f64,
+}
+
 /// The sample of one step (after the torque of that step).
-#[allow(clippy::too_many_arguments)]
 fn sample(
     model: &Model,
     task: crate::control::TaskSpace,
     stack: &Stack,
     path: &Path,
-    d: &Decision,
-    t: f64,
-    clock: f64,
-    q: &DVector<f64>,
-    qd: &DVector<f64>,
-    tau: &DVector<f64>,
-    curvature: f64,
-    tank: f64,
+    step: &StepOutcome,
 ) -> Sample {
+    let StepOutcome {
+        d,
+        t,
+        clock,
+        q,
+        qd,
+        tau,
+        curvature,
+        tank,
+    } = *step;
     let (h, hd, grad) = stack.criterion();
     let r = path.reference(clock, d.alpha, d.alpha_dot);
     let pose = stack.terms().pose;
     let seg = &path.segments[r.point.segment];
     let (h2, hd2, x2) = match stack {
         Stack::Levels(s) if s.levels.criterion_level() > 1 => {
-            (s.levels.values[1], s.hd[1], s.levels.x[1])
+            (Some(s.levels.values[1]), Some(s.hd[1]), Some(s.levels.x[1]))
         }
-        _ => (f64::NAN, f64::NAN, f64::NAN),
+        _ => (None, None, None),
     };
     Sample {
         t,
@@ -329,7 +348,7 @@ fn sample(
         x2,
         curvature,
         ref_speed: r.velocity.norm(),
-        tank: if d.on_clock { tank } else { f64::NAN },
+        tank: d.on_clock.then_some(tank),
     }
 }
 
@@ -369,7 +388,8 @@ pub struct Runner<'a> {
     tau: DVector<f64>,
     nominal: f64,
     clock: f64,
-    cycle_time: f64,
+    /// the instant the clock reached the end of the path [s] (None until it does)
+    cycle_time: Option<f64>,
     steps: usize,
     max_steps: usize,
     samples: Vec<Sample>,
@@ -419,7 +439,7 @@ impl<'a> Runner<'a> {
             tau: DVector::zeros(n),
             nominal: path.nominal_duration(),
             clock: 0.0,
-            cycle_time: f64::NAN,
+            cycle_time: None,
             steps: 0,
             max_steps,
             samples: Vec::with_capacity(reserve),
@@ -467,7 +487,7 @@ impl<'a> Runner<'a> {
         let st = &self.case.settings;
         let t = self.sim.state.t;
         if self.steps >= self.max_steps {
-            return if self.cycle_time.is_nan() {
+            return if self.cycle_time.is_none() {
                 Err(RunError::ClockStalled {
                     steps: self.max_steps,
                 })
@@ -477,10 +497,10 @@ impl<'a> Runner<'a> {
         }
         let step_start = std::time::Instant::now();
         let numeric = |message: String| RunError::Numeric { t, message };
-        if self.clock >= self.nominal && self.cycle_time.is_nan() {
-            self.cycle_time = t;
+        if self.clock >= self.nominal && self.cycle_time.is_none() {
+            self.cycle_time = Some(t);
         }
-        if !self.cycle_time.is_nan() && t >= self.cycle_time + st.settle_time {
+        if self.cycle_time.is_some_and(|end| t >= end + st.settle_time) {
             return Ok(StepStatus::Finished);
         }
         self.steps += 1;
@@ -539,24 +559,19 @@ impl<'a> Runner<'a> {
             st.impedance.feedforward,
             st.dt,
         );
-        let curvature = match self.curvature_step {
-            Some(_) => self.inputs[0].curvature,
-            None => f64::NAN,
-        };
-        self.samples.push(sample(
-            model,
-            st.task,
-            &self.stack,
-            path,
-            &d,
+        let curvature = self.curvature_step.map(|_| self.inputs[0].curvature);
+        let outcome = StepOutcome {
+            d: &d,
             t,
             clock,
             q,
             qd,
-            &self.tau,
+            tau: &self.tau,
             curvature,
-            self.energy.tank,
-        ));
+            tank: self.energy.tank,
+        };
+        self.samples
+            .push(sample(model, st.task, &self.stack, path, &outcome));
         if let Stack::Levels(s) = &self.stack {
             let last = s.levels.criterion_level();
             let mut values = [f64::NAN; MAX_LEVELS];
@@ -576,14 +591,14 @@ impl<'a> Runner<'a> {
     pub fn finish(self, constant: Option<f64>) -> Result<CaseResult, RunError> {
         let case = self.case;
         let st = &case.settings;
-        if self.cycle_time.is_nan() {
+        let Some(cycle_time) = self.cycle_time else {
             return Err(RunError::ClockStalled {
                 steps: self.max_steps,
             });
-        }
+        };
         let samples = self.samples;
         let path = &self.path;
-        let mut metrics = compute_metrics(&samples, path, self.cycle_time, st.scaling.alpha_min);
+        let mut metrics = compute_metrics(&samples, path, cycle_time, st.scaling.alpha_min);
         metrics.insert("hd_fail_count".into(), self.counts.failed);
         metrics.insert("hd_not_converged_count".into(), self.counts.not_converged);
         if self.curvature_step.is_some() {

@@ -242,7 +242,7 @@ pub fn run_oracle(
 pub struct OracleRecord {
     /// u = 1/α at the knots of the best schedule
     pub knots_u: Vec<f64>,
-    /// their clock times [s]
+    /// their clock times \[s\]
     pub knot_times: Vec<f64>,
     /// best objective after each evaluation
     pub history: Vec<f64>,

@@ -7,44 +7,44 @@ use std::collections::BTreeMap;
 /// One logged control step.
 #[derive(Clone, Copy, Debug, serde::Serialize)]
 pub struct Sample {
-    /// time [s]
+    /// time \[s\]
     pub t: f64,
-    /// trajectory clock τ [s]
+    /// trajectory clock τ \[s\]
     pub clock: f64,
     pub segment: usize,
     /// true while the reference moves (not resting, σ < 1)
     pub moving: bool,
     pub sigma: f64,
     pub alpha: f64,
-    /// H [kg]
+    /// H \[kg\]
     pub h: f64,
-    /// H_d [kg]
+    /// H_d \[kg\]
     pub hd: f64,
     /// Ḣ = ∇H q̇ [kg/s]
     pub hdot: f64,
-    /// distance of the EE from the geometric path segment [m]
+    /// distance of the EE from the geometric path segment \[m\]
     pub path_dev: f64,
-    /// orientation deviation |log(R_d Rᵀ)| [rad]
+    /// orientation deviation |log(R_d Rᵀ)| \[rad\]
     pub orient_dev: f64,
-    /// |x_d − x| to the method's own reference [m]
+    /// |x_d − x| to the method's own reference \[m\]
     pub track_err: f64,
-    /// along-path lag (σ_ref − σ_ee)·L of the end-effector's projection onto the segment [m]
+    /// along-path lag (σ_ref − σ_ee)·L of the end-effector's projection onto the segment \[m\]
     pub lag: f64,
     /// max_i |τ_i| / τ_max,i [-]
     pub tau_frac: f64,
-    /// smallest distance of a joint to its position limit [rad]
+    /// smallest distance of a joint to its position limit \[rad\]
     pub qmargin: f64,
-    /// H_2 and H_{2,d} of a second priority level (NaN without a hierarchy)
-    pub h2: f64,
-    pub hd2: f64,
-    /// task value x_2 of that level (NaN without a hierarchy)
-    pub x2: f64,
-    /// h′_n of eq. 13 along the self-motion manifold (NaN for laws that do not compute it)
-    pub curvature: f64,
+    /// H_2 and H_{2,d} of a second priority level (None without one)
+    pub h2: Option<f64>,
+    pub hd2: Option<f64>,
+    /// task value x_2 of that level (None without one)
+    pub x2: Option<f64>,
+    /// h′_n of eq. 13 along the self-motion manifold (None for laws that do not compute it)
+    pub curvature: Option<f64>,
     /// reference speed |ẋ_d| = α |dx_p/dτ| [m/s]
     pub ref_speed: f64,
-    /// energy tank E of the scaling's port after this step [J] (NaN off the path clock; see `run::energy`)
-    pub tank: f64,
+    /// energy tank E of the scaling's port after this step \[J\] (None off the path clock; see `run::energy`)
+    pub tank: Option<f64>,
 }
 
 /// Everything one case produced, with what identifies it (never parsed back out of the id string).
@@ -60,10 +60,10 @@ pub struct CaseResult {
     pub samples: Vec<Sample>,
     pub metrics: BTreeMap<String, f64>,
     pub segment_labels: Vec<String>,
-    /// configuration at the start and at the end of the run [rad]
+    /// configuration at the start and at the end of the run \[rad\]
     pub q_start: Vec<f64>,
     pub q_end: Vec<f64>,
-    /// per-step controller cost (everything but the plant integration), p50 and p99 [µs]; machine dependent,
+    /// per-step controller cost (everything but the plant integration), p50 and p99 \[µs\]; machine dependent,
     /// never part of `metrics`
     pub step_cost_us: [f64; 2],
     /// the energy bookkeeping of the run (`run::energy`); None for a result read back from a record
@@ -87,7 +87,7 @@ impl CaseResult {
     }
 }
 
-/// p50 and p99 of per-step durations [µs].
+/// p50 and p99 of per-step durations \[µs\].
 pub fn percentiles(mut durations: Vec<f32>) -> [f64; 2] {
     if durations.is_empty() {
         return [f64::NAN; 2];

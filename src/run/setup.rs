@@ -4,11 +4,11 @@
 use super::case::CaseSettings;
 use super::stack::Stack;
 use crate::control::criteria::Criterion;
+use crate::control::hd_search::{project_to_task, within_limits, HdStatus, PoseTarget};
 use crate::control::path::Path;
 use crate::control::TaskTerms;
 use crate::robot::model::Model;
 use crate::robot::spatial::Se3;
-use crate::scaling::search::{project_to_task, within_limits, HdStatus, PoseTarget};
 use nalgebra::DVector;
 
 /// The path of a case. Without an orientation the constant orientation is that of the end-effector at the IK

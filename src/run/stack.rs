@@ -8,6 +8,9 @@
 
 use super::case::CaseSettings;
 use crate::control::criteria::Criterion;
+use crate::control::hd_search::{
+    HdResult, HdSearch, HdSettings, HdStatus, ManifoldSearch, StartPoint,
+};
 use crate::control::impedance::{TaskReference, Wrench};
 use crate::control::levels::{AuxLevel, LevelDamping, LevelProbe, Levels, MAX_LEVELS};
 use crate::control::redundancy::NullSpace;
@@ -16,9 +19,6 @@ use crate::error::NumericError;
 use crate::robot::model::Model;
 use crate::robot::spatial::Se3;
 use crate::scaling::laws::LawInputs;
-use crate::scaling::search::{
-    HdResult, HdSearch, HdSettings, HdStatus, ManifoldSearch, StartPoint,
-};
 use crate::scaling::{sync_error, CurvatureProbe, MinimalCurvature};
 use nalgebra::{DVector, Vector3};
 

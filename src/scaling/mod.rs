@@ -7,29 +7,28 @@
 
 pub mod laws;
 pub mod schedule;
-pub mod search;
 
 use crate::control::criteria::Criterion;
+use crate::control::hd_search::{project_to_task, PoseTarget};
 use crate::control::redundancy::NullSpace;
 use crate::control::TaskTerms;
 use crate::error::NumericError;
 use crate::robot::model::Model;
 use crate::robot::spatial::Se3;
 use nalgebra::{DVector, Vector3};
-use search::{project_to_task, PoseTarget};
 
 /// Parameters of the laws (experiment keys in brackets).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScalingParams {
-    /// lower bound α_min ∈ (0, 1] [alpha_min] (paper: 0.3)
+    /// lower bound α_min ∈ (0, 1] \[alpha_min\] (paper: 0.3)
     pub alpha_min: f64,
-    /// gain on e_H [k_h], units 1/[e_H]
+    /// gain on e_H \[k_h\], units 1/\[e_H\]
     pub k_h: f64,
-    /// gain on e_Ḣ [k_hdot], units s/[H]
+    /// gain on e_Ḣ \[k_hdot\], units s/\[H\]
     pub k_hdot: f64,
-    /// time constant of the critically damped α filter [s] [filter_time_constant]
+    /// time constant of the critically damped α filter \[s\] \[filter_time_constant\]
     pub filter_time_constant: f64,
-    /// probe distance δ of the second difference h′_n (eq. 13–15, normalised direction) [rad] [hess_step]
+    /// probe distance δ of the second difference h′_n (eq. 13–15, normalised direction) \[rad\] \[hess_step\]
     pub hess_step: f64,
 }
 
@@ -108,7 +107,7 @@ pub enum HessProbe {
     Paper,
 }
 
-/// A probe with its length parameter: the fixed distance [rad] or the control period Δt [s].
+/// A probe with its length parameter: the fixed distance \[rad\] or the control period Δt \[s\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CurvatureProbe {
     Fixed(f64),
@@ -224,7 +223,7 @@ impl AlphaFilter {
         }
     }
 
-    /// Advance by `dt` [s] towards `command`; the output is clipped to [lo, hi] (a critically damped filter
+    /// Advance by `dt` \[s\] towards `command`; the output is clipped to [lo, hi] (a critically damped filter
     /// overshoots only from a non-zero initial rate).
     pub fn step(&mut self, command: f64, dt: f64, lo: f64, hi: f64) -> (f64, f64) {
         // exact solution of the critically damped system with constant input over dt

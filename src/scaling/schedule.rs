@@ -23,7 +23,7 @@ pub struct Schedule {
 /// The moving and resting parts of a path's nominal timeline.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Timeline {
-    /// per segment: (rest before it [s], moving duration [s])
+    /// per segment: (rest before it \[s\], moving duration \[s\])
     pub segments: Vec<(f64, f64)>,
 }
 
@@ -80,7 +80,7 @@ impl Schedule {
             .collect()
     }
 
-    /// Cycle time of knot values `u` (clipped or not) in closed form: Σ rests + Σ trapezoids of u over τ [s].
+    /// Cycle time of knot values `u` (clipped or not) in closed form: Σ rests + Σ trapezoids of u over τ \[s\].
     pub fn cycle_time_of(&self, u: &[f64]) -> f64 {
         let m = self.knots_per_segment;
         let mut t: f64 = self.rests.iter().sum();
@@ -93,12 +93,12 @@ impl Schedule {
         t
     }
 
-    /// The cycle time of this schedule [s].
+    /// The cycle time of this schedule \[s\].
     pub fn cycle_time(&self) -> f64 {
         self.cycle_time_of(&self.u)
     }
 
-    /// Shortest and longest cycle time a schedule can have (all knots at 1, all at 1/α_min) [s].
+    /// Shortest and longest cycle time a schedule can have (all knots at 1, all at 1/α_min) \[s\].
     pub fn cycle_time_range(&self) -> (f64, f64) {
         let n = self.u.len();
         (

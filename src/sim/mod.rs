@@ -10,7 +10,7 @@ use nalgebra::DVector;
 /// Simulation settings. Defaults: 1 kHz control, 1 physics substep, RK4.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimSettings {
-    /// control period Δt [s] (default 1e-3)
+    /// control period Δt \[s\] (default 1e-3)
     pub control_dt: f64,
     /// physics substeps per control period (default 1)
     pub substeps: usize,
@@ -44,11 +44,11 @@ impl SimSettings {
 /// Robot state.
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
-    /// joint angles [rad]
+    /// joint angles \[rad\]
     pub q: DVector<f64>,
     /// joint velocities [rad/s]
     pub qd: DVector<f64>,
-    /// simulated time [s]
+    /// simulated time \[s\]
     pub t: f64,
 }
 

@@ -3,29 +3,21 @@
 //! by the method that owns them (`crate::methods::table`); [`crate::study::resolve`] turns a file into typed,
 //! validated cases in one place.
 
+use crate::control::hd_search::HdSettings;
 use crate::scaling::laws::Combine;
-use crate::scaling::search::HdSettings;
 use serde::Deserialize;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 
-#[derive(Debug, thiserror::Error)]
-pub enum ExperimentError {
-    #[error("{path}: cannot read: {message}")]
-    Read { path: PathBuf, message: String },
-    #[error("{path}: {message}")]
-    Parse { path: PathBuf, message: String },
-    #[error("{path}: `{key}`: {message}")]
-    Invalid {
-        path: PathBuf,
-        key: String,
-        message: String,
-    },
-    #[error("{path}: {source}")]
-    Model {
-        path: PathBuf,
-        source: crate::error::ModelError,
-    },
+pub use crate::error::ExperimentError;
+
+/// Which of the paper's claims an experiment tests.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClaimSet {
+    /// Sec. IV, the LWR pick and place: claims 1–6
+    SingleTask,
+    /// Sec. V-B, the planar hierarchy: claims 5 and 7
+    Hierarchy,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -38,7 +30,7 @@ pub struct ExperimentFile {
     /// end-effector frame (default `ee`)
     #[serde(default = "default_ee")]
     pub ee: String,
-    /// control period [s]
+    /// control period \[s\]
     pub dt: f64,
     /// physics substeps per control period
     #[serde(default = "one")]
@@ -51,7 +43,7 @@ pub struct ExperimentFile {
     /// criterion name
     #[serde(default = "default_criterion")]
     pub criterion: String,
-    /// simulated time after the clock reaches the end of the path [s]
+    /// simulated time after the clock reaches the end of the path \[s\]
     #[serde(default)]
     pub settle_time: f64,
     /// method names to run (the method table lists them)
@@ -76,7 +68,7 @@ pub struct ExperimentFile {
     pub scenarios: Option<super::scenarios::ScenarioConfig>,
     /// which of the paper's claims this experiment tests: "single_task" (1–6) or "hierarchy" (5, 7)
     #[serde(default)]
-    pub claims: Option<crate::report::claims::ClaimSet>,
+    pub claims: Option<ClaimSet>,
     /// regression tolerances of `tsbench check`: `default` and per metric name (suffix `@segK` ignored)
     #[serde(default)]
     pub tolerances: BTreeMap<String, Tolerance>,
@@ -146,7 +138,7 @@ pub struct SweepConfig {
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RefineConfig {
-    /// largest cycle-time gap between neighbouring points [s] (default 0.5)
+    /// largest cycle-time gap between neighbouring points \[s\] (default 0.5)
     #[serde(default = "half_second")]
     pub max_gap: f64,
     /// rounds of refinement at most (default 4: a gap shrinks by up to 16×; 0 turns refinement off)
@@ -199,7 +191,7 @@ pub struct LevelConfig {
     pub frame: String,
     /// position coordinate: 0 = x, 1 = y, 2 = z (world)
     pub axis: usize,
-    /// target value of that coordinate [m]
+    /// target value of that coordinate \[m\]
     pub target: f64,
     /// gain on −(J̄^{M+})ᵀ∇H [N/m]
     pub k: f64,
@@ -208,12 +200,12 @@ pub struct LevelConfig {
     /// time-scaling gains of this level [1/m²], [s/m²]
     pub k_h: f64,
     pub k_hdot: f64,
-    /// |H − H_d| below which the level counts as converged [m²]
+    /// |H − H_d| below which the level counts as converged \[m²\]
     pub converge_eps: f64,
     /// "half_squared" (H = ½e², default) or "distance" (H = √(e² + δ²) − δ, the paper's "vertical distance")
     #[serde(default)]
     pub criterion: LevelCriterionName,
-    /// δ of the distance form [m] (default 0.001)
+    /// δ of the distance form \[m\] (default 0.001)
     #[serde(default = "default_smoothing")]
     pub smoothing: f64,
 }
@@ -268,7 +260,7 @@ fn one() -> usize {
 #[serde(deny_unknown_fields)]
 pub struct PointConfig {
     pub name: String,
-    /// [x, y, z] [m], world frame
+    /// [x, y, z] \[m\], world frame
     pub position: Vec<f64>,
 }
 
@@ -280,13 +272,13 @@ pub struct PathConfig {
     pub sequence: Vec<String>,
     /// peak speed of every segment [m/s]
     pub peak_speed: f64,
-    /// rest before each segment [s]
+    /// rest before each segment \[s\]
     pub rest: f64,
-    /// constant end-effector orientation, fixed-axis roll-pitch-yaw [rad]; absent: the orientation of the
+    /// constant end-effector orientation, fixed-axis roll-pitch-yaw \[rad\]; absent: the orientation of the
     /// end-effector at `initial_q_deg`
     #[serde(default)]
     pub orientation_rpy: Option<Vec<f64>>,
-    /// seed of the inverse kinematics for the start configuration [deg]
+    /// seed of the inverse kinematics for the start configuration \[deg\]
     pub initial_q_deg: Vec<f64>,
     /// move the start configuration along the self-motion manifold to the local minimum of H before the run
     #[serde(default)]
@@ -327,15 +319,15 @@ pub struct NullspaceConfig {
 pub struct ScalingConfig {
     /// α_min ∈ (0, 1] (paper: 0.3)
     pub alpha_min: f64,
-    /// time constant of the critically damped α filter [s]
+    /// time constant of the critically damped α filter \[s\]
     pub filter_time_constant: f64,
-    /// probe distance of h′_n [rad] (default 0.01)
+    /// probe distance of h′_n \[rad\] (default 0.01)
     #[serde(default = "default_hess_step")]
     pub hess_step: f64,
     /// how h′_n probes the manifold: "fixed" (default, a distance `hess_step`) or "paper" (Δt·Zᵀh_n)
     #[serde(default)]
     pub hess_probe: crate::scaling::HessProbe,
-    /// initial energy of the scaling's energy tank [J] (default 0: the scaling may only re-inject what slowing
+    /// initial energy of the scaling's energy tank \[J\] (default 0: the scaling may only re-inject what slowing
     /// down returned; see `run::energy`)
     #[serde(default)]
     pub tank_initial: f64,

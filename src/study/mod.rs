@@ -10,6 +10,7 @@ pub mod resolve;
 pub mod scenarios;
 pub mod validate;
 
+pub use crate::error::Error;
 use crate::methods::table::{Driver, MethodTable};
 use crate::robot::model::Model;
 use crate::run::case::{Case, CaseSettings};
@@ -21,10 +22,11 @@ use std::path::{Path, PathBuf};
 
 pub use golden::{compare, read_golden, violation_table, Violation};
 
-/// Largest experiment file read [bytes].
+/// Largest experiment file read \[bytes\].
 pub const MAX_FILE_BYTES: u64 = 1 << 20;
 
 /// One experiment file, its robot and its resolved cases.
+#[derive(Clone)]
 pub struct LoadedExperiment {
     pub path: PathBuf,
     pub base: ExperimentFile,
@@ -35,15 +37,15 @@ pub struct LoadedExperiment {
 }
 
 /// `experiments/*.toml` in `dir`, sorted.
-pub fn experiment_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
+pub fn experiment_files(dir: &Path) -> Result<Vec<PathBuf>, Error> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| format!("{}: cannot list experiments: {e}", dir.display()))?
+        .map_err(|e| Error::io(dir, format!("cannot list experiments: {e}")))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().and_then(|x| x.to_str()) == Some("toml"))
         .collect();
     files.sort();
     if files.is_empty() {
-        return Err(format!("{}: no experiment files (*.toml)", dir.display()));
+        return Err(Error::io(dir, "no experiment files (*.toml)"));
     }
     Ok(files)
 }
@@ -56,17 +58,21 @@ pub struct Override {
 }
 
 impl std::str::FromStr for Override {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self, Error> {
+        let bad = |message: String| Error::Override {
+            text: s.to_string(),
+            message,
+        };
         let (key, value) = s
             .split_once('=')
-            .ok_or_else(|| format!("--set {s}: allowed: dotted.key=value"))?;
+            .ok_or_else(|| bad("allowed: dotted.key=value".into()))?;
         let key = key.trim();
         if key.is_empty() || key.split('.').any(|p| p.is_empty()) {
-            return Err(format!("--set {s}: `{key}` is not a dotted key"));
+            return Err(bad(format!("`{key}` is not a dotted key")));
         }
         let parsed: toml::Table = toml::from_str(&format!("v = {}", value.trim()))
-            .map_err(|e| format!("--set {s}: the value is not TOML: {}", e.message().trim()))?;
+            .map_err(|e| bad(format!("the value is not TOML: {}", e.message().trim())))?;
         Ok(Override {
             key: key.to_string(),
             value: parsed["v"].clone(),
@@ -75,7 +81,7 @@ impl std::str::FromStr for Override {
 }
 
 /// Set `key = value` in `table`, creating intermediate tables.
-pub fn apply_override(table: &mut toml::Table, o: &Override) -> Result<(), String> {
+pub fn apply_override(table: &mut toml::Table, o: &Override) -> Result<(), Error> {
     let mut parts: Vec<&str> = o.key.split('.').collect();
     let last = parts.pop().expect("non-empty key");
     let mut t = table;
@@ -84,7 +90,10 @@ pub fn apply_override(table: &mut toml::Table, o: &Override) -> Result<(), Strin
             .entry(p)
             .or_insert_with(|| toml::Value::Table(toml::Table::new()))
             .as_table_mut()
-            .ok_or_else(|| format!("--set {}: `{p}` is not a table", o.key))?;
+            .ok_or_else(|| Error::Override {
+                text: override_text(o),
+                message: format!("`{p}` is not a table"),
+            })?;
     }
     t.insert(last.to_string(), o.value.clone());
     Ok(())
@@ -107,7 +116,7 @@ fn read_text(path: &Path) -> Result<String, ExperimentError> {
 }
 
 /// Load, validate and resolve one file with the built-in methods.
-pub fn load_experiment(path: &Path) -> Result<LoadedExperiment, String> {
+pub fn load_experiment(path: &Path) -> Result<LoadedExperiment, Error> {
     load_experiment_with(path, &MethodTable::default(), &[])
 }
 
@@ -116,49 +125,62 @@ pub fn load_experiment_with(
     path: &Path,
     table: &MethodTable,
     overrides: &[Override],
-) -> Result<LoadedExperiment, String> {
-    let text = read_text(path).map_err(|e| e.to_string())?;
-    let mut raw: toml::Table = toml::from_str(&text).map_err(|e| {
+) -> Result<LoadedExperiment, Error> {
+    let text = read_text(path)?;
+    load_experiment_text(path, &text, path.parent(), table, overrides)
+}
+
+/// Load, validate and resolve the experiment `text`, named `path` in messages; a relative robot path is taken
+/// against `base_dir`.
+pub fn load_experiment_text(
+    path: &Path,
+    text: &str,
+    base_dir: Option<&Path>,
+    table: &MethodTable,
+    overrides: &[Override],
+) -> Result<LoadedExperiment, Error> {
+    let mut raw: toml::Table = toml::from_str(text).map_err(|e| {
         let (line, col) = e
             .span()
-            .map(|s| experiment::line_col(&text, s.start))
+            .map(|s| experiment::line_col(text, s.start))
             .unwrap_or((0, 0));
         ExperimentError::Parse {
             path: path.to_path_buf(),
             message: format!("line {line}, column {col}: {}", e.message().trim()),
         }
-        .to_string()
     })?;
     for o in overrides {
-        apply_override(&mut raw, o).map_err(|m| format!("{}: {m}", path.display()))?;
+        apply_override(&mut raw, o).map_err(|e| ExperimentError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
     }
     let located = if overrides.is_empty() {
-        Some(text.as_str())
+        Some(text)
     } else {
         None
     };
-    let base = resolve::parse_file(path, &raw, located).map_err(|e| e.to_string())?;
-    resolve::check_file(path, &base, table).map_err(|e| e.to_string())?;
-    let mut model = crate::robot::urdf::load_robot(&base.robot).map_err(|e| {
+    let base = resolve::parse_file(path, &raw, located)?;
+    resolve::check_file(path, &base, table)?;
+    let mut model = crate::robot::urdf::load_robot_from(&base.robot, base_dir).map_err(|e| {
         ExperimentError::Model {
             path: path.to_path_buf(),
             source: e,
         }
-        .to_string()
     })?;
     if let Some(arm) = &base.armature {
         if arm.len() != model.nv || arm.iter().any(|x| !x.is_finite() || *x < 0.0) {
-            return Err(format!(
-                "{}: `armature`: {:?}: allowed: {} finite values ≥ 0 [kg·m²]",
-                path.display(),
-                arm,
-                model.nv
-            ));
+            return Err(ExperimentError::Invalid {
+                path: path.to_path_buf(),
+                key: "armature".into(),
+                message: format!("{arm:?}: allowed: {} finite values ≥ 0 [kg·m²]", model.nv),
+            }
+            .into());
         }
         model.armature = arm.clone();
     }
-    let settings = resolve::settings(path, &base, &model).map_err(|e| e.to_string())?;
-    let cases = resolve::cases(path, &raw, &base, &model, table).map_err(|e| e.to_string())?;
+    let settings = resolve::settings(path, &base, &model)?;
+    let cases = resolve::cases(path, &raw, &base, &model, table)?;
     Ok(LoadedExperiment {
         path: path.to_path_buf(),
         base,
@@ -169,7 +191,7 @@ pub fn load_experiment_with(
 }
 
 /// Load, validate and expand every file; nothing is simulated if any file is bad.
-pub fn load(paths: &[PathBuf]) -> Result<Vec<LoadedExperiment>, String> {
+pub fn load(paths: &[PathBuf]) -> Result<Vec<LoadedExperiment>, Error> {
     load_with(paths, &MethodTable::default(), &[])
 }
 
@@ -178,21 +200,30 @@ pub fn load_with(
     paths: &[PathBuf],
     table: &MethodTable,
     overrides: &[Override],
-) -> Result<Vec<LoadedExperiment>, String> {
+) -> Result<Vec<LoadedExperiment>, Error> {
     let mut out: Vec<LoadedExperiment> = Vec::new();
     for path in paths {
-        let l = load_experiment_with(path, table, overrides)?;
-        if let Some(other) = out.iter().find(|o| o.base.name == l.base.name) {
-            return Err(format!(
-                "{}: `name`: `{}` is already used by {}",
-                path.display(),
-                l.base.name,
-                other.path.display()
-            ));
-        }
-        out.push(l);
+        push_unique(&mut out, load_experiment_with(path, table, overrides)?)?;
     }
     Ok(out)
+}
+
+/// Append `l` unless its name is taken by an experiment already in `out`.
+pub fn push_unique(out: &mut Vec<LoadedExperiment>, l: LoadedExperiment) -> Result<(), Error> {
+    if let Some(other) = out.iter().find(|o| o.base.name == l.base.name) {
+        return Err(ExperimentError::Invalid {
+            path: l.path.clone(),
+            key: "name".into(),
+            message: format!(
+                "`{}` is already used by {}",
+                l.base.name,
+                other.path.display()
+            ),
+        }
+        .into());
+    }
+    out.push(l);
+    Ok(())
 }
 
 /// Largest study (Σ over cases of control steps × physics substeps) run without `--allow-large`: about an hour
@@ -200,7 +231,7 @@ pub fn load_with(
 pub const MAX_STUDY_STEPS: f64 = 2e8;
 
 /// Refuse a study whose estimated size exceeds [`MAX_STUDY_STEPS`] unless `allow_large`.
-pub fn check_study_size(loaded: &[LoadedExperiment], allow_large: bool) -> Result<(), String> {
+pub fn check_study_size(loaded: &[LoadedExperiment], allow_large: bool) -> Result<(), Error> {
     let total: f64 = loaded
         .iter()
         .flat_map(|l| l.cases.iter())
@@ -215,11 +246,12 @@ pub fn check_study_size(loaded: &[LoadedExperiment], allow_large: bool) -> Resul
         .max_by(|a, b| a.1.cost_bound().total_cmp(&b.1.cost_bound()))
         .map(|(l, c)| (l.path.display().to_string(), c.id()))
         .unwrap_or_default();
-    Err(format!(
-        "{file}: the study needs up to {total:.3e} physics steps (control steps × substeps over every case; the \
-         largest case is `{worst}`): allowed: at most {MAX_STUDY_STEPS:e} without --allow-large (check `dt`, \
-         `substeps`, `scaling.alpha_min` and the sweeps)"
-    ))
+    Err(Error::TooLarge {
+        file: file.into(),
+        steps: total,
+        largest_case: worst,
+        limit: MAX_STUDY_STEPS,
+    })
 }
 
 /// `--shard k/N`: the k-th (1-based) of N parts of a study.
@@ -267,16 +299,18 @@ pub fn select(
     loaded: &mut [LoadedExperiment],
     only: &[String],
     shard: Option<Shard>,
-) -> Result<(), String> {
+) -> Result<(), Error> {
     if !only.is_empty() {
         for p in only {
             if !loaded
                 .iter()
                 .any(|l| l.cases.iter().any(|c| matches(p, &c.id())))
             {
-                return Err(format!(
-                    "--only {p}: matches no case (`tsbench cases` lists them)"
-                ));
+                return Err(Error::Selection {
+                    option: "--only",
+                    value: p.clone(),
+                    message: "matches no case (`tsbench cases` lists them)".into(),
+                });
             }
         }
         for l in loaded.iter_mut() {
@@ -332,7 +366,7 @@ pub fn cases_json(loaded: &[LoadedExperiment]) -> String {
 }
 
 /// Run every case of every experiment (parallel over cases, deterministic order).
-pub fn run_cases(loaded: &[LoadedExperiment], progress: bool) -> Result<Vec<CaseResult>, String> {
+pub fn run_cases(loaded: &[LoadedExperiment], progress: bool) -> Result<Vec<CaseResult>, Error> {
     run_cases_cached(loaded, progress, None, true)
 }
 
@@ -345,7 +379,7 @@ pub fn run_cases_cached(
     progress: bool,
     cache: Option<&Path>,
     refine: bool,
-) -> Result<Vec<CaseResult>, String> {
+) -> Result<Vec<CaseResult>, Error> {
     let table = MethodTable::default();
     let jobs: Vec<(&LoadedExperiment, &Case)> = loaded
         .iter()
@@ -376,7 +410,7 @@ pub fn run_cases_cached(
     let second: Vec<usize> = (0..jobs.len()).filter(matched).collect();
     indexed.extend(run_round(&jobs, &second, &indexed, cache, &table, &bar));
     indexed.sort_by_key(|(i, _)| *i);
-    let results: Vec<Result<CaseResult, String>> = indexed.into_iter().map(|(_, r)| r).collect();
+    let results: Vec<Result<CaseResult, Error>> = indexed.into_iter().map(|(_, r)| r).collect();
     let mut results: Vec<CaseResult> = results.into_iter().collect::<Result<_, _>>()?;
     if refine {
         let mut cases: Vec<(usize, &Case)> = loaded
@@ -437,7 +471,7 @@ fn refinement_points(
     results: &[CaseResult],
     round: usize,
     table: &MethodTable,
-) -> Result<Vec<(usize, Case)>, String> {
+) -> Result<Vec<(usize, Case)>, Error> {
     type Group<'a> = BTreeMap<(Option<String>, Option<usize>), Vec<(f64, f64, &'a Case)>>;
     let mut new = Vec::new();
     for (li, l) in loaded.iter().enumerate() {
@@ -484,8 +518,7 @@ fn refinement_points(
                     if v <= a || v >= b {
                         continue;
                     }
-                    let c = resolve::refined_point(&l.path, &l.model, table, template, axis, v)
-                        .map_err(|e| e.to_string())?;
+                    let c = resolve::refined_point(&l.path, &l.model, table, template, axis, v)?;
                     new.push((li, c));
                 }
             }
@@ -501,11 +534,11 @@ type Job<'a> = (&'a LoadedExperiment, &'a Case);
 fn run_round(
     jobs: &[Job],
     order: &[usize],
-    done: &[(usize, Result<CaseResult, String>)],
+    done: &[(usize, Result<CaseResult, Error>)],
     cache: Option<&Path>,
     table: &MethodTable,
     bar: &indicatif::ProgressBar,
-) -> Vec<(usize, Result<CaseResult, String>)> {
+) -> Vec<(usize, Result<CaseResult, Error>)> {
     order
         .par_iter()
         .with_max_len(1)
@@ -525,12 +558,17 @@ fn run_round(
             let r = match cached {
                 Some(r) => Ok(r),
                 None => crate::run::run_given_reference(&l.model, case, reference_cycle_time)
-                    .map_err(|e| format!("{}: {}: {e}", case.id(), l.path.display()))
+                    .map_err(|e| e.to_string())
                     .and_then(|r| {
                         if let (Some(dir), Some(k)) = (cache, &key) {
                             records::write(dir, k, &r)?;
                         }
                         Ok(r)
+                    })
+                    .map_err(|message| Error::Case {
+                        case: case.id(),
+                        file: l.path.clone(),
+                        message,
                     }),
             };
             bar.inc(1);
@@ -539,30 +577,20 @@ fn run_round(
         .collect()
 }
 
-/// A path relative to the crate root when it lies inside it (reports must not depend on the checkout).
+/// A path relative to the current directory when it lies inside it (reports must not depend on the checkout's
+/// location).
 pub fn display_path(p: &Path) -> String {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let Ok(cwd) = std::env::current_dir() else {
+        return p.display().to_string();
+    };
     let abs = if p.is_absolute() {
         p.to_path_buf()
     } else {
-        std::env::current_dir()
-            .map(|d| d.join(p))
-            .unwrap_or_else(|_| p.to_path_buf())
+        cwd.join(p)
     };
-    abs.strip_prefix(root)
+    abs.strip_prefix(&cwd)
         .map(|r| r.display().to_string())
         .unwrap_or_else(|_| p.display().to_string())
-}
-
-fn git_revision() -> String {
-    std::process::Command::new("git")
-        .args(["rev-parse", "--short=12", "HEAD"])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_else(|| "unknown".into())
 }
 
 /// What a partial run (`--only`, `--shard`) records so that `tsbench merge` can rebuild the whole study.
@@ -574,7 +602,7 @@ pub struct Manifest {
 }
 
 impl Manifest {
-    pub fn overrides(&self) -> Result<Vec<Override>, String> {
+    pub fn overrides(&self) -> Result<Vec<Override>, Error> {
         self.overrides.iter().map(|s| s.parse()).collect()
     }
 }
@@ -582,227 +610,4 @@ impl Manifest {
 /// `override` back as `key=value`.
 pub fn override_text(o: &Override) -> String {
     format!("{}={}", o.key, o.value)
-}
-
-/// `tsbench merge`: combine the outputs of partial runs of one study into exactly what one run writes.
-/// Every directory must hold a manifest of the same files and overrides; a case found twice or not at all is an
-/// error that names it.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(), String> {
-    let table = MethodTable::default();
-    let mut manifest: Option<Manifest> = None;
-    for d in dirs {
-        let path = d.join("study.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            format!(
-                "{}: {e} (not the output of `tsbench run --only/--shard`)",
-                path.display()
-            )
-        })?;
-        let m: Manifest =
-            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-        match &manifest {
-            None => manifest = Some(m),
-            Some(first) if *first == m => {}
-            Some(_) => {
-                return Err(format!(
-                    "{}: a different study (files or --set) than {}",
-                    path.display(),
-                    dirs[0].join("study.json").display()
-                ))
-            }
-        }
-    }
-    let manifest = manifest.ok_or("merge: no directories given")?;
-    let loaded = load_with(&manifest.files, &table, &manifest.overrides()?)?;
-    let mut found: BTreeMap<String, (PathBuf, CaseResult)> = BTreeMap::new();
-    for d in dirs {
-        let results = d.join("results");
-        for case in loaded.iter().flat_map(|l| l.cases.iter()) {
-            let id = case.id();
-            if let Some(r) = records::read(&results, &records::file_name(&id), &table)? {
-                if let Some((other, _)) = found.get(&id) {
-                    return Err(format!(
-                        "case `{id}` is in both {} and {}",
-                        other.display(),
-                        d.display()
-                    ));
-                }
-                found.insert(id, (d.clone(), r));
-            }
-        }
-    }
-    let mut cases = Vec::new();
-    let mut missing = Vec::new();
-    for case in loaded.iter().flat_map(|l| l.cases.iter()) {
-        match found.remove(&case.id()) {
-            Some((_, r)) => cases.push(r),
-            None => missing.push(case.id()),
-        }
-    }
-    if !missing.is_empty() {
-        return Err(format!(
-            "merge: {} case(s) missing from the directories: {}",
-            missing.len(),
-            missing.join(", ")
-        ));
-    }
-    let _lock = crate::report::write::claim_output(out)?;
-    write_reports(out, &loaded, &cases, "tsbench run", None)
-}
-
-/// Write metrics, traces, figures, fronts, metrics.csv, timings.json and README.md into `out` atomically.
-pub fn write_reports(
-    out: &Path,
-    loaded: &[LoadedExperiment],
-    cases: &[CaseResult],
-    command: &str,
-    manifest: Option<&Manifest>,
-) -> Result<(), String> {
-    let ctx = crate::report::tables::ReportContext {
-        command,
-        revision: git_revision(),
-        experiments: loaded
-            .iter()
-            .map(|l| crate::report::tables::ExperimentInfo {
-                name: l.base.name.clone(),
-                file: display_path(&l.path),
-                hierarchy: l.base.hierarchy.is_some(),
-                claims: l.base.claims,
-                alpha_min: l.settings.scaling.alpha_min,
-                scenarios: l.base.scenarios.is_some(),
-                variants: l
-                    .base
-                    .variants
-                    .iter()
-                    .map(|v| crate::report::fidelity::VariantInfo {
-                        name: v.name.clone(),
-                        set: v.set.iter().map(|(k, x)| format!("{k} = {x}")).collect(),
-                        deviation: v.deviation.clone(),
-                        why: v.why.clone(),
-                        show: v.show.clone(),
-                        paper: v.paper,
-                        claims: v.claims,
-                    })
-                    .collect(),
-            })
-            .collect(),
-    };
-    let claims = crate::report::tables::evaluate_claims(&ctx, cases);
-    let comparisons = crate::report::tables::evaluate_comparisons(&ctx, cases);
-    crate::report::write::write_run(out, cases, |dir| {
-        let w = |name: &str, text: String| {
-            std::fs::write(dir.join(name), text).map_err(|e| format!("{name}: {e}"))
-        };
-        w("metrics.csv", crate::report::tables::metrics_csv(cases))?;
-        if let Some(m) = manifest {
-            // a partial run keeps lossless records for `tsbench merge`
-            w(
-                "study.json",
-                serde_json::to_string_pretty(m).map_err(|e| e.to_string())? + "\n",
-            )?;
-            for c in cases {
-                records::write(&dir.join("results"), &records::file_name(&c.id), c)?;
-            }
-        }
-        w("claims.json", crate::report::claims::json(&claims))?;
-        w(
-            "comparisons.json",
-            crate::report::comparisons::json(&comparisons),
-        )?;
-        for (name, pairs) in &comparisons {
-            crate::report::figures::forest(&dir.join(format!("forest_{name}.svg")), pairs, "ts_hd")
-                .map_err(|e| format!("forest plot of {name}: {e}"))?;
-        }
-        w("timings.json", crate::report::tables::timings_json(cases))?;
-        let headroom: BTreeMap<String, serde_json::Value> = loaded
-            .iter()
-            .filter_map(|l| {
-                let mine: Vec<&CaseResult> = cases
-                    .iter()
-                    .filter(|c| c.key.experiment == l.base.name)
-                    .collect();
-                let value = if l.base.scenarios.is_some() {
-                    let rows = crate::report::headroom::evaluate_study(&mine);
-                    (!rows.is_empty()).then(|| serde_json::json!({ "over_scenarios": rows }))
-                } else {
-                    let rows = crate::report::headroom::evaluate(&mine);
-                    (!rows.is_empty()).then(|| serde_json::json!(rows))
-                };
-                value.map(|v| (l.base.name.clone(), v))
-            })
-            .collect();
-        if !headroom.is_empty() {
-            w(
-                "headroom.json",
-                serde_json::to_string_pretty(&headroom).map_err(|e| e.to_string())? + "\n",
-            )?;
-        }
-        for l in loaded {
-            let found: Vec<serde_json::Value> = cases
-                .iter()
-                .filter(|c| c.key.experiment == l.base.name)
-                .filter_map(|c| {
-                    c.oracle.as_ref().map(|o| {
-                        serde_json::json!({
-                            "id": c.id,
-                            "budget": c.metric("oracle_budget"),
-                            "objective_start": c.metric("oracle_objective_start"),
-                            "objective_best": c.metric("oracle_objective_best"),
-                            "knot_times": o.knot_times,
-                            "knots_u": o.knots_u,
-                            "history": o.history,
-                        })
-                    })
-                })
-                .collect();
-            if !found.is_empty() {
-                w(
-                    &format!("oracle_{}.json", l.base.name),
-                    serde_json::to_string_pretty(&found).map_err(|e| e.to_string())? + "\n",
-                )?;
-            }
-        }
-        w(
-            "README.md",
-            crate::report::tables::render_readme(&ctx, cases),
-        )?;
-        for l in loaded.iter().filter(|l| l.base.scenarios.is_none()) {
-            let mine: Vec<&CaseResult> = cases
-                .iter()
-                .filter(|c| c.key.experiment == l.base.name && !c.is_variant())
-                .collect();
-            crate::report::figures::experiment_figures(
-                dir,
-                &l.base.name,
-                &l.settings,
-                &l.model,
-                &mine,
-            )
-            .map_err(|e| format!("figures of {}: {e}", l.base.name))?;
-            for v in l.base.variants.iter().filter(|v| v.paper) {
-                let Some(h) = &l.settings.hierarchy else {
-                    continue;
-                };
-                let mine: Vec<&CaseResult> = cases
-                    .iter()
-                    .filter(|c| {
-                        c.key.experiment == l.base.name
-                            && c.key.variant.as_ref() == Some(&v.name)
-                            && c.key.sweep.is_empty()
-                            && c.key.scenario.is_none()
-                            && crate::report::figures::PAPER_FIG4.contains(&c.key.method.as_str())
-                    })
-                    .collect();
-                crate::report::figures::fig4(
-                    &dir.join(format!("fig4_{}_{}.svg", l.base.name, v.name)),
-                    &l.model,
-                    l.settings.frame,
-                    &mine,
-                    h.levels.first().map(|x| x.target).unwrap_or(0.0),
-                )
-                .map_err(|e| format!("Fig. 4 of {} under {}: {e}", l.base.name, v.name))?;
-            }
-        }
-        Ok(())
-    })
 }

@@ -13,8 +13,16 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// f64 fields of a sample.
-pub const FIELDS: usize = 21;
+/// f64 fields of a sample: its values, then a bit mask of which optional ones are present.
+pub const FIELDS: usize = 22;
+
+/// The layout of the samples file; a record of another layout reads as missing.
+const LAYOUT: u32 = 2;
+
+/// The optional fields of a sample, in the order of their mask bits.
+fn optional(s: &Sample) -> [Option<f64>; 5] {
+    [s.h2, s.hd2, s.x2, s.curvature, s.tank]
+}
 
 fn to_row(s: &Sample) -> [f64; FIELDS] {
     [
@@ -33,16 +41,23 @@ fn to_row(s: &Sample) -> [f64; FIELDS] {
         s.lag,
         s.tau_frac,
         s.qmargin,
-        s.h2,
-        s.hd2,
-        s.x2,
-        s.curvature,
+        s.h2.unwrap_or(0.0),
+        s.hd2.unwrap_or(0.0),
+        s.x2.unwrap_or(0.0),
+        s.curvature.unwrap_or(0.0),
         s.ref_speed,
-        s.tank,
+        s.tank.unwrap_or(0.0),
+        optional(s)
+            .iter()
+            .enumerate()
+            .map(|(i, v)| if v.is_some() { 1u32 << i } else { 0 })
+            .sum::<u32>() as f64,
     ]
 }
 
 fn from_row(r: &[f64]) -> Sample {
+    let mask = r[21] as u32;
+    let present = |bit: u32, v: f64| (mask & (1 << bit) != 0).then_some(v);
     Sample {
         t: r[0],
         clock: r[1],
@@ -59,18 +74,20 @@ fn from_row(r: &[f64]) -> Sample {
         lag: r[12],
         tau_frac: r[13],
         qmargin: r[14],
-        h2: r[15],
-        hd2: r[16],
-        x2: r[17],
-        curvature: r[18],
+        h2: present(0, r[15]),
+        hd2: present(1, r[16]),
+        x2: present(2, r[17]),
+        curvature: present(3, r[18]),
         ref_speed: r[19],
-        tank: r[20],
+        tank: present(4, r[20]),
     }
 }
 
 #[derive(Serialize, Deserialize)]
 struct Header {
     version: String,
+    #[serde(default)]
+    layout: u32,
     id: String,
     experiment: String,
     method: String,
@@ -118,6 +135,7 @@ pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
     atomic_write(&dir.join(format!("{name}.samples")), &raw).map_err(io)?;
     let header = Header {
         version: env!("CARGO_PKG_VERSION").into(),
+        layout: LAYOUT,
         id: r.id.clone(),
         experiment: r.key.experiment.clone(),
         method: r.key.method.clone(),
@@ -154,6 +172,9 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
     };
     let h: Header = serde_json::from_slice(&text)
         .map_err(|e| format!("{}: not a tsbench record: {e}", head.display()))?;
+    if h.layout != LAYOUT {
+        return Ok(None);
+    }
     let raw = std::fs::read(dir.join(format!("{name}.samples")))
         .map_err(|e| format!("{}: {e}", head.display()))?;
     if raw.len() != h.samples * FIELDS * 8 {

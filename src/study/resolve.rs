@@ -240,7 +240,7 @@ fn fingerprint(f: &ExperimentFile) -> String {
     format!("{:?}|{:?}|{:?}", f.scaling.laws, f.baselines, f.hierarchy)
 }
 
-/// Nominal duration of a (validated) file's path: Σ (rest + 1.875 L / v_peak) [s].
+/// Nominal duration of a (validated) file's path: Σ (rest + 1.875 L / v_peak) \[s\].
 pub fn nominal_duration(f: &ExperimentFile) -> f64 {
     let points: Vec<(String, Vector3<f64>)> = f
         .path
@@ -500,7 +500,7 @@ fn variant_cases(
                 value: value.clone(),
             };
             super::apply_override(&mut point, &o)
-                .map_err(|m| bad(path, &format!("{key}.set"), m))?;
+                .map_err(|e| bad(path, &format!("{key}.set"), e.to_string()))?;
         }
         point.insert(
             "methods".into(),

@@ -31,7 +31,7 @@ pub struct ScenarioConfig {
     /// what a scenario is: "box" (default), "pick_place" or "file_path" (see the module doc)
     #[serde(default)]
     pub shape: ScenarioShape,
-    /// box: workspace box for the points, base frame [m]
+    /// box: workspace box for the points, base frame \[m\]
     #[serde(default)]
     pub box_min: Vec<f64>,
     #[serde(default)]
@@ -42,29 +42,29 @@ pub struct ScenarioConfig {
     /// range of the drawn peak speed [m/s] (absent: the file's)
     #[serde(default)]
     pub peak_speed: Option<[f64; 2]>,
-    /// range of the drawn target of the first auxiliary level of a hierarchy [m] (absent: the file's)
+    /// range of the drawn target of the first auxiliary level of a hierarchy \[m\] (absent: the file's)
     #[serde(default)]
     pub level_target: Option<[f64; 2]>,
     /// number of segments of each path (points = segments + 1)
     #[serde(default = "four")]
     pub segments: usize,
-    /// shortest segment [m]
+    /// shortest segment \[m\]
     #[serde(default = "default_min_segment")]
     pub min_segment: f64,
-    /// distance every joint keeps from its limits at every point [rad]
+    /// distance every joint keeps from its limits at every point \[rad\]
     #[serde(default = "default_margin")]
     pub limit_margin: f64,
     /// orientation: "fixed" (the file's) or "cone" (random within `cone_deg` of it)
     #[serde(default)]
     pub orientation: OrientationRule,
-    /// half-angle of the orientation cone [deg]
+    /// half-angle of the orientation cone \[deg\]
     #[serde(default)]
     pub cone_deg: f64,
     /// start: "minimum" (the local minimum of H on the start pose's manifold) or "random" (a random point of the
     /// manifold within `start_spread` rad of the IK solution along the self-motion)
     #[serde(default)]
     pub start: StartRule,
-    /// largest self-motion offset of a random start [rad]
+    /// largest self-motion offset of a random start \[rad\]
     #[serde(default = "default_spread")]
     pub start_spread: f64,
     /// draws tried per scenario before the file is refused
@@ -86,19 +86,19 @@ pub enum ScenarioShape {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PickPlaceConfig {
-    /// vertical move 1→2 and 3→4 [m] (the paper: 0.25)
+    /// vertical move 1→2 and 3→4 \[m\] (the paper: 0.25)
     pub drop: f64,
-    /// lateral move 1→3 along y₀ [m] (the paper: 0.5)
+    /// lateral move 1→3 along y₀ \[m\] (the paper: 0.5)
     pub lateral: f64,
-    /// distance of the motion's plane from the base along x₀ [m]
+    /// distance of the motion's plane from the base along x₀ \[m\]
     pub x0: [f64; 2],
-    /// height z₀ of points 1 and 3 [m]
+    /// height z₀ of points 1 and 3 \[m\]
     pub z1: [f64; 2],
-    /// y₀ of the middle between 1 and 3 [m]
+    /// y₀ of the middle between 1 and 3 \[m\]
     pub y_centre: [f64; 2],
-    /// height of point 5 above 1 and 3 [m]
+    /// height of point 5 above 1 and 3 \[m\]
     pub retreat: [f64; 2],
-    /// rest before each segment [s]
+    /// rest before each segment \[s\]
     pub rest: [f64; 2],
 }
 

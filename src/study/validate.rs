@@ -10,7 +10,7 @@ use crate::run::metrics::definition_of;
 use nalgebra::Vector3;
 use std::path::Path;
 
-/// Shortest segment the path accepts [m] (identical or sub-micrometre consecutive points are refused).
+/// Shortest segment the path accepts \[m\] (identical or sub-micrometre consecutive points are refused).
 pub const MIN_SEGMENT: f64 = 1e-6;
 
 pub(super) fn bad(path: &Path, key: &str, message: String) -> ExperimentError {

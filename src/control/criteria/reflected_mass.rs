@@ -7,7 +7,7 @@ use crate::robot::algorithms;
 use crate::robot::model::Model;
 use nalgebra::{DVector, Vector3};
 
-/// Reflected mass m_u [kg] at the task frame along the path direction (Khatib 1995).
+/// Reflected mass m_u \[kg\] at the task frame along the path direction (Khatib 1995).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ReflectedMass;
 

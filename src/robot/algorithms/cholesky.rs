@@ -6,8 +6,7 @@ use nalgebra::{DMatrix, DVector};
 
 /// Factor `a = L Lᵀ` into the lower triangle of `l` (the strict upper triangle is zeroed).
 ///
-/// Up to [`FIXED_KERNEL_MAX_DOF`] joints a copy of the same loops with n known at compile time runs (the same
-/// operations in the same order, so bit-identical; measured by `benches/step.rs`: `lwr_terms` −7 %).
+/// Up to [`FIXED_KERNEL_MAX_DOF`] joints the same loops run with n known at compile time (bit-identical, faster).
 pub fn cholesky_into(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> Result<(), NumericError> {
     let n = a.nrows();
     assert_eq!(l.shape(), (n, n));
@@ -91,8 +90,7 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
 
 /// Forward substitution with L from row `first` on (the rows above are zero in x and stay zero), then back
 /// substitution with Lᵀ. Up to [`FIXED_KERNEL_MAX_DOF`] joints with n known at compile time; above, the
-/// two-index form, which lets the bounds checks leave the inner loop (indexing the slice with a run-time n was
-/// measured up to 2× slower at 64 joints).
+/// two-index form, which keeps the bounds checks out of the inner loop.
 fn substitute(l: &DMatrix<f64>, x: &mut DVector<f64>, first: usize) {
     let (l_s, x_s) = (l.as_slice(), x.as_mut_slice());
     match l.nrows() {
@@ -160,81 +158,7 @@ pub fn cholesky_inverse_into(l: &DMatrix<f64>, out: &mut DMatrix<f64>, col: &mut
     }
 }
 
-/// From this many joints on, [`factor_mass_matrix`] factors M with faer instead of [`cholesky_into`]. Measured
-/// by `benches/step.rs` (group `cholesky`, faer including the copy back into the factor the solves use; 2 cores,
-/// 2026-12-15, two runs): faer / ours = 9–13 at 4–8 DOF, 2.1 at 32, 0.95–1.09 at 64, 0.64–1.08 at 96, 0.28–0.34
-/// at 128: a tie at 64, a win from about 96 on; the switch sits between. Every robot of the
-/// shipped experiments stays on the fixed-size-friendly scalar code.
-pub const FAER_CHOLESKY_MIN_DOF: usize = 80;
-
-/// Preallocated faer storage and scratch for the factorisation of a large M (no allocation per call).
-pub struct FaerCholesky {
-    a: faer::Mat<f64>,
-    buffer: faer::dyn_stack::MemBuffer,
-}
-
-impl FaerCholesky {
-    pub fn new(n: usize) -> Self {
-        use faer::linalg::cholesky::llt::factor::cholesky_in_place_scratch;
-        Self {
-            a: faer::Mat::zeros(n, n),
-            buffer: faer::dyn_stack::MemBuffer::new(cholesky_in_place_scratch::<f64>(
-                n,
-                faer::Par::Seq,
-                Default::default(),
-            )),
-        }
-    }
-
-    /// Factor `a = L Lᵀ` into the lower triangle of `l` (its strict upper triangle is left as it is).
-    pub fn factor(&mut self, a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> Result<(), NumericError> {
-        use faer::linalg::cholesky::llt::factor::{cholesky_in_place, LltError};
-        let n = a.nrows();
-        if !a.iter().all(|x| x.is_finite()) {
-            return Err(NumericError::NonFinite {
-                what: "Cholesky pivot",
-            });
-        }
-        for j in 0..n {
-            for i in j..n {
-                self.a[(i, j)] = a[(i, j)];
-            }
-        }
-        cholesky_in_place(
-            self.a.as_mut(),
-            Default::default(),
-            faer::Par::Seq,
-            faer::dyn_stack::MemStack::new(&mut self.buffer),
-            Default::default(),
-        )
-        .map_err(|e| match e {
-            LltError::NonPositivePivot { index } => NumericError::NotPositiveDefinite {
-                pivot: index,
-                value: f64::NAN,
-            },
-        })?;
-        for j in 0..n {
-            for i in j..n {
-                l[(i, j)] = self.a[(i, j)];
-            }
-        }
-        Ok(())
-    }
-}
-
-impl Clone for FaerCholesky {
-    fn clone(&self) -> Self {
-        Self::new(self.a.nrows())
-    }
-}
-
-impl std::fmt::Debug for FaerCholesky {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "FaerCholesky({}×{})", self.a.nrows(), self.a.ncols())
-    }
-}
-
-/// Factor `data.mass_matrix` into `data.mass_factor` (through faer from [`FAER_CHOLESKY_MIN_DOF`] joints on).
+/// Factor `data.mass_matrix` into `data.mass_factor` (through faer from [`FAER_CHOLESKY_MIN_DOF`](crate::robot::algorithms::faer_cholesky::FAER_CHOLESKY_MIN_DOF) joints on).
 pub fn factor_mass_matrix(data: &mut Data) -> Result<(), NumericError> {
     match data.faer_cholesky.as_mut() {
         Some(f) => f.factor(&data.mass_matrix, &mut data.mass_factor),
@@ -250,6 +174,7 @@ pub fn solve_mass(data: &Data, x: &mut DVector<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::robot::algorithms::faer_cholesky::FAER_CHOLESKY_MIN_DOF;
     use approx::assert_relative_eq;
 
     #[test]

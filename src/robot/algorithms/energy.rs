@@ -5,7 +5,7 @@ use crate::robot::data::Data;
 use crate::robot::model::Model;
 use nalgebra::DVector;
 
-/// Kinetic energy [J] from `data.mass_matrix` (requires CRBA at the current q).
+/// Kinetic energy \[J\] from `data.mass_matrix` (requires CRBA at the current q).
 pub fn kinetic_energy(data: &Data, qd: &DVector<f64>) -> f64 {
     let m = &data.mass_matrix;
     let n = qd.len();
@@ -14,7 +14,7 @@ pub fn kinetic_energy(data: &Data, qd: &DVector<f64>) -> f64 {
         .sum::<f64>()
 }
 
-/// Potential energy [J] relative to the base origin; runs forward kinematics.
+/// Potential energy \[J\] relative to the base origin; runs forward kinematics.
 pub fn potential_energy(model: &Model, data: &mut Data, q: &DVector<f64>) -> f64 {
     forward_kinematics(model, data, q);
     (0..model.nv)

@@ -16,7 +16,7 @@ pub fn gravity<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>) -> &'a D
 }
 
 /// [`gravity`] from the composite inertias and motion subspaces CRBA left in `data` (requires
-/// [`super::crba`] at the current q); O(n). Writes and returns `data.gravity`.
+/// [`super::crba()`] at the current q); O(n). Writes and returns `data.gravity`.
 pub fn gravity_from_composites<'a>(model: &Model, data: &'a mut Data) -> &'a DVector<f64> {
     let g = model.gravity;
     for i in 0..model.nv {

@@ -5,7 +5,7 @@ use crate::robot::model::Model;
 use crate::robot::spatial::Se3;
 use nalgebra::{DVector, Matrix3};
 
-/// Fill `data.joint_local` and `data.joint_world` for configuration `q` [rad]; nothing to do if they already
+/// Fill `data.joint_local` and `data.joint_world` for configuration `q` \[rad\]; nothing to do if they already
 /// hold this q (bitwise equal to `data.kinematics_q`: NaN never matches, and ±0 count as different, so a skip
 /// only ever returns what the pass would have written). `data` belongs to `model`, as everywhere.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {

@@ -1,12 +1,13 @@
 //! Rigid-body algorithms, one per file, each a free function over a constant [`Model`](crate::robot::model::Model)
 //! writing into a [`Data`](crate::robot::data::Data) workspace. None allocates.
 //!
-//! Conventions: joint angles q [rad], velocities q̇ [rad/s]; frame Jacobians are 6×n with the linear rows
+//! Conventions: joint angles q \[rad\], velocities q̇ [rad/s]; frame Jacobians are 6×n with the linear rows
 //! first, expressed in world-aligned axes at the frame origin (Pinocchio's LOCAL_WORLD_ALIGNED).
 
 pub mod cholesky;
 pub mod crba;
 pub mod energy;
+pub mod faer_cholesky;
 pub mod forward_dynamics;
 pub mod gravity;
 pub mod jacobian;

@@ -50,7 +50,7 @@ fn inverse_mass(
     Ok(lambda)
 }
 
-/// Reflected mass m_u [kg] along unit direction `u`.
+/// Reflected mass m_u \[kg\] along unit direction `u`.
 pub fn reflected_mass(
     data: &mut Data,
     jacobian: &DMatrix<f64>,
@@ -59,7 +59,7 @@ pub fn reflected_mass(
     Ok(1.0 / inverse_mass(data, jacobian, u)?)
 }
 
-/// Reflected mass m_u [kg] and its gradient ∂m_u/∂q [kg/rad] written into `grad`.
+/// Reflected mass m_u \[kg\] and its gradient ∂m_u/∂q [kg/rad] written into `grad`.
 pub fn reflected_mass_gradient(
     model: &Model,
     data: &mut Data,

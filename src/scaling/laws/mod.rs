@@ -28,9 +28,9 @@ pub struct LawInputs {
     pub e_hdot: f64,
     /// h′_n (eq. 13), only computed for laws that ask for it (else 0)
     pub curvature: f64,
-    /// elapsed time t [s]
+    /// elapsed time t \[s\]
     pub time: f64,
-    /// nominal path time still ahead of the clock, T_nominal − τ ≥ 0 [s]
+    /// nominal path time still ahead of the clock, T_nominal − τ ≥ 0 \[s\]
     pub clock_remaining: f64,
 }
 

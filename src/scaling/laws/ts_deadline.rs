@@ -15,14 +15,14 @@
 use super::{LawInputs, TimeScalingLaw};
 
 pub struct Deadline {
-    /// cycle-time budget B [s]
+    /// cycle-time budget B \[s\]
     pub budget: f64,
-    /// clock margin m for the filter lag [s]
+    /// clock margin m for the filter lag \[s\]
     pub margin: f64,
 }
 
 impl Deadline {
-    /// The margin m = (1 − α_min)·T/e + 2Δt [s] (module doc).
+    /// The margin m = (1 − α_min)·T/e + 2Δt \[s\] (module doc).
     pub fn margin(filter_time_constant: f64, alpha_min: f64, dt: f64) -> f64 {
         (1.0 - alpha_min) * filter_time_constant / std::f64::consts::E + 2.0 * dt
     }

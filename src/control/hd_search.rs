@@ -36,7 +36,7 @@ pub struct HdSettings {
     pub tol: f64,
     /// initial step δ, and the least first step of every control step's search (default 1e-3)
     pub initial_step: f64,
-    /// largest joint displacement of one trial [rad] (default 0.02)
+    /// largest joint displacement of one trial \[rad\] (default 0.02)
     pub max_step: f64,
 }
 
@@ -571,7 +571,7 @@ pub fn project_to_task(
 /// Relative change of H below which a trial says nothing about the curvature (rounding of H).
 const RESOLVABLE: f64 = 1e3 * f64::EPSILON;
 
-/// Margin kept from the joint position limits by the searches [rad].
+/// Margin kept from the joint position limits by the searches \[rad\].
 pub const LIMIT_MARGIN: f64 = 0.05;
 
 /// Whether every joint lies inside its limits shrunk by [`LIMIT_MARGIN`]: the searches look for the next

@@ -1,0 +1,341 @@
+//! The output directory of a study: every report written at once (through [`write::write_run`]), and `merge`,
+//! which rebuilds one study's output from the outputs of its partial runs.
+
+use super::write;
+use crate::error::Error;
+use crate::methods::table::MethodTable;
+use crate::run::CaseResult;
+use crate::study::{display_path, load_with, records, LoadedExperiment, Manifest};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// `tsbench merge`: combine the outputs of partial runs of one study into exactly what one run writes.
+/// Every directory must hold a manifest of the same files and overrides; a case found twice or not at all is an
+/// error that names it.
+pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Error> {
+    let table = MethodTable::default();
+    let mut manifest: Option<Manifest> = None;
+    for d in dirs {
+        let path = d.join("study.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            Error::io(
+                &path,
+                format!("{e} (not the output of `tsbench run --only/--shard`)"),
+            )
+        })?;
+        let m: Manifest = serde_json::from_str(&text).map_err(|e| Error::io(&path, e))?;
+        match &manifest {
+            None => manifest = Some(m),
+            Some(first) if *first == m => {}
+            Some(_) => {
+                return Err(Error::io(
+                    &path,
+                    format!(
+                        "a different study (files or --set) than {}",
+                        dirs[0].join("study.json").display()
+                    ),
+                ))
+            }
+        }
+    }
+    let manifest = manifest.ok_or_else(|| Error::io(out, "merge: no directories given"))?;
+    let loaded = load_with(&manifest.files, &table, &manifest.overrides()?)?;
+    let mut found: BTreeMap<String, (PathBuf, CaseResult)> = BTreeMap::new();
+    for d in dirs {
+        let results = d.join("results");
+        for case in loaded.iter().flat_map(|l| l.cases.iter()) {
+            let id = case.id();
+            let record = records::read(&results, &records::file_name(&id), &table)
+                .map_err(|e| Error::io(&results, e))?;
+            if let Some(r) = record {
+                if let Some((other, _)) = found.get(&id) {
+                    return Err(Error::io(
+                        d,
+                        format!(
+                            "case `{id}` is in both {} and {}",
+                            other.display(),
+                            d.display()
+                        ),
+                    ));
+                }
+                found.insert(id, (d.clone(), r));
+            }
+        }
+    }
+    let mut cases = Vec::new();
+    let mut missing = Vec::new();
+    for case in loaded.iter().flat_map(|l| l.cases.iter()) {
+        match found.remove(&case.id()) {
+            Some((_, r)) => cases.push(r),
+            None => missing.push(case.id()),
+        }
+    }
+    if !missing.is_empty() {
+        return Err(Error::io(
+            out,
+            format!(
+                "merge: {} case(s) missing from the directories: {}",
+                missing.len(),
+                missing.join(", ")
+            ),
+        ));
+    }
+    let record = RunRecord {
+        command: "tsbench run".into(),
+        experiments: loaded.iter().map(|l| l.base.name.clone()).collect(),
+        overrides: manifest.overrides.clone(),
+        only: Vec::new(),
+        shard: None,
+    };
+    check_overwrite(out, &record, force)?;
+    let _lock = write::claim_output(out).map_err(|e| Error::io(out, e))?;
+    write_reports(out, &loaded, &cases, &record, None)
+}
+
+/// What produced an output directory, kept as `run.json` in it: a later run may replace the directory only if
+/// it is the same request (or with `--force`), so a run never silently overwrites another study's results.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RunRecord {
+    /// the command that wrote the directory (`tsbench run` also for a merge, which writes what one run writes)
+    pub command: String,
+    /// the experiments' names, in run order
+    pub experiments: Vec<String>,
+    /// the overrides, `key=value`
+    pub overrides: Vec<String>,
+    /// the `--only` patterns and the `--shard` (empty: the whole study)
+    pub only: Vec<String>,
+    pub shard: Option<String>,
+}
+
+/// Refuse to write `record`'s results into `out` when `out` holds the metrics of a different request, unless
+/// `force`.
+pub fn check_overwrite(out: &Path, record: &RunRecord, force: bool) -> Result<(), Error> {
+    if force || !out.join("metrics.json").exists() {
+        return Ok(());
+    }
+    let previous: Option<RunRecord> = std::fs::read_to_string(out.join("run.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    match previous {
+        Some(p) if p == *record => Ok(()),
+        Some(p) => Err(Error::io(
+            out,
+            format!(
+                "holds the results of `{}` over {} ({} override(s){}); this run would replace them: \
+                 allowed: another --out, or --force",
+                p.command,
+                p.experiments.join(", "),
+                p.overrides.len(),
+                if p.only.is_empty() && p.shard.is_none() { "" } else { ", a selection of cases" }
+            ),
+        )),
+        None => Err(Error::io(
+            out,
+            "holds a metrics.json of unknown origin (no run.json); this run would replace it: allowed: another \
+             --out, or --force",
+        )),
+    }
+}
+
+/// Everything a report needs to know about the experiments of a study.
+fn report_context<'a>(
+    loaded: &[LoadedExperiment],
+    command: &'a str,
+) -> crate::report::tables::ReportContext<'a> {
+    crate::report::tables::ReportContext {
+        command,
+        version: env!("CARGO_PKG_VERSION"),
+        experiments: loaded
+            .iter()
+            .map(|l| crate::report::tables::ExperimentInfo {
+                name: l.base.name.clone(),
+                file: display_path(&l.path),
+                hierarchy: l.base.hierarchy.is_some(),
+                claims: l.base.claims,
+                alpha_min: l.settings.scaling.alpha_min,
+                scenarios: l.base.scenarios.is_some(),
+                variants: l
+                    .base
+                    .variants
+                    .iter()
+                    .map(|v| crate::report::fidelity::VariantInfo {
+                        name: v.name.clone(),
+                        set: v.set.iter().map(|(k, x)| format!("{k} = {x}")).collect(),
+                        deviation: v.deviation.clone(),
+                        why: v.why.clone(),
+                        show: v.show.clone(),
+                        paper: v.paper,
+                        claims: v.claims,
+                    })
+                    .collect(),
+            })
+            .collect(),
+    }
+}
+
+/// Write `text` as `dir/name`.
+fn write_file(dir: &Path, name: &str, text: String) -> Result<(), String> {
+    std::fs::write(dir.join(name), text).map_err(|e| format!("{name}: {e}"))
+}
+
+fn pretty(v: &impl serde::Serialize) -> Result<String, String> {
+    serde_json::to_string_pretty(v)
+        .map(|t| t + "\n")
+        .map_err(|e| e.to_string())
+}
+
+/// `headroom.json`: per experiment, the share of the oracle's gain each clock method captures.
+fn write_headroom(
+    dir: &Path,
+    loaded: &[LoadedExperiment],
+    cases: &[CaseResult],
+) -> Result<(), String> {
+    let headroom: BTreeMap<String, serde_json::Value> = loaded
+        .iter()
+        .filter_map(|l| {
+            let mine: Vec<&CaseResult> = cases
+                .iter()
+                .filter(|c| c.key.experiment == l.base.name)
+                .collect();
+            let value = if l.base.scenarios.is_some() {
+                let rows = crate::report::headroom::evaluate_study(&mine);
+                (!rows.is_empty()).then(|| serde_json::json!({ "over_scenarios": rows }))
+            } else {
+                let rows = crate::report::headroom::evaluate(&mine);
+                (!rows.is_empty()).then(|| serde_json::json!(rows))
+            };
+            value.map(|v| (l.base.name.clone(), v))
+        })
+        .collect();
+    if headroom.is_empty() {
+        return Ok(());
+    }
+    write_file(dir, "headroom.json", pretty(&headroom)?)
+}
+
+/// `oracle_<experiment>.json`: the best knots and the convergence history of every oracle case.
+fn write_oracles(
+    dir: &Path,
+    loaded: &[LoadedExperiment],
+    cases: &[CaseResult],
+) -> Result<(), String> {
+    for l in loaded {
+        let found: Vec<serde_json::Value> = cases
+            .iter()
+            .filter(|c| c.key.experiment == l.base.name)
+            .filter_map(|c| {
+                c.oracle.as_ref().map(|o| {
+                    serde_json::json!({
+                        "id": c.id,
+                        "budget": c.metric("oracle_budget"),
+                        "objective_start": c.metric("oracle_objective_start"),
+                        "objective_best": c.metric("oracle_objective_best"),
+                        "knot_times": o.knot_times,
+                        "knots_u": o.knots_u,
+                        "history": o.history,
+                    })
+                })
+            })
+            .collect();
+        if !found.is_empty() {
+            write_file(
+                dir,
+                &format!("oracle_{}.json", l.base.name),
+                pretty(&found)?,
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// The figures of every single-geometry experiment, and Fig. 4 under each variant marked `paper`.
+fn write_figures(
+    dir: &Path,
+    loaded: &[LoadedExperiment],
+    cases: &[CaseResult],
+) -> Result<(), String> {
+    for l in loaded.iter().filter(|l| l.base.scenarios.is_none()) {
+        let mine: Vec<&CaseResult> = cases
+            .iter()
+            .filter(|c| c.key.experiment == l.base.name && !c.is_variant())
+            .collect();
+        crate::report::figures::experiment_figures(dir, &l.base.name, &l.settings, &l.model, &mine)
+            .map_err(|e| format!("figures of {}: {e}", l.base.name))?;
+        let Some(h) = &l.settings.hierarchy else {
+            continue;
+        };
+        for v in l.base.variants.iter().filter(|v| v.paper) {
+            let mine: Vec<&CaseResult> = cases
+                .iter()
+                .filter(|c| {
+                    c.key.experiment == l.base.name
+                        && c.key.variant.as_ref() == Some(&v.name)
+                        && c.key.sweep.is_empty()
+                        && c.key.scenario.is_none()
+                        && crate::report::figures::PAPER_FIG4.contains(&c.key.method.as_str())
+                })
+                .collect();
+            crate::report::figures::fig4(
+                &dir.join(format!("fig4_{}_{}.svg", l.base.name, v.name)),
+                &l.model,
+                l.settings.frame,
+                &mine,
+                h.levels.first().map(|x| x.target).unwrap_or(0.0),
+            )
+            .map_err(|e| format!("Fig. 4 of {} under {}: {e}", l.base.name, v.name))?;
+        }
+    }
+    Ok(())
+}
+
+/// Write metrics, traces, figures, fronts, metrics.csv, timings.json, README.md and `run.json` (`record`) into
+/// `out` atomically; a partial run (`manifest`) also keeps the lossless records `tsbench merge` reads.
+pub fn write_reports(
+    out: &Path,
+    loaded: &[LoadedExperiment],
+    cases: &[CaseResult],
+    record: &RunRecord,
+    manifest: Option<&Manifest>,
+) -> Result<(), Error> {
+    let ctx = report_context(loaded, &record.command);
+    let claims = crate::report::tables::evaluate_claims(&ctx, cases);
+    let comparisons = crate::report::tables::evaluate_comparisons(&ctx, cases);
+    write::write_run(out, cases, |dir| {
+        write_file(
+            dir,
+            "metrics.csv",
+            crate::report::tables::metrics_csv(cases),
+        )?;
+        write_file(dir, "run.json", pretty(record)?)?;
+        if let Some(m) = manifest {
+            write_file(dir, "study.json", pretty(m)?)?;
+            for c in cases {
+                records::write(&dir.join("results"), &records::file_name(&c.id), c)?;
+            }
+        }
+        write_file(dir, "claims.json", crate::report::claims::json(&claims))?;
+        write_file(
+            dir,
+            "comparisons.json",
+            crate::report::comparisons::json(&comparisons),
+        )?;
+        for (name, pairs) in &comparisons {
+            crate::report::figures::forest(&dir.join(format!("forest_{name}.svg")), pairs, "ts_hd")
+                .map_err(|e| format!("forest plot of {name}: {e}"))?;
+        }
+        write_file(
+            dir,
+            "timings.json",
+            crate::report::tables::timings_json(cases),
+        )?;
+        write_headroom(dir, loaded, cases)?;
+        write_oracles(dir, loaded, cases)?;
+        write_file(
+            dir,
+            "README.md",
+            crate::report::tables::render_readme(&ctx, cases),
+        )?;
+        write_figures(dir, loaded, cases)
+    })
+    .map_err(|e| Error::io(out, e))
+}
