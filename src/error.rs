@@ -24,7 +24,7 @@ pub enum ExperimentError {
 pub enum ModelError {
     #[error("{path}: cannot read URDF: {message}")]
     Read { path: PathBuf, message: String },
-    #[error("{path}: joint `{joint}` has type `{kind}`; supported joint types: revolute, continuous, fixed")]
+    #[error("{path}: joint `{joint}` has type `{kind}`; supported joint types: revolute, continuous, prismatic, fixed (or hold it with `locked_joints`)")]
     UnsupportedJoint {
         path: PathBuf,
         joint: String,

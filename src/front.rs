@@ -145,6 +145,34 @@ impl Experiment {
         &self.loaded
     }
 
+    /// What a run of `loaded` with `options` records in its output directory.
+    fn record(&self, loaded: &[LoadedExperiment], options: &RunOptions) -> RunRecord {
+        RunRecord {
+            command: "tsbench (library)".into(),
+            experiments: loaded.iter().map(|l| l.base.name.clone()).collect(),
+            overrides: self.overrides.iter().map(study::override_text).collect(),
+            only: options.only.clone(),
+            shard: options.shard.map(|s| format!("{}/{}", s.index, s.count)),
+        }
+    }
+
+    /// Check, before anything runs, that a run with `options` may write its reports into `dir` with `write`
+    /// (what [`Study::write_reports`] checks again at the end).
+    pub fn check_output(
+        &self,
+        dir: impl AsRef<Path>,
+        options: &RunOptions,
+        write: &WriteOptions,
+    ) -> Result<(), Error> {
+        let mut loaded = self.loaded.clone();
+        study::select(&mut loaded, &options.only, options.shard)?;
+        let mut record = self.record(&loaded, options);
+        if let Some(c) = &write.command {
+            record.command = c.clone();
+        }
+        check_overwrite(dir.as_ref(), &record, write.force)
+    }
+
     /// Run the cases (in parallel over cases; the results do not depend on the thread count).
     pub fn run(&self, options: &RunOptions) -> Result<Study, Error> {
         let mut loaded = self.loaded.clone();
@@ -165,13 +193,7 @@ impl Experiment {
                 })?
                 .install(run)?,
         };
-        let record = RunRecord {
-            command: "tsbench (library)".into(),
-            experiments: loaded.iter().map(|l| l.base.name.clone()).collect(),
-            overrides: self.overrides.iter().map(study::override_text).collect(),
-            only: options.only.clone(),
-            shard: options.shard.map(|s| format!("{}/{}", s.index, s.count)),
-        };
+        let record = self.record(&loaded, options);
         // a partial run of files keeps what `tsbench merge` needs
         let manifest = (!whole && !self.files.is_empty()).then(|| study::Manifest {
             files: self.files.clone(),

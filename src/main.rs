@@ -200,15 +200,14 @@ fn run_and_report(
     command: &str,
 ) -> Result<(), Failure> {
     let experiment = Experiment::load(files, &options.set, &MethodTable::default())?;
+    let write = WriteOptions {
+        force: options.force,
+        command: Some(command.into()),
+    };
+    experiment.check_output(out, &run, &write)?;
     let started = std::time::Instant::now();
     let study = experiment.run(&run)?;
-    study.write_reports(
-        out,
-        &WriteOptions {
-            force: options.force,
-            command: Some(command.into()),
-        },
-    )?;
+    study.write_reports(out, &write)?;
     if !options.quiet {
         eprint!("{}", study.summary());
         eprintln!(
@@ -270,7 +269,7 @@ fn list() -> Result<(), Failure> {
                 m.total_mass(),
                 m.gravity.as_slice()
             ),
-            Err(e) => println!("  {name:<12} (cannot load: {e})"),
+            Err(e) => println!("  {name:<12} (as it is: {e})"),
         }
     }
     println!("criteria:");
@@ -329,9 +328,29 @@ struct ModelArgs {
     /// gravitational acceleration gx,gy,gz [m/s²] (default: the robot's)
     #[arg(long, allow_hyphen_values = true)]
     gravity: Option<String>,
+    /// hold a joint at a value [rad] or [m], as an experiment's `locked_joints` does; repeatable
+    #[arg(long = "lock", value_name = "JOINT=VALUE", allow_hyphen_values = true)]
+    lock: Vec<String>,
     /// print one JSON object instead of a summary
     #[arg(long)]
     json: bool,
+}
+
+/// `--lock joint=value` pairs.
+fn parse_locks(pairs: &[String]) -> Result<urdf::Locked, String> {
+    pairs
+        .iter()
+        .map(|p| {
+            let (k, v) = p
+                .split_once('=')
+                .ok_or_else(|| format!("--lock {p}: allowed: JOINT=VALUE"))?;
+            let v: f64 = v
+                .trim()
+                .parse()
+                .map_err(|_| format!("--lock {p}: `{v}` is not a number"))?;
+            Ok((k.trim().to_string(), v))
+        })
+        .collect()
 }
 
 fn parse_vec(key: &str, text: &str, expected: Option<usize>) -> Result<Vec<f64>, String> {
@@ -358,7 +377,8 @@ fn parse_vec(key: &str, text: &str, expected: Option<usize>) -> Result<Vec<f64>,
 }
 
 fn run_model(a: &ModelArgs) -> Result<(), String> {
-    let mut model = urdf::load_robot(&a.robot).map_err(|e| e.to_string())?;
+    let locked = parse_locks(&a.lock)?;
+    let mut model = urdf::load_robot_from(&a.robot, None, &locked).map_err(|e| e.to_string())?;
     let n = model.nv;
     let frame = model.frame_id(&a.ee).ok_or_else(|| {
         tsbench::error::ModelError::UnknownFrame {
@@ -429,7 +449,7 @@ fn main() -> ExitCode {
                     &a.study,
                     run_options(&a.study, &[], None),
                     &a.out,
-                    "cargo run --release -- all",
+                    tsbench::report::output::ALL_COMMAND,
                 )
             }),
         Command::Check(a) => check(a),

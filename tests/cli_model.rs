@@ -125,7 +125,7 @@ fn bad_input_gives_one_line_errors_and_nonzero_exit() {
         ),
         (
             &["model", "--robot", "nosuchbot", "--q", "0"],
-            "unknown robot `nosuchbot`; known robots: lwr4, planar4r",
+            "unknown robot `nosuchbot`; known robots: lwr4, panda, planar4r, ur5, xarm7",
         ),
         (
             &[

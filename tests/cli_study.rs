@@ -196,7 +196,7 @@ fn bad_inputs_give_one_line_errors_and_leave_the_output_untouched() {
             &[
                 "unknown_robot.toml",
                 "unknown robot `kuka9`",
-                "lwr4, planar4r",
+                "lwr4, panda, planar4r, ur5, xarm7",
             ],
         ),
         (

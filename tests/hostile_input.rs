@@ -451,3 +451,27 @@ fn bad_variants_levels_and_scenario_shapes_are_refused_naming_the_key() {
         &["`sweeps[0].refine`", "a sweep of one axis"],
     );
 }
+
+#[test]
+fn a_task_without_redundancy_and_bad_locked_joints_are_refused() {
+    refused(
+        &r4(),
+        &["task=\"pose\""],
+        &[
+            "`task`",
+            "`pose` has 6 rows",
+            "robot `planar4r` has 4 joints",
+            "no null space",
+        ],
+    );
+    refused(
+        &r4(),
+        &["locked_joints={nope=0.0}"],
+        &["locked_joints: no joint `nope`: allowed: joint1, joint2, joint3, joint4"],
+    );
+    refused(
+        &r4(),
+        &["locked_joints={joint1=\"x\"}"],
+        &["`locked_joints.joint1`: invalid type: string \"x\", expected f64"],
+    );
+}

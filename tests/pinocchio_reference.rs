@@ -44,7 +44,10 @@ fn check_robot(fixture: &str, model: tsbench::Model) {
         }
         out
     };
-    let frame = common::ee(&model);
+    let frame = match doc.get("frame").and_then(Value::as_str) {
+        Some(name) => model.frame_id(name).unwrap(),
+        None => common::ee(&model),
+    };
     let mut data = Data::new(&model);
     let mut jac = DMatrix::zeros(6, n);
     for (k, s) in doc["states"].as_array().unwrap().iter().enumerate() {
@@ -114,6 +117,16 @@ fn check_robot(fixture: &str, model: tsbench::Model) {
                 );
             }
         }
+        if let Some(m_u) = s.get("reflected_mass_x").and_then(Value::as_f64) {
+            algorithms::crba(&model, &mut data, &q);
+            algorithms::factor_mass_matrix(&mut data).unwrap();
+            let ours =
+                algorithms::reflected_mass(&mut data, &jac, &nalgebra::Vector3::x()).unwrap();
+            assert!(
+                (ours - m_u).abs() <= 1e-9 * m_u,
+                "{ctx}: m_x {ours} vs {m_u} from Pinocchio's M and J"
+            );
+        }
         let a = frame_jdot_qdot(&model, &mut data, frame, &q, &qd);
         let a_ref = vecf(&s["jdot_qdot"]);
         for i in 0..6 {
@@ -135,6 +148,41 @@ fn lwr4_matches_pinocchio() {
 #[test]
 fn planar4r_matches_pinocchio() {
     check_robot("pinocchio_planar4r.json", common::robot("planar4r"));
+}
+
+#[test]
+fn prismatic_tree_matches_pinocchio() {
+    let model = common::fixture_robot("prismatic_tree.urdf");
+    assert_eq!(model.nv, 7);
+    check_robot("pinocchio_prismatic_tree.json", model);
+}
+
+/// A shipped robot with the joints the fixture locked held at the same values.
+fn shipped(name: &str, fixture: &str) -> tsbench::Model {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(fixture);
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let locked: tsbench::robot::urdf::Locked = doc
+        .get("locked_joints")
+        .and_then(Value::as_object)
+        .map(|m| {
+            m.iter()
+                .map(|(k, v)| (k.clone(), v.as_f64().unwrap()))
+                .collect()
+        })
+        .unwrap_or_default();
+    tsbench::robot::urdf::load_robot_from(name, None, &locked).unwrap()
+}
+
+#[test]
+fn panda_xarm7_and_ur5_match_pinocchio() {
+    for (name, nv) in [("panda", 7), ("xarm7", 7), ("ur5", 6)] {
+        let fixture = format!("pinocchio_{name}.json");
+        let model = shipped(name, &fixture);
+        assert_eq!(model.nv, nv, "{name}");
+        check_robot(&fixture, model);
+    }
 }
 
 #[test]

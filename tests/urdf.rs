@@ -61,12 +61,16 @@ fn bad_files_give_clear_errors() {
     let prismatic = format!(
         r#"<robot name="x"><link name="base"/>{LINK}<joint name="slide" type="prismatic"><parent link="base"/><child link="a"/><axis xyz="1 0 0"/><limit lower="0" upper="1" effort="1" velocity="1"/></joint></robot>"#
     );
-    let e = err(&prismatic);
+    let e = err(&prismatic.replace("prismatic", "planar"));
     assert!(
-        e.contains("joint `slide` has type `prismatic`")
-            && e.contains("revolute, continuous, fixed"),
+        e.contains("joint `slide` has type `planar`")
+            && e.contains("revolute, continuous, prismatic, fixed")
+            && e.contains("locked_joints"),
         "{e}"
     );
+    let prismatic_bad_limits =
+        prismatic.replace(r#"lower="0" upper="1""#, r#"lower="1" upper="0""#);
+    assert!(err(&prismatic_bad_limits).contains("allowed: finite lower ≤ upper"));
     let zero_axis = prismatic
         .replace("prismatic", "revolute")
         .replace("1 0 0", "0 0 0");
@@ -105,6 +109,52 @@ fn unknown_robot_lists_the_known_ones() {
         .to_string();
     assert!(
         e.starts_with("/nonexistent/robot.urdf: cannot read URDF"),
+        "{e}"
+    );
+}
+
+/// A revolute joint and a prismatic finger that mimics it.
+const GRIPPER: &str = r#"<robot name="g"><link name="base"/>
+<link name="a"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+<link name="b"><inertial><mass value="0.5"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+<joint name="j1" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
+<joint name="finger" type="prismatic"><parent link="a"/><child link="b"/><origin xyz="0.1 0 0"/><axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="20" velocity="0.2"/><mimic joint="j1" multiplier="0.01"/></joint>
+</robot>"#;
+
+#[test]
+fn locked_joints_become_fixed_and_mimic_joints_are_refused() {
+    use tsbench::robot::urdf::{load_urdf_str_locked, Locked};
+    let e = err(GRIPPER);
+    assert!(
+        e.contains("joint `finger` mimics `j1`")
+            && e.contains("locked_joints = { finger = <value> }"),
+        "{e}"
+    );
+    let locked = |name: &str, v: f64| Locked::from([(name.to_string(), v)]);
+    let m = load_urdf_str_locked(GRIPPER, Path::new("g.urdf"), &locked("finger", 0.02)).unwrap();
+    assert_eq!(
+        (m.nv, m.joint_names.as_slice()),
+        (1, &["j1".to_string()][..])
+    );
+    assert!(
+        (m.total_mass() - 1.5).abs() < 1e-15,
+        "the finger's mass is lumped into link a"
+    );
+    let b = m.frame_id("b").unwrap();
+    let placement = m.frames[b].placement.translation;
+    assert!(
+        (placement - nalgebra::Vector3::new(0.1, 0.02, 0.0)).norm() < 1e-15,
+        "{placement}"
+    );
+    let e = load_urdf_str_locked(GRIPPER, Path::new("g.urdf"), &locked("fingr", 0.0))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no joint `fingr`: allowed: j1, finger"), "{e}");
+    let e = load_urdf_str_locked(GRIPPER, Path::new("g.urdf"), &locked("finger", 0.5))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`finger` = 0.5: allowed: a finite value within [0, 0.04]"),
         "{e}"
     );
 }

@@ -207,12 +207,109 @@ pub fn compare_equal_time(cases: &[&CaseResult]) -> Vec<Pair> {
 }
 
 /// `comparisons.json`: `{"<experiment>": {"pairs": [...]}}`.
-pub fn json(all: &BTreeMap<String, Vec<Pair>>) -> String {
-    let wrapped: BTreeMap<&String, serde_json::Value> = all
+pub fn json(all: &BTreeMap<String, Vec<Pair>>, across: &[RobotRow]) -> String {
+    let mut wrapped: BTreeMap<String, serde_json::Value> = all
         .iter()
-        .map(|(k, v)| (k, serde_json::json!({ "pairs": v })))
+        .map(|(k, v)| (k.clone(), serde_json::json!({ "pairs": v })))
         .collect();
+    if across.iter().any(|r| r.robot != across[0].robot) {
+        wrapped.insert(
+            "across_robots".into(),
+            serde_json::json!({ "rows": across }),
+        );
+    }
     serde_json::to_string_pretty(&wrapped).unwrap_or_else(|_| "{}".into()) + "\n"
+}
+
+/// The methods TS_Hd is compared with in the cross-robot table: equal time, and each way of relaxing the task.
+pub const ACROSS_ROBOTS: [&str; 4] = [
+    "constant_matched",
+    "qp_scaling",
+    "qp_relax",
+    "priority_switch",
+];
+
+/// One row of the cross-robot table: on one robot's scenario study, TS_Hd − `other` on the mean reflected mass
+/// over σ (mean, 95 % interval, share of scenarios where TS_Hd is lower, n).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RobotRow {
+    pub experiment: String,
+    pub robot: String,
+    pub other: String,
+    pub metric: String,
+    pub mean_diff: f64,
+    pub ci95: [f64; 2],
+    pub win_rate: f64,
+    pub n: usize,
+}
+
+/// The cross-robot rows of every scenario study in `all` (`robot_of` names each study's robot), TS_Hd as a.
+pub fn across_robots(
+    all: &BTreeMap<String, Vec<Pair>>,
+    robot_of: impl Fn(&str) -> String,
+) -> Vec<RobotRow> {
+    let mut rows = Vec::new();
+    for (experiment, pairs) in all {
+        for other in ACROSS_ROBOTS {
+            let metric = "h_mean_sigma";
+            let found = pairs.iter().find(|p| {
+                p.metric == metric
+                    && ((p.a == "ts_hd" && p.b == other) || (p.a == other && p.b == "ts_hd"))
+            });
+            let Some(p) = found else { continue };
+            let (mean_diff, ci95, win_rate) = if p.a == "ts_hd" {
+                (p.mean_diff, p.ci95, p.win_rate)
+            } else {
+                (-p.mean_diff, [-p.ci95[1], -p.ci95[0]], 1.0 - p.win_rate)
+            };
+            rows.push(RobotRow {
+                experiment: experiment.clone(),
+                robot: robot_of(experiment),
+                other: other.to_string(),
+                metric: metric.into(),
+                mean_diff,
+                ci95,
+                win_rate,
+                n: p.n,
+            });
+        }
+    }
+    rows
+}
+
+/// The cross-robot table: one row per robot, one column per compared method.
+pub fn across_markdown(rows: &[RobotRow]) -> String {
+    let mut s = String::from("| robot (study) |");
+    for m in ACROSS_ROBOTS {
+        s.push_str(&format!(" TS_Hd − `{m}` |"));
+    }
+    s.push_str("\n|---|");
+    s.push_str(&"---|".repeat(ACROSS_ROBOTS.len()));
+    s.push('\n');
+    let mut experiments: Vec<&str> = rows.iter().map(|r| r.experiment.as_str()).collect();
+    experiments.dedup();
+    for e in experiments {
+        let robot = rows
+            .iter()
+            .find(|r| r.experiment == e)
+            .map(|r| r.robot.as_str());
+        s.push_str(&format!("| {} (`{e}`) |", robot.unwrap_or("")));
+        for m in ACROSS_ROBOTS {
+            match rows.iter().find(|r| r.experiment == e && r.other == m) {
+                Some(r) => s.push_str(&format!(
+                    " {:+.4} [{:+.4}, {:+.4}] kg, {:.0} %, n = {} |",
+                    r.mean_diff,
+                    r.ci95[0],
+                    r.ci95[1],
+                    100.0 * r.win_rate,
+                    r.n
+                )),
+                None => s.push_str(" – |"),
+            }
+        }
+        s.push('\n');
+    }
+    s
 }
 
 /// The README table of the pairs whose first method is `lead` (the main comparison).

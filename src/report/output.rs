@@ -107,8 +107,12 @@ pub struct RunRecord {
     pub shard: Option<String>,
 }
 
+/// The command recorded by `tsbench all`, which may always replace what it wrote itself (it regenerates `reports/`
+/// whatever the experiments are now).
+pub const ALL_COMMAND: &str = "cargo run --release -- all";
+
 /// Refuse to write `record`'s results into `out` when `out` holds the metrics of a different request, unless
-/// `force`.
+/// `force` (or both are `tsbench all`).
 pub fn check_overwrite(out: &Path, record: &RunRecord, force: bool) -> Result<(), Error> {
     if force || !out.join("metrics.json").exists() {
         return Ok(());
@@ -118,6 +122,7 @@ pub fn check_overwrite(out: &Path, record: &RunRecord, force: bool) -> Result<()
         .and_then(|t| serde_json::from_str(&t).ok());
     match previous {
         Some(p) if p == *record => Ok(()),
+        Some(p) if p.command == ALL_COMMAND && record.command == ALL_COMMAND => Ok(()),
         Some(p) => Err(Error::io(
             out,
             format!(
@@ -154,6 +159,7 @@ fn report_context<'a>(
                 claims: l.base.claims,
                 alpha_min: l.settings.scaling.alpha_min,
                 scenarios: l.base.scenarios.is_some(),
+                robot: l.base.robot.clone(),
                 variants: l
                     .base
                     .variants
@@ -314,10 +320,11 @@ pub fn write_reports(
             }
         }
         write_file(dir, "claims.json", crate::report::claims::json(&claims))?;
+        let across = crate::report::tables::across_robots(&ctx, &comparisons);
         write_file(
             dir,
             "comparisons.json",
-            crate::report::comparisons::json(&comparisons),
+            crate::report::comparisons::json(&comparisons, &across),
         )?;
         for (name, pairs) in &comparisons {
             crate::report::figures::forest(&dir.join(format!("forest_{name}.svg")), pairs, "ts_hd")

@@ -68,7 +68,7 @@ pub fn table(cases: &[&CaseResult], columns: &[(String, String)]) -> String {
     let mut sorted: Vec<&&CaseResult> = cases.iter().collect();
     sorted.sort_by(|a, b| a.id.cmp(&b.id));
     for c in sorted {
-        let _ = write!(s, "| `{}` |", c.id);
+        let _ = write!(s, "| `{}`{} |", c.id, limit_flags(c));
         for (key, _) in columns {
             let _ = write!(
                 s,
@@ -79,6 +79,19 @@ pub fn table(cases: &[&CaseResult], columns: &[(String, String)]) -> String {
         s.push('\n');
     }
     s
+}
+
+/// A run whose torque exceeded an effort limit, or whose joints left their position limits, somewhere (nothing
+/// clips torques and no controller avoids joint limits) is flagged.
+fn limit_flags(c: &CaseResult) -> String {
+    let mut flags = String::new();
+    if c.metric("tau_limit_frac") > 1.0 {
+        flags.push_str(" (τ > τ_max)");
+    }
+    if c.metric("qlimit_margin_min") < 0.0 {
+        flags.push_str(" (q beyond a limit)");
+    }
+    flags
 }
 
 /// Columns of the per-experiment tables.
@@ -187,6 +200,8 @@ pub struct ExperimentInfo {
     pub alpha_min: f64,
     /// whether it is a scenario study (paired comparisons)
     pub scenarios: bool,
+    /// its robot (built-in name or URDF path)
+    pub robot: String,
     /// its declared variants (`[[variants]]`)
     pub variants: Vec<super::fidelity::VariantInfo>,
 }
@@ -217,6 +232,20 @@ pub fn evaluate_comparisons(
             (e.name.clone(), pairs)
         })
         .collect()
+}
+
+/// The cross-robot rows of the scenario studies in `comparisons`.
+pub fn across_robots(
+    ctx: &ReportContext,
+    comparisons: &std::collections::BTreeMap<String, Vec<super::comparisons::Pair>>,
+) -> Vec<super::comparisons::RobotRow> {
+    super::comparisons::across_robots(comparisons, |name| {
+        ctx.experiments
+            .iter()
+            .find(|e| e.name == name)
+            .map(|e| e.robot.clone())
+            .unwrap_or_default()
+    })
 }
 
 /// The claims of every experiment that declares some, by experiment name.
@@ -293,6 +322,17 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
             }
             let _ = writeln!(s, "\n![forest plot](forest_{name}.svg)\n");
         }
+        let across = across_robots(ctx, &comparisons);
+        if across.iter().any(|r| r.robot != across[0].robot) {
+            let _ = writeln!(
+                s,
+                "### Across robots\n\nTS_Hd against equal time and each way of relaxing the task, on every robot's \
+                 scenario study: mean of TS_Hd − other on the mean reflected mass over σ, 95 % interval, share of \
+                 scenarios where TS_Hd is lower, n (`comparisons.json`: `across_robots`).\n"
+            );
+            s.push_str(&super::comparisons::across_markdown(&across));
+            s.push('\n');
+        }
     }
     if ctx.experiments.iter().any(|e| e.claims.is_some()) {
         claims_section(&mut s, ctx, cases);
@@ -364,6 +404,19 @@ fn experiment_sections(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]
         if e.scenarios {
             // a scenario study is summarised by its comparisons; its per-case metrics are in metrics.json
             let _ = writeln!(s, "\n## `{name}`\n\n{} cases over scenarios; see the scenario study above and `metrics.json`.\n", mine.len());
+            let flagged: Vec<String> = mine
+                .iter()
+                .filter(|c| !limit_flags(c).is_empty())
+                .map(|c| format!("`{}`{}", c.id, limit_flags(c)))
+                .collect();
+            if !flagged.is_empty() {
+                let _ = writeln!(
+                    s,
+                    "Cases over an effort limit (max_i |τ_i| / τ_max,i > 1) or beyond a joint's position limit \
+                     (torques are never clipped and no controller avoids joint limits): {}.\n",
+                    flagged.join(", ")
+                );
+            }
             let study = super::headroom::evaluate_study(&mine);
             if !study.is_empty() {
                 let _ = writeln!(

@@ -14,7 +14,16 @@ pub struct Frame {
     pub placement: Se3,
 }
 
-/// Constant description of a fixed-base kinematic tree of revolute joints.
+/// How a joint moves its body: about its axis or along it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    /// rotation about the axis, q \[rad\] (URDF `revolute` and `continuous`)
+    Revolute,
+    /// translation along the axis, q \[m\] (URDF `prismatic`)
+    Prismatic,
+}
+
+/// Constant description of a fixed-base kinematic tree of one-DOF joints (revolute or prismatic).
 ///
 /// Body `i` is the link moved by joint `i`; its frame is the joint frame, and links attached to it through
 /// fixed joints are lumped into its inertia. Joints are ordered so that `parents[i] < i`.
@@ -28,19 +37,21 @@ pub struct Model {
     pub parents: Vec<Option<usize>>,
     /// placement of joint frame `i` in the frame of its parent body at q = 0
     pub joint_placements: Vec<Se3>,
-    /// unit rotation axis of each joint in its own frame
+    /// unit axis of each joint in its own frame (of rotation or of translation, see `kinds`)
     pub axes: Vec<Unit<Vector3<f64>>>,
+    /// whether each joint turns about its axis or slides along it
+    pub kinds: Vec<JointKind>,
     /// spatial inertia of each body in its joint frame
     pub inertias: Vec<Inertia>,
     /// reflected rotor inertia added to diag M [kg·m²]; zero unless set (a documented modelling choice)
     pub armature: Vec<f64>,
-    /// lower position limit \[rad\] (−∞ for continuous joints)
+    /// lower position limit \[rad\] or \[m\] (−∞ for continuous joints)
     pub lower_limits: Vec<f64>,
-    /// upper position limit \[rad\] (+∞ for continuous joints)
+    /// upper position limit \[rad\] or \[m\] (+∞ for continuous joints)
     pub upper_limits: Vec<f64>,
-    /// velocity limit [rad/s]
+    /// velocity limit [rad/s] or [m/s]
     pub velocity_limits: Vec<f64>,
-    /// torque limit [N·m]
+    /// effort limit: torque [N·m] or force \[N\]
     pub effort_limits: Vec<f64>,
     /// gravitational acceleration in the base frame [m/s²]
     pub gravity: Vector3<f64>,
@@ -51,6 +62,16 @@ pub struct Model {
 }
 
 impl Model {
+    /// The motion subspace S_i of joint `i` in its own frame: the body twist per unit q̇_i.
+    #[inline]
+    pub fn subspace(&self, i: usize) -> crate::robot::spatial::Motion {
+        let a = self.axes[i].into_inner();
+        match self.kinds[i] {
+            JointKind::Revolute => crate::robot::spatial::Motion::new(a, Vector3::zeros()),
+            JointKind::Prismatic => crate::robot::spatial::Motion::new(Vector3::zeros(), a),
+        }
+    }
+
     /// Index of the frame named `name`.
     pub fn frame_id(&self, name: &str) -> Option<usize> {
         self.frames.iter().position(|f| f.name == name)

@@ -7,7 +7,7 @@
 //! Robot names are the built-in robots ([`BUILTIN_ROBOTS`], compiled into the binary).
 
 use crate::error::ModelError;
-use crate::robot::model::{Frame, Model};
+use crate::robot::model::{Frame, JointKind, Model};
 use crate::robot::spatial::{Inertia, Se3};
 use nalgebra::{Matrix3, SymmetricEigen, Unit, Vector3};
 use std::collections::HashMap;
@@ -23,6 +23,9 @@ pub const BUILTIN_ROBOTS: &[(&str, &str)] = &[
         "planar4r",
         include_str!("../../experiments/robots/planar4r.urdf"),
     ),
+    ("panda", include_str!("../../experiments/robots/panda.urdf")),
+    ("xarm7", include_str!("../../experiments/robots/xarm7.urdf")),
+    ("ur5", include_str!("../../experiments/robots/ur5.urdf")),
 ];
 
 /// Names of the built-in robots, sorted.
@@ -39,18 +42,24 @@ fn is_path(name_or_path: &str) -> bool {
 
 /// Load a robot by built-in name (`lwr4`) or URDF path; a relative path is taken against `base_dir` (the
 /// experiment file's folder) when given, else against the current directory.
-pub fn load_robot_from(name_or_path: &str, base_dir: Option<&Path>) -> Result<Model, ModelError> {
+pub fn load_robot_from(
+    name_or_path: &str,
+    base_dir: Option<&Path>,
+    locked: &Locked,
+) -> Result<Model, ModelError> {
     if is_path(name_or_path) {
         let p = Path::new(name_or_path);
         let path = match base_dir {
             Some(dir) if p.is_relative() => dir.join(p),
             _ => p.to_path_buf(),
         };
-        return load_urdf_file(&path);
+        let text = read_urdf(&path)?;
+        return load_urdf_str_locked(&text, &path, locked);
     }
     match BUILTIN_ROBOTS.iter().find(|(n, _)| *n == name_or_path) {
         Some((name, text)) => {
-            load_urdf_str(text, Path::new(&format!("experiments/robots/{name}.urdf")))
+            let path = format!("experiments/robots/{name}.urdf");
+            load_urdf_str_locked(text, Path::new(&path), locked)
         }
         None => Err(ModelError::UnknownRobot {
             name: name_or_path.to_owned(),
@@ -61,7 +70,7 @@ pub fn load_robot_from(name_or_path: &str, base_dir: Option<&Path>) -> Result<Mo
 
 /// Load a robot by built-in name or by a path taken against the current directory.
 pub fn load_robot(name_or_path: &str) -> Result<Model, ModelError> {
-    load_robot_from(name_or_path, None)
+    load_robot_from(name_or_path, None, &Locked::new())
 }
 
 /// Largest URDF file read \[bytes\].
@@ -72,6 +81,11 @@ pub const MAX_XML_DEPTH: usize = 64;
 
 /// Load a URDF file.
 pub fn load_urdf_file(path: &Path) -> Result<Model, ModelError> {
+    load_urdf_str(&read_urdf(path)?, path)
+}
+
+/// The text of a URDF file of at most [`MAX_URDF_BYTES`].
+fn read_urdf(path: &Path) -> Result<String, ModelError> {
     let read = |message: String| ModelError::Read {
         path: path.to_path_buf(),
         message,
@@ -84,8 +98,7 @@ pub fn load_urdf_file(path: &Path) -> Result<Model, ModelError> {
             "{size} bytes: allowed: at most {MAX_URDF_BYTES} bytes"
         )));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| read(e.to_string()))?;
-    load_urdf_str(&text, path)
+    std::fs::read_to_string(path).map_err(|e| read(e.to_string()))
 }
 
 /// Nesting depth of the XML elements (a cheap scan before the recursive parser sees the text).
@@ -121,6 +134,14 @@ fn finite3(v: &[f64; 3]) -> bool {
 
 /// Parse URDF text; `path` is used in error messages only.
 pub fn load_urdf_str(text: &str, path: &Path) -> Result<Model, ModelError> {
+    load_urdf_str_locked(text, path, &Locked::new())
+}
+
+/// Joints held at a value [rad] or \[m\]: each becomes a fixed joint at that value (a gripper finger, say).
+pub type Locked = std::collections::BTreeMap<String, f64>;
+
+/// [`load_urdf_str`] with the joints of `locked` held at their values.
+pub fn load_urdf_str_locked(text: &str, path: &Path, locked: &Locked) -> Result<Model, ModelError> {
     let depth = xml_depth(text);
     if depth > MAX_XML_DEPTH {
         return Err(ModelError::Structure {
@@ -134,6 +155,7 @@ pub fn load_urdf_str(text: &str, path: &Path) -> Result<Model, ModelError> {
     })?;
     let gravity = parse_gravity(text, path)?;
     check_names_and_limits(&robot, path)?;
+    check_locked_and_mimic(&robot, path, locked)?;
     let graph = LinkGraph::new(&robot, path)?;
     let mut model = Model {
         name: robot.name.clone(),
@@ -142,6 +164,7 @@ pub fn load_urdf_str(text: &str, path: &Path) -> Result<Model, ModelError> {
         parents: vec![],
         joint_placements: vec![],
         axes: vec![],
+        kinds: vec![],
         inertias: vec![],
         armature: vec![],
         lower_limits: vec![],
@@ -152,7 +175,7 @@ pub fn load_urdf_str(text: &str, path: &Path) -> Result<Model, ModelError> {
         frames: vec![],
         support: vec![],
     };
-    add_subtree(&mut model, &robot, &graph, path)?;
+    add_subtree(&mut model, &robot, &graph, locked, path)?;
     if model.nv == 0 {
         return Err(ModelError::NoJoints { robot: model.name });
     }
@@ -253,6 +276,7 @@ fn add_subtree(
     model: &mut Model,
     robot: &urdf_rs::Robot,
     graph: &LinkGraph,
+    locked: &Locked,
     path: &Path,
 ) -> Result<(), ModelError> {
     // a stack entry: a link to visit, the joint that leads to it (None for the root), the moving body it belongs
@@ -261,7 +285,10 @@ fn add_subtree(
         vec![(graph.root, None, None, Se3::identity())];
     while let Some((link_name, via_joint, parent_body, placement)) = stack.pop() {
         let (body, placement) = match via_joint {
-            Some(j) if robot.joints[j].joint_type != urdf_rs::JointType::Fixed => {
+            Some(j)
+                if robot.joints[j].joint_type != urdf_rs::JointType::Fixed
+                    && !locked.contains_key(&robot.joints[j].name) =>
+            {
                 let idx = add_joint(model, &robot.joints[j], parent_body, placement, path)?;
                 (Some(idx), Se3::identity())
             }
@@ -287,18 +314,85 @@ fn add_subtree(
             .rev()
         {
             let joint = &robot.joints[j];
-            stack.push((
-                joint.child.link.as_str(),
-                Some(j),
-                body,
-                placement.compose(&pose(&joint.origin)),
-            ));
+            let mut child = placement.compose(&pose(&joint.origin));
+            if let Some(&value) = locked.get(&joint.name) {
+                child = child.compose(&joint_motion(joint, value));
+            }
+            stack.push((joint.child.link.as_str(), Some(j), body, child));
         }
     }
     Ok(())
 }
 
-/// Unique link and joint names, no joint that is its own parent, finite revolute limits with lower ≤ upper.
+/// The placement a one-DOF joint adds at `value` [rad] or \[m\] (its axis was checked by [`check_locked_and_mimic`]).
+fn joint_motion(joint: &urdf_rs::Joint, value: f64) -> Se3 {
+    let axis = Unit::new_normalize(Vector3::from(joint.axis.xyz.0));
+    match joint.joint_type {
+        urdf_rs::JointType::Prismatic => Se3::new(Matrix3::identity(), axis.into_inner() * value),
+        _ => Se3::from_axis_angle(&axis, value),
+    }
+}
+
+/// Every locked joint exists, moves and is held inside its limits; a mimic joint that is not locked is refused.
+fn check_locked_and_mimic(
+    robot: &urdf_rs::Robot,
+    path: &Path,
+    locked: &Locked,
+) -> Result<(), ModelError> {
+    let structure = |message: String| ModelError::Structure {
+        path: path.to_path_buf(),
+        message,
+    };
+    let moving = |j: &urdf_rs::Joint| {
+        matches!(
+            j.joint_type,
+            urdf_rs::JointType::Revolute
+                | urdf_rs::JointType::Continuous
+                | urdf_rs::JointType::Prismatic
+        )
+    };
+    for (name, &value) in locked {
+        let Some(joint) = robot.joints.iter().find(|j| &j.name == name) else {
+            let names: Vec<&str> = robot
+                .joints
+                .iter()
+                .filter(|j| moving(j))
+                .map(|j| j.name.as_str())
+                .collect();
+            return Err(structure(format!(
+                "locked_joints: no joint `{name}`: allowed: {}",
+                names.join(", ")
+            )));
+        };
+        let axis = Vector3::from(joint.axis.xyz.0);
+        if !moving(joint) || !finite3(&joint.axis.xyz.0) || axis.norm() < 1e-12 {
+            return Err(structure(format!(
+                "locked_joints: `{name}` is not a revolute, continuous or prismatic joint with an axis"
+            )));
+        }
+        let lim = &joint.limit;
+        let bounded = joint.joint_type != urdf_rs::JointType::Continuous;
+        if !value.is_finite() || (bounded && !(lim.lower <= value && value <= lim.upper)) {
+            return Err(structure(format!(
+                "locked_joints: `{name}` = {value}: allowed: a finite value within [{}, {}]",
+                lim.lower, lim.upper
+            )));
+        }
+    }
+    for joint in &robot.joints {
+        if let (Some(m), false) = (&joint.mimic, locked.contains_key(&joint.name)) {
+            return Err(structure(format!(
+                "joint `{}` mimics `{}`: mimic joints are not followed; allowed: hold it with \
+                 `locked_joints = {{ {} = <value> }}` in the experiment",
+                joint.name, m.joint, joint.name
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Unique link and joint names, no joint that is its own parent, finite revolute and prismatic limits with
+/// lower ≤ upper.
 fn check_names_and_limits(robot: &urdf_rs::Robot, path: &Path) -> Result<(), ModelError> {
     let structure = |message: String| ModelError::Structure {
         path: path.to_path_buf(),
@@ -328,8 +422,10 @@ fn check_names_and_limits(robot: &urdf_rs::Robot, path: &Path) -> Result<(), Mod
             )));
         }
         let lim = &joint.limit;
-        if joint.joint_type == urdf_rs::JointType::Revolute
-            && !(lim.lower.is_finite() && lim.upper.is_finite() && lim.lower <= lim.upper)
+        if matches!(
+            joint.joint_type,
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic
+        ) && !(lim.lower.is_finite() && lim.upper.is_finite() && lim.lower <= lim.upper)
         {
             return Err(structure(format!(
                 "<joint name=\"{}\"> <limit lower=\"{}\" upper=\"{}\">: allowed: finite lower ≤ upper",
@@ -340,7 +436,7 @@ fn check_names_and_limits(robot: &urdf_rs::Robot, path: &Path) -> Result<(), Mod
     Ok(())
 }
 
-/// Append one moving joint (revolute or continuous) to `model`; returns its index.
+/// Append one moving joint (revolute, continuous or prismatic) to `model`; returns its index.
 fn add_joint(
     model: &mut Model,
     joint: &urdf_rs::Joint,
@@ -355,9 +451,10 @@ fn add_joint(
             joint: joint.name.clone(),
         });
     }
-    let continuous = match joint.joint_type {
-        urdf_rs::JointType::Revolute => false,
-        urdf_rs::JointType::Continuous => true,
+    let (kind, continuous) = match joint.joint_type {
+        urdf_rs::JointType::Revolute => (JointKind::Revolute, false),
+        urdf_rs::JointType::Continuous => (JointKind::Revolute, true),
+        urdf_rs::JointType::Prismatic => (JointKind::Prismatic, false),
         ref other => {
             return Err(ModelError::UnsupportedJoint {
                 path: path.to_path_buf(),
@@ -372,6 +469,7 @@ fn add_joint(
     model.parents.push(parent_body);
     model.joint_placements.push(placement);
     model.axes.push(Unit::new_normalize(axis));
+    model.kinds.push(kind);
     model.inertias.push(Inertia::zero());
     model.armature.push(0.0);
     let lim = &joint.limit;

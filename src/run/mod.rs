@@ -484,25 +484,13 @@ impl<'a> Runner<'a> {
 
     /// One control step: terms → levels → decision → torque → energy → sample, then the plant over Δt.
     pub fn step(&mut self) -> Result<StepStatus, RunError> {
-        let st = &self.case.settings;
         let t = self.sim.state.t;
-        if self.steps >= self.max_steps {
-            return if self.cycle_time.is_none() {
-                Err(RunError::ClockStalled {
-                    steps: self.max_steps,
-                })
-            } else {
-                Ok(StepStatus::Finished)
-            };
+        if let Some(end) = self.finished_before(t) {
+            return end;
         }
+        let st = &self.case.settings;
         let step_start = std::time::Instant::now();
         let numeric = |message: String| RunError::Numeric { t, message };
-        if self.clock >= self.nominal && self.cycle_time.is_none() {
-            self.cycle_time = Some(t);
-        }
-        if self.cycle_time.is_some_and(|end| t >= end + st.settle_time) {
-            return Ok(StepStatus::Finished);
-        }
         self.steps += 1;
         let (model, path, clock) = (self.model, &self.path, self.clock);
         let u_segment = path.direction_segment(&path.locate(clock), st.path.u_switch);
@@ -572,12 +560,7 @@ impl<'a> Runner<'a> {
         };
         self.samples
             .push(sample(model, st.task, &self.stack, path, &outcome));
-        if let Stack::Levels(s) = &self.stack {
-            let last = s.levels.criterion_level();
-            let mut values = [f64::NAN; MAX_LEVELS];
-            values[..=last].copy_from_slice(&s.levels.values);
-            self.level_log.push((t, values, s.hd));
-        }
+        self.log_levels(t);
         self.last_step_cost = step_start.elapsed();
         self.durations.push(self.last_step_cost.as_secs_f32() * 1e6);
         self.sim
@@ -585,6 +568,36 @@ impl<'a> Runner<'a> {
             .map_err(|e| numeric(e.to_string()))?;
         self.clock += d.alpha * st.dt;
         Ok(StepStatus::Running)
+    }
+
+    /// Whether the run ends before the step at `t`: the step budget is spent, or the settle time has passed since
+    /// the clock reached the end of the path (which fixes the cycle time).
+    fn finished_before(&mut self, t: f64) -> Option<Result<StepStatus, RunError>> {
+        if self.steps >= self.max_steps {
+            return Some(match self.cycle_time {
+                None => Err(RunError::ClockStalled {
+                    steps: self.max_steps,
+                }),
+                Some(_) => Ok(StepStatus::Finished),
+            });
+        }
+        if self.clock >= self.nominal && self.cycle_time.is_none() {
+            self.cycle_time = Some(t);
+        }
+        let settle = self.case.settings.settle_time;
+        self.cycle_time
+            .is_some_and(|end| t >= end + settle)
+            .then_some(Ok(StepStatus::Finished))
+    }
+
+    /// Every level's H_l and H_{l,d} at `t`, for the hierarchy's metrics.
+    fn log_levels(&mut self, t: f64) {
+        if let Stack::Levels(s) = &self.stack {
+            let last = s.levels.criterion_level();
+            let mut values = [f64::NAN; MAX_LEVELS];
+            values[..=last].copy_from_slice(&s.levels.values);
+            self.level_log.push((t, values, s.hd));
+        }
     }
 
     /// The result of a finished case; `constant` is recorded as `constant_c` (the matching search).

@@ -38,6 +38,9 @@ pub struct ExperimentFile {
     /// reflected rotor inertia per joint [kg·m²]
     #[serde(default)]
     pub armature: Option<Vec<f64>>,
+    /// joints held at a value [rad] or \[m\], e.g. `{ panda_finger_joint1 = 0.02 }` (they become fixed)
+    #[serde(default)]
+    pub locked_joints: BTreeMap<String, f64>,
     /// primary task: "pose", "position" or "planar_xy"
     pub task: String,
     /// criterion name
@@ -114,8 +117,15 @@ pub struct VariantConfig {
 }
 
 /// Keys a variant may not set: they change the model, the case ids or the variant machinery itself.
-pub const VARIANT_FORBIDDEN_KEYS: [&str; 7] = [
-    "name", "robot", "armature", "ee", "methods", "sweeps", "variants",
+pub const VARIANT_FORBIDDEN_KEYS: [&str; 8] = [
+    "name",
+    "robot",
+    "armature",
+    "locked_joints",
+    "ee",
+    "methods",
+    "sweeps",
+    "variants",
 ];
 
 /// One sweep: a method and axes `"dotted.key" = [values]` (any numeric key of this file).

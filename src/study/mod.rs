@@ -162,12 +162,11 @@ pub fn load_experiment_text(
     };
     let base = resolve::parse_file(path, &raw, located)?;
     resolve::check_file(path, &base, table)?;
-    let mut model = crate::robot::urdf::load_robot_from(&base.robot, base_dir).map_err(|e| {
-        ExperimentError::Model {
+    let mut model = crate::robot::urdf::load_robot_from(&base.robot, base_dir, &base.locked_joints)
+        .map_err(|e| ExperimentError::Model {
             path: path.to_path_buf(),
             source: e,
-        }
-    })?;
+        })?;
     if let Some(arm) = &base.armature {
         if arm.len() != model.nv || arm.iter().any(|x| !x.is_finite() || *x < 0.0) {
             return Err(ExperimentError::Invalid {

@@ -69,27 +69,43 @@ impl ExperimentFile {
     }
 }
 
+/// The index of frame `name` of `model`, or an error at `key` listing the frames.
+fn frame_id(path: &Path, model: &Model, key: &str, name: &str) -> Result<usize, ExperimentError> {
+    model.frame_id(name).ok_or_else(|| {
+        bad(
+            path,
+            key,
+            format!(
+                "robot has no frame `{name}`; allowed: {}",
+                model.frame_names()
+            ),
+        )
+    })
+}
+
 /// The typed settings of a (validated) file on `model`.
 pub fn settings(
     path: &Path,
     f: &ExperimentFile,
     model: &Model,
 ) -> Result<CaseSettings, ExperimentError> {
-    let frame_of = |key: &str, name: &str| {
-        model.frame_id(name).ok_or_else(|| {
-            bad(
-                path,
-                key,
-                format!(
-                    "robot has no frame `{name}`; allowed: {}",
-                    model.frame_names()
-                ),
-            )
-        })
-    };
+    let frame_of = |key: &str, name: &str| frame_id(path, model, key, name);
     let frame = frame_of("ee", &f.ee)?;
     let task = task_space(&f.task).map_err(|m| bad(path, "task", m))?;
     let n = model.nv;
+    if task.dim() >= n {
+        return Err(bad(
+            path,
+            "task",
+            format!(
+                "`{}` has {} rows and robot `{}` has {n} joints: no null space is left for the criterion; allowed: \
+                 a task with fewer rows than joints (`position` has 3, `planar_xy` 2)",
+                f.task,
+                task.dim(),
+                model.name
+            ),
+        ));
+    }
     if f.path.initial_q_deg.len() != n {
         return Err(bad(
             path,
@@ -102,45 +118,7 @@ pub fn settings(
     }
     let hierarchy = match &f.hierarchy {
         None => None,
-        Some(h) => {
-            let mut levels = Vec::new();
-            for (i, l) in h.levels.iter().enumerate() {
-                levels.push(LevelSettings {
-                    frame: frame_of(&format!("hierarchy.levels[{i}].frame"), &l.frame)?,
-                    axis: l.axis,
-                    target: l.target,
-                    k: l.k,
-                    d: l.d,
-                    k_h: l.k_h,
-                    k_hdot: l.k_hdot,
-                    converge_eps: l.converge_eps,
-                    form: match l.criterion {
-                        LevelCriterionName::HalfSquared => LevelCriterion::HalfSquared,
-                        LevelCriterionName::Distance => LevelCriterion::Distance {
-                            smoothing: l.smoothing,
-                        },
-                    },
-                });
-            }
-            if task.dim() + levels.len() >= n {
-                return Err(bad(
-                    path,
-                    "hierarchy.levels",
-                    format!(
-                        "{} task rows leave no redundancy on a {n}-joint robot",
-                        task.dim() + levels.len()
-                    ),
-                ));
-            }
-            Some(HierarchySettings {
-                levels,
-                weights: h.weights.clone(),
-                combine: h.combine,
-                criterion_converge_eps: h.criterion_converge_eps,
-                compensate_coupling: h.compensate_coupling,
-                level_damping: h.level_damping,
-            })
-        }
+        Some(h) => Some(hierarchy_settings(path, h, model, task)?),
     };
     let point = |name: &String| {
         let p = f
@@ -192,6 +170,55 @@ pub fn settings(
         },
         search: f.hd_search,
         hierarchy,
+    })
+}
+
+/// The typed hierarchy of a file: its task levels on `model` (frames resolved), weights and switches; refused when
+/// the task rows leave the robot no redundancy.
+fn hierarchy_settings(
+    path: &Path,
+    h: &super::experiment::HierarchyConfig,
+    model: &Model,
+    task: crate::control::TaskSpace,
+) -> Result<HierarchySettings, ExperimentError> {
+    let n = model.nv;
+    let frame_of = |key: &str, name: &str| frame_id(path, model, key, name);
+    let mut levels = Vec::new();
+    for (i, l) in h.levels.iter().enumerate() {
+        levels.push(LevelSettings {
+            frame: frame_of(&format!("hierarchy.levels[{i}].frame"), &l.frame)?,
+            axis: l.axis,
+            target: l.target,
+            k: l.k,
+            d: l.d,
+            k_h: l.k_h,
+            k_hdot: l.k_hdot,
+            converge_eps: l.converge_eps,
+            form: match l.criterion {
+                LevelCriterionName::HalfSquared => LevelCriterion::HalfSquared,
+                LevelCriterionName::Distance => LevelCriterion::Distance {
+                    smoothing: l.smoothing,
+                },
+            },
+        });
+    }
+    if task.dim() + levels.len() >= n {
+        return Err(bad(
+            path,
+            "hierarchy.levels",
+            format!(
+                "{} task rows leave no redundancy on a {n}-joint robot",
+                task.dim() + levels.len()
+            ),
+        ));
+    }
+    Ok(HierarchySettings {
+        levels,
+        weights: h.weights.clone(),
+        combine: h.combine,
+        criterion_converge_eps: h.criterion_converge_eps,
+        compensate_coupling: h.compensate_coupling,
+        level_damping: h.level_damping,
     })
 }
 
@@ -263,21 +290,28 @@ pub fn parse_file(
     raw: &toml::Table,
     text: Option<&str>,
 ) -> Result<ExperimentFile, ExperimentError> {
-    toml::Value::Table(raw.clone())
-        .try_into()
-        .map_err(|e: toml::de::Error| {
-            let at = match (e.span(), text) {
+    serde_path_to_error::deserialize(toml::Value::Table(raw.clone())).map_err(
+        |e: serde_path_to_error::Error<toml::de::Error>| {
+            let at = match (e.inner().span(), text) {
                 (Some(s), Some(t)) => {
                     let (line, col) = super::experiment::line_col(t, s.start);
                     format!("line {line}, column {col}: ")
                 }
                 _ => String::new(),
             };
+            // the dotted key of a value of the wrong type (serde's own message does not name it)
+            let key = e.path().to_string();
+            let key = if key.is_empty() || key == "." {
+                String::new()
+            } else {
+                format!("`{key}`: ")
+            };
             ExperimentError::Parse {
                 path: path.to_path_buf(),
-                message: format!("{at}{}", e.message().trim()),
+                message: format!("{at}{key}{}", e.inner().message().trim()),
             }
-        })
+        },
+    )
 }
 
 /// Expand a validated file into its cases on `model`: every listed method once, then every sweep point (in file
@@ -291,6 +325,60 @@ pub fn cases(
 ) -> Result<Vec<Case>, ExperimentError> {
     let base_settings = settings(path, base, model)?;
     let source = std::sync::Arc::new(raw.clone());
+    let total = count_cases(path, base, table)?;
+    let mut out: Vec<Case> = Vec::with_capacity(total);
+    for m in &base.methods {
+        let (info, driver, params) = method(path, base, table, m)?;
+        out.push(Case {
+            key: CaseKey {
+                experiment: base.name.clone(),
+                method: m.clone(),
+                variant: None,
+                scenario: None,
+                sweep: vec![],
+            },
+            settings: base_settings.clone(),
+            method: info,
+            driver,
+            params,
+            scenario_redraws: None,
+            fingerprint: fingerprint(base),
+            source: source.clone(),
+            scenario: None,
+        });
+    }
+    let templates = SweepTemplates {
+        raw,
+        source: &source,
+    };
+    for (si, sweep) in base.sweeps.iter().enumerate() {
+        out.extend(sweep_cases(
+            path, &templates, base, model, table, si, sweep,
+        )?);
+    }
+    if let Some(cfg) = &base.scenarios {
+        out = per_scenario(path, model, &base_settings, cfg, total, out)?;
+    }
+    out.extend(variant_cases(path, raw, base, model, table)?);
+    let mut seen = std::collections::BTreeSet::new();
+    for c in &out {
+        if !seen.insert(c.id()) {
+            return Err(bad(
+                path,
+                "sweeps",
+                format!("duplicate case id `{}`", c.id()),
+            ));
+        }
+    }
+    Ok(out)
+}
+
+/// Check the sweeps and `[refine]` of a file and count its cases before any is built (at most [`MAX_CASES`]).
+fn count_cases(
+    path: &Path,
+    base: &ExperimentFile,
+    table: &MethodTable,
+) -> Result<usize, ExperimentError> {
     let mut total = base.methods.len();
     for (si, sweep) in base.sweeps.iter().enumerate() {
         let key = format!("sweeps[{si}]");
@@ -337,111 +425,106 @@ pub fn cases(
             ),
         ));
     }
-    let mut out: Vec<Case> = Vec::with_capacity(total);
-    for m in &base.methods {
-        let (info, driver, params) = method(path, base, table, m)?;
+    Ok(total)
+}
+
+/// The file's table, raw and shared, that every sweep point starts from.
+struct SweepTemplates<'a> {
+    raw: &'a toml::Table,
+    source: &'a std::sync::Arc<toml::Table>,
+}
+
+/// The cases of sweep `si`: one per point of the Cartesian product of its axes, each validated like the file.
+fn sweep_cases(
+    path: &Path,
+    templates: &SweepTemplates,
+    base: &ExperimentFile,
+    model: &Model,
+    table: &MethodTable,
+    si: usize,
+    sweep: &super::experiment::SweepConfig,
+) -> Result<Vec<Case>, ExperimentError> {
+    let key = format!("sweeps[{si}]");
+    let axes: Vec<(&String, &Vec<f64>)> = sweep.axes.iter().collect();
+    let count: usize = axes.iter().map(|a| a.1.len()).product();
+    let mut out = Vec::with_capacity(count);
+    for mut k in 0..count {
+        let mut point = templates.raw.clone();
+        let mut values = vec![0.0; axes.len()];
+        for (ai, (axis, vs)) in axes.iter().enumerate().rev() {
+            let v = vs[k % vs.len()];
+            k /= vs.len();
+            values[ai] = v;
+            set_dotted(&mut point, axis, v)
+                .map_err(|m| bad(path, &key, format!("axis `{axis}`: {m}")))?;
+        }
+        let mut f = parse_file(path, &point, None)?;
+        f.sweeps.clear();
+        check_file(path, &f, table)?;
+        let (info, driver, params) = method(path, &f, table, &sweep.method)?;
         out.push(Case {
             key: CaseKey {
                 experiment: base.name.clone(),
-                method: m.clone(),
+                method: sweep.method.clone(),
                 variant: None,
                 scenario: None,
-                sweep: vec![],
+                sweep: axes
+                    .iter()
+                    .zip(values)
+                    .map(|((a, _), v)| ((*a).clone(), v))
+                    .collect(),
             },
-            settings: base_settings.clone(),
+            settings: settings(path, &f, model)?,
             method: info,
             driver,
             params,
             scenario_redraws: None,
-            fingerprint: fingerprint(base),
-            source: source.clone(),
+            fingerprint: fingerprint(&f),
+            source: templates.source.clone(),
             scenario: None,
         });
     }
-    for (si, sweep) in base.sweeps.iter().enumerate() {
-        let key = format!("sweeps[{si}]");
-        let axes: Vec<(&String, &Vec<f64>)> = sweep.axes.iter().collect();
-        let count: usize = axes.iter().map(|a| a.1.len()).product();
-        for mut k in 0..count {
-            let mut point = raw.clone();
-            let mut values = vec![0.0; axes.len()];
-            for (ai, (axis, vs)) in axes.iter().enumerate().rev() {
-                let v = vs[k % vs.len()];
-                k /= vs.len();
-                values[ai] = v;
-                set_dotted(&mut point, axis, v)
-                    .map_err(|m| bad(path, &key, format!("axis `{axis}`: {m}")))?;
-            }
-            let mut f = parse_file(path, &point, None)?;
-            f.sweeps.clear();
-            check_file(path, &f, table)?;
-            let (info, driver, params) = method(path, &f, table, &sweep.method)?;
-            out.push(Case {
-                key: CaseKey {
-                    experiment: base.name.clone(),
-                    method: sweep.method.clone(),
-                    variant: None,
-                    scenario: None,
-                    sweep: axes
-                        .iter()
-                        .zip(values)
-                        .map(|((a, _), v)| ((*a).clone(), v))
-                        .collect(),
-                },
-                settings: settings(path, &f, model)?,
-                method: info,
-                driver,
-                params,
-                scenario_redraws: None,
-                fingerprint: fingerprint(&f),
-                source: source.clone(),
-                scenario: None,
-            });
-        }
-    }
-    if let Some(cfg) = &base.scenarios {
-        if total.checked_mul(cfg.count).is_none_or(|t| t > MAX_CASES) {
-            return Err(bad(
-                path,
-                "scenarios.count",
-                format!(
-                    "{} × {total} cases: allowed: at most {MAX_CASES} cases",
-                    cfg.count
-                ),
-            ));
-        }
-        let drawn: Vec<std::sync::Arc<super::scenarios::Scenario>> = (0..cfg.count)
-            .map(|k| super::scenarios::draw(model, &base_settings, cfg, k).map(std::sync::Arc::new))
-            .collect::<Result<_, _>>()
-            .map_err(|m| bad(path, "scenarios", m))?;
-        out = out
-            .into_iter()
-            .flat_map(|c| {
-                drawn.iter().enumerate().map(move |(k, s)| Case {
-                    key: CaseKey {
-                        scenario: Some(k),
-                        ..c.key.clone()
-                    },
-                    settings: s.apply(&c.settings),
-                    scenario_redraws: Some(s.redraws),
-                    scenario: Some(s.clone()),
-                    ..c.clone()
-                })
-            })
-            .collect();
-    }
-    out.extend(variant_cases(path, raw, base, model, table)?);
-    let mut seen = std::collections::BTreeSet::new();
-    for c in &out {
-        if !seen.insert(c.id()) {
-            return Err(bad(
-                path,
-                "sweeps",
-                format!("duplicate case id `{}`", c.id()),
-            ));
-        }
-    }
     Ok(out)
+}
+
+/// Every case once per drawn scenario of `[scenarios]` (`total` cases before the draws).
+fn per_scenario(
+    path: &Path,
+    model: &Model,
+    base_settings: &CaseSettings,
+    cfg: &super::scenarios::ScenarioConfig,
+    total: usize,
+    cases: Vec<Case>,
+) -> Result<Vec<Case>, ExperimentError> {
+    if total.checked_mul(cfg.count).is_none_or(|t| t > MAX_CASES) {
+        return Err(bad(
+            path,
+            "scenarios.count",
+            format!(
+                "{} × {total} cases: allowed: at most {MAX_CASES} cases",
+                cfg.count
+            ),
+        ));
+    }
+    let drawn: Vec<std::sync::Arc<super::scenarios::Scenario>> = (0..cfg.count)
+        .map(|k| super::scenarios::draw(model, base_settings, cfg, k).map(std::sync::Arc::new))
+        .collect::<Result<_, _>>()
+        .map_err(|m| bad(path, "scenarios", m))?;
+    Ok(cases
+        .into_iter()
+        .flat_map(|c| {
+            drawn.iter().enumerate().map(move |(k, s)| Case {
+                key: CaseKey {
+                    scenario: Some(k),
+                    ..c.key.clone()
+                },
+                settings: s.apply(&c.settings),
+                scenario_redraws: Some(s.redraws),
+                scenario: Some(s.clone()),
+                ..c.clone()
+            })
+        })
+        .collect())
 }
 
 /// The cases of every `[[variants]]` entry: the file with the variant's overrides, its methods and (if asked)

@@ -23,6 +23,10 @@ pub fn all_robots() -> Vec<(String, Model)> {
         ("lwr4".into(), robot("lwr4")),
         ("planar4r".into(), robot("planar4r")),
         ("skewed_tree".into(), fixture_robot("skewed_tree.urdf")),
+        (
+            "prismatic_tree".into(),
+            fixture_robot("prismatic_tree.urdf"),
+        ),
     ]
 }
 

@@ -1,11 +1,11 @@
 //! Frame Jacobian, 6×n, linear rows first, world-aligned axes at the frame origin (LOCAL_WORLD_ALIGNED).
 //!
-//! Column j of a revolute joint with world axis z_j through p_j: [z_j × (p_f − p_j); z_j]; zero for joints that
-//! do not move the frame.
+//! Column j of a revolute joint with world axis z_j through p_j: [z_j × (p_f − p_j); z_j]; of a prismatic joint:
+//! [z_j; 0]; zero for joints that do not move the frame.
 
 use super::kinematics::frame_placement;
 use crate::robot::data::Data;
-use crate::robot::model::Model;
+use crate::robot::model::{JointKind, Model};
 use nalgebra::{DMatrix, Vector3};
 
 /// World axis of joint j (requires forward kinematics).
@@ -22,6 +22,12 @@ pub fn frame_jacobian(model: &Model, data: &Data, frame: usize, out: &mut DMatri
     if let Some(parent) = model.frames[frame].parent {
         for &j in &model.support[parent] {
             let z = joint_axis_world(model, data, j);
+            if model.kinds[j] == JointKind::Prismatic {
+                for r in 0..3 {
+                    out[(r, j)] = z[r];
+                }
+                continue;
+            }
             let lin = z.cross(&(p - data.joint_world[j].translation));
             for r in 0..3 {
                 out[(r, j)] = lin[r];

@@ -28,7 +28,7 @@ pub fn frame_jdot_qdot_at_placements(
 ) -> Vector6<f64> {
     super::check_len("qd", qd.len(), model.nv);
     for i in 0..model.nv {
-        let s = Motion::new(model.axes[i].into_inner(), nalgebra::Vector3::zeros());
+        let s = model.subspace(i);
         let sqd = s.scale(qd[i]);
         let (v_parent, a_parent) = match model.parents[i] {
             Some(p) => (data.velocity[p], data.acceleration[p]),

@@ -1,7 +1,7 @@
 //! Forward kinematics: joint placements `liMi` and `oMi` at q.
 
 use crate::robot::data::Data;
-use crate::robot::model::Model;
+use crate::robot::model::{JointKind, Model};
 use crate::robot::spatial::Se3;
 use nalgebra::{DVector, Matrix3};
 
@@ -21,7 +21,13 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {
     data.kinematics_q.copy_from(q);
     for i in 0..model.nv {
         let axis = &model.axes[i];
-        let local = if axis.x == 0.0 && axis.y == 0.0 && axis.z == 1.0 {
+        let local = if model.kinds[i] == JointKind::Prismatic {
+            let placement = &model.joint_placements[i];
+            Se3::new(
+                placement.rotation,
+                placement.translation + placement.rotation * (axis.into_inner() * q[i]),
+            )
+        } else if axis.x == 0.0 && axis.y == 0.0 && axis.z == 1.0 {
             compose_rotation_about_z(&model.joint_placements[i], q[i])
         } else {
             model.joint_placements[i].compose(&Se3::from_axis_angle(axis, q[i]))

@@ -15,8 +15,7 @@
 use super::jacobian::joint_axis_world;
 use crate::error::NumericError;
 use crate::robot::data::Data;
-use crate::robot::model::Model;
-use crate::robot::spatial::Motion;
+use crate::robot::model::{JointKind, Model};
 use nalgebra::{DMatrix, DVector, Vector3};
 
 /// Leaves w = M⁻¹ J_vᵀ u in `data.scratch`; returns λ_u [1/kg].
@@ -78,7 +77,7 @@ pub fn reflected_mass_gradient(
 
     // Kinetic-energy term: twists at joint velocity w, then subtree momenta.
     for i in 0..n {
-        let s = Motion::new(model.axes[i].into_inner(), Vector3::zeros());
+        let s = model.subspace(i);
         let v_parent = model.parents[i]
             .map(|p| data.velocity[p])
             .unwrap_or_default();
@@ -89,7 +88,7 @@ pub fn reflected_mass_gradient(
         data.velocity[i] = v;
     }
     for i in (0..n).rev() {
-        let s = Motion::new(model.axes[i].into_inner(), Vector3::zeros());
+        let s = model.subspace(i);
         grad[i] = 2.0 * s.cross_motion(&data.velocity[i]).dot(&data.force[i]); // = −wᵀ(∂M/∂q_i)w
         if let Some(p) = model.parents[i] {
             let h = data.joint_local[i].act_force(&data.force[i]);
@@ -105,9 +104,17 @@ pub fn reflected_mass_gradient(
         let mut acc = 0.0;
         for (b, &j) in chain.iter().enumerate() {
             let jj = Vector3::new(jacobian[(0, j)], jacobian[(1, j)], jacobian[(2, j)]);
+            // ∂J_v,j/∂q_k: a revolute k turns column j of a joint it moves; a revolute j sees the frame move by
+            // column k of a joint after it; a translation changes neither axes nor lever arms
             let d = if b >= a {
+                if model.kinds[k] == JointKind::Prismatic {
+                    continue;
+                }
                 zk.cross(&jj)
             } else {
+                if model.kinds[j] == JointKind::Prismatic {
+                    continue;
+                }
                 joint_axis_world(model, data, j).cross(&jk)
             };
             acc += data.scratch[j] * u.dot(&d);

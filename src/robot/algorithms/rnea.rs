@@ -3,7 +3,7 @@
 
 use super::kinematics::forward_kinematics;
 use crate::robot::data::Data;
-use crate::robot::model::Model;
+use crate::robot::model::{JointKind, Model};
 use crate::robot::spatial::Motion;
 use nalgebra::{DVector, Vector3};
 
@@ -58,7 +58,7 @@ pub(crate) fn passes(
     // Gravity enters as a fictitious upward acceleration of the base.
     let a_base = Motion::new(Vector3::zeros(), -model.gravity);
     for i in 0..model.nv {
-        let s = Motion::new(model.axes[i].into_inner(), Vector3::zeros());
+        let s = model.subspace(i);
         let sqd = s.scale(qd(i));
         let (v_parent, a_parent) = match model.parents[i] {
             Some(p) => (data.velocity[p], data.acceleration[p]),
@@ -76,7 +76,11 @@ pub(crate) fn passes(
         data.acceleration[i] = a;
     }
     for i in (0..model.nv).rev() {
-        data.tau[i] = model.axes[i].dot(&data.force[i].angular);
+        // Sᵀf: the moment about a revolute axis, the force along a prismatic one
+        data.tau[i] = match model.kinds[i] {
+            JointKind::Revolute => model.axes[i].dot(&data.force[i].angular),
+            JointKind::Prismatic => model.axes[i].dot(&data.force[i].linear),
+        };
         if let Some(p) = model.parents[i] {
             let f = data.joint_local[i].act_force(&data.force[i]);
             data.force[p] = data.force[p].add(&f);
