@@ -137,7 +137,7 @@ pub fn load_urdf_str(text: &str, path: &Path) -> Result<Model, ModelError> {
     load_urdf_str_locked(text, path, &Locked::new())
 }
 
-/// Joints held at a value [rad] or \[m\]: each becomes a fixed joint at that value (a gripper finger, say).
+/// Joints held at a value \[rad\] or \[m\]: each becomes a fixed joint at that value (a gripper finger, say).
 pub type Locked = std::collections::BTreeMap<String, f64>;
 
 /// [`load_urdf_str`] with the joints of `locked` held at their values.

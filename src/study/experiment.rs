@@ -38,7 +38,7 @@ pub struct ExperimentFile {
     /// reflected rotor inertia per joint [kg·m²]
     #[serde(default)]
     pub armature: Option<Vec<f64>>,
-    /// joints held at a value [rad] or \[m\], e.g. `{ panda_finger_joint1 = 0.02 }` (they become fixed)
+    /// joints held at a value \[rad\] or \[m\], e.g. `{ panda_finger_joint1 = 0.02 }` (they become fixed)
     #[serde(default)]
     pub locked_joints: BTreeMap<String, f64>,
     /// primary task: "pose", "position" or "planar_xy"

@@ -1,0 +1,126 @@
+"""The Python front against the CLI: same metrics bit for bit, same messages, the GIL released while Rust runs."""
+import json
+import math
+import os
+import pathlib
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+
+import tsbench
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BIN = os.environ.get("TSBENCH_BIN", str(ROOT / "target" / "release" / "tsbench"))
+FILE = ROOT / "experiments" / "planar4r_hierarchy.toml"
+OVERRIDES = {"methods": ["ns", "ts_hd"], "sweeps": [], "variants": []}
+CLI_SETS = ['methods=["ns", "ts_hd"]', "sweeps=[]", "variants=[]"]
+
+
+def cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([BIN, *args], capture_output=True, text=True, cwd=ROOT)
+
+
+def test_the_same_experiment_gives_the_cli_metrics_bit_for_bit(tmp_path):
+    out = tmp_path / "cli"
+    sets = [x for s in CLI_SETS for x in ("--set", s)]
+    done = cli("run", str(FILE), *sets, "--out", str(out), "--quiet")
+    assert done.returncode == 0, done.stderr
+    from_cli = json.loads((out / "metrics.json").read_text())
+    study = tsbench.Experiment.from_file(FILE, overrides=OVERRIDES).run(threads=1)
+    from_python = {row.pop("case"): row for row in study.metrics()}
+    assert from_python.keys() == from_cli.keys()
+    for case, metrics in from_cli.items():
+        assert from_python[case].keys() == metrics.keys(), case
+        for k, v in metrics.items():
+            mine = from_python[case][k]
+            if v is None:
+                assert math.isnan(mine), (case, k)
+            else:
+                assert mine == v, (case, k, mine, v)
+
+
+def test_threads_do_not_change_a_bit():
+    e = tsbench.Experiment.from_file(FILE, overrides=OVERRIDES)
+    assert e.run(threads=1).metrics() == e.run(threads=2).metrics()
+
+
+def test_bad_input_raises_with_the_cli_message():
+    done = cli("cases", str(FILE), "--set", "dt=-1.0")
+    assert done.returncode == 2
+    with pytest.raises(ValueError) as err:
+        tsbench.Experiment.from_file(FILE, overrides={"dt": -1.0})
+    assert str(err.value) == done.stderr.strip().removeprefix("error: ")
+    with pytest.raises(TypeError, match="allowed: bool, int, float, str, list, dict"):
+        tsbench.Experiment.from_file(FILE, overrides={"dt": object()})
+    with pytest.raises(ValueError, match="allowed: an int >= 1"):
+        tsbench.Experiment.from_file(FILE, overrides=OVERRIDES).run(threads=0)
+    with pytest.raises(ValueError, match="unknown robot `nosuchbot`"):
+        tsbench.Model("nosuchbot")
+
+
+def test_traces_are_numpy_arrays_with_nan_where_a_column_does_not_apply():
+    text = (ROOT / "examples" / "run_one_case.rs").read_text().split('r#"')[1].split('"#')[0]
+    study = tsbench.Experiment.from_toml(text).run()
+    trace = study.trace("one_case/ts_hd")
+    assert isinstance(trace["alpha"], np.ndarray) and trace["alpha"].size > 100
+    assert np.isnan(trace["h2"]).all() and np.isfinite(trace["h"]).all()
+    assert trace["alpha"].min() >= 0.3 - 1e-12
+    with pytest.raises(KeyError):
+        study.trace("no/such/case")
+
+
+def test_the_model_matches_tsbench_model():
+    q = [0.1, -0.4, 0.3, 1.2, -0.2, 0.5, 0.1]
+    done = cli("model", "--robot", "lwr4", "--q", ",".join(map(str, q)), "--json")
+    assert done.returncode == 0, done.stderr
+    ref = json.loads(done.stdout)
+    model = tsbench.Model("lwr4")
+    assert model.nv == 7 and len(model.joint_names) == 7
+    assert np.array_equal(model.mass_matrix(q), np.asarray(ref["mass_matrix"]))
+    assert np.array_equal(model.jacobian(q, "ee"), np.asarray(ref["jacobian"]))
+    m, grad = model.reflected_mass(q, [1.0, 0.0, 0.0], "ee")
+    assert m == ref["reflected_mass"]
+    h = 1e-6
+    for k in range(7):
+        qp, qm = list(q), list(q)
+        qp[k] += h
+        qm[k] -= h
+        fd = (model.reflected_mass(qp, [1, 0, 0], "ee")[0] - model.reflected_mass(qm, [1, 0, 0], "ee")[0]) / (2 * h)
+        assert abs(fd - grad[k]) < 1e-6 * max(1.0, abs(grad[k])), k
+    panda = tsbench.Model("panda", locked={"panda_finger_joint1": 0.02, "panda_finger_joint2": 0.02})
+    assert panda.nv == 7
+
+
+def test_a_second_thread_runs_while_a_study_runs():
+    ticks = []
+    stop = threading.Event()
+
+    def tick():
+        while not stop.is_set():
+            ticks.append(1)
+            stop.wait(0.001)
+
+    t = threading.Thread(target=tick)
+    t.start()
+    try:
+        before = len(ticks)
+        tsbench.Experiment.from_file(FILE, overrides=OVERRIDES).run(threads=1)
+        during = len(ticks) - before
+    finally:
+        stop.set()
+        t.join()
+    assert during > 10, f"the other thread ticked {during} times while the study ran"
+
+
+def test_methods_and_reports(tmp_path):
+    names = [m["name"] for m in tsbench.methods()]
+    assert "ts_hd" in names and "qp_scaling" in names
+    study = tsbench.Experiment.from_file(FILE, overrides=OVERRIDES).run()
+    study.write_reports(tmp_path / "out")
+    assert (tmp_path / "out" / "metrics.json").is_file()
+    other = tsbench.Experiment.from_file(FILE, overrides={"methods": ["ns"], "sweeps": [], "variants": []}).run()
+    with pytest.raises(ValueError, match="--force"):
+        other.write_reports(tmp_path / "out")
+    other.write_reports(tmp_path / "out", force=True)
