@@ -4,8 +4,188 @@
 use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::collections::BTreeMap;
 use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use tsbench::methods::table::{
+    Driver, Family, MethodInfo, MethodTable, ResolveInput, Resolved, Runs,
+};
 use tsbench::robot::algorithms;
+use tsbench::scaling::laws::{LawGains, LawInputs, TimeScalingLaw};
+use tsbench::scaling::ScalingParams;
+
+/// A law registered from Python: its callable, its default parameters and its method-table entry.
+struct Registered {
+    func: Arc<Py<PyAny>>,
+    defaults: BTreeMap<String, f64>,
+    entry: MethodInfo,
+}
+
+/// The laws registered from Python, by name.
+static LAWS: Mutex<BTreeMap<String, Registered>> = Mutex::new(BTreeMap::new());
+
+/// The built-in methods and every law registered from Python.
+fn method_table() -> MethodTable {
+    let laws = LAWS.lock().unwrap_or_else(|e| e.into_inner());
+    laws.values()
+        .fold(MethodTable::default(), |t, r| t.with(r.entry))
+}
+
+/// A time-scaling law whose α command is a Python callable `fn(inputs, params) -> float`. The shared α filter
+/// and α_min apply as for every law; an exception (or a non-finite α) ends the case with its message.
+struct PythonLaw {
+    func: Arc<Py<PyAny>>,
+    params: BTreeMap<String, f64>,
+    failure: Mutex<Option<String>>,
+}
+
+impl PythonLaw {
+    fn call(&self, p: &ScalingParams, x: &LawInputs) -> PyResult<f64> {
+        Python::with_gil(|py| {
+            let inputs = PyDict::new(py);
+            inputs.set_item("h", x.h)?;
+            inputs.set_item("h_d", x.h_d)?;
+            inputs.set_item("minimal_gradient_norm", x.minimal_gradient_norm)?;
+            inputs.set_item("e_hdot", x.e_hdot)?;
+            inputs.set_item("curvature", x.curvature)?;
+            inputs.set_item("time", x.time)?;
+            inputs.set_item("clock_remaining", x.clock_remaining)?;
+            // the gains in force for this level (a hierarchy has its own per level)
+            inputs.set_item("k_h", p.k_h)?;
+            inputs.set_item("k_hdot", p.k_hdot)?;
+            inputs.set_item("alpha_min", p.alpha_min)?;
+            let params = PyDict::new(py);
+            for (k, v) in &self.params {
+                params.set_item(k, *v)?;
+            }
+            self.func.call1(py, (inputs, params))?.extract::<f64>(py)
+        })
+    }
+}
+
+impl TimeScalingLaw for PythonLaw {
+    fn criterion_error(&self, x: &LawInputs) -> f64 {
+        if x.h_d.is_finite() {
+            (x.h - x.h_d).max(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    fn command(&self, p: &ScalingParams, x: &LawInputs) -> f64 {
+        let failed = |m: String| {
+            let mut f = self.failure.lock().unwrap_or_else(|e| e.into_inner());
+            f.get_or_insert(m);
+            1.0
+        };
+        match self.call(p, x) {
+            Ok(alpha) if alpha.is_finite() => alpha.clamp(p.alpha_min, 1.0),
+            Ok(alpha) => failed(format!(
+                "the Python law returned α = {alpha}: allowed: a finite number"
+            )),
+            Err(e) => failed(format!("the Python law raised {e}")),
+        }
+    }
+
+    fn failure(&self) -> Option<String> {
+        self.failure
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
+    }
+}
+
+/// Resolve a Python law: its defaults overridden by the experiment's `[scaling.laws.<name>]` (numbers only);
+/// `k_h` and `k_hdot` are required from one or the other.
+fn resolve_python_law(r: &ResolveInput) -> Result<Resolved, String> {
+    let laws = LAWS.lock().unwrap_or_else(|e| e.into_inner());
+    let law = laws
+        .get(r.name)
+        .ok_or_else(|| format!("no Python law `{}` is registered", r.name))?;
+    let mut params = law.defaults.clone();
+    if let Some(t) = r.table {
+        let t = t.as_table().ok_or("allowed: a table of numbers")?;
+        for (k, v) in t {
+            let x = v
+                .as_float()
+                .or_else(|| v.as_integer().map(|i| i as f64))
+                .ok_or_else(|| format!("`{k}` = {v}: allowed: a number"))?;
+            params.insert(k.clone(), x);
+        }
+    }
+    let gain = |k: &str| {
+        params
+            .get(k)
+            .copied()
+            .ok_or_else(|| format!("`{k}` is required (in the table or the law's params)"))
+    };
+    let gains = LawGains {
+        k_h: gain("k_h")?,
+        k_hdot: gain("k_hdot")?,
+    };
+    gains.validate()?;
+    // an Arc, so that resolving (also from a worker thread, for refinement points) never waits for the GIL
+    let func = law.func.clone();
+    Ok(Resolved {
+        driver: Driver::Law {
+            law: Arc::new(PythonLaw {
+                func,
+                params: params.clone(),
+                failure: Mutex::new(None),
+            }),
+            gains,
+            combine: None,
+        },
+        params: serde_json::to_value(&params).unwrap_or_default(),
+    })
+}
+
+/// Register `func(inputs, params) -> α` as the time-scaling law `name` (parameters `[scaling.laws.<name>]`,
+/// defaults `params`); it runs by name in experiments, sweeps and scenario studies like a built-in law.
+#[pyfunction]
+#[pyo3(signature = (name, func, params = None))]
+fn register_law(
+    name: String,
+    func: Py<PyAny>,
+    params: Option<BTreeMap<String, f64>>,
+) -> PyResult<()> {
+    let ok = !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if !ok || tsbench::methods::table::builtin().get(&name).is_some() {
+        return Err(PyValueError::new_err(format!(
+            "register_law: `{name}`: allowed: a new name of letters, digits and `_` (not a built-in method)"
+        )));
+    }
+    let leak = |s: String| -> &'static str { Box::leak(s.into_boxed_str()) };
+    let entry = MethodInfo {
+        name: leak(name.clone()),
+        family: Family::Clock,
+        label: leak(name.clone()),
+        colour: (90, 90, 90),
+        doc: "a time-scaling law written in Python",
+        params_key: Some(leak(format!("scaling.laws.{name}"))),
+        runs: Runs::Everywhere,
+        resolve: resolve_python_law,
+        defaults: || "k_h, k_hdot and the law's own parameters".into(),
+    };
+    let mut laws = LAWS.lock().unwrap_or_else(|e| e.into_inner());
+    laws.insert(
+        name,
+        Registered {
+            func: Arc::new(func),
+            defaults: params.unwrap_or_default(),
+            entry,
+        },
+    );
+    Ok(())
+}
+
+/// `key=value` overrides, parsed as the CLI parses `--set`.
+fn parse_overrides(overrides: &[String]) -> PyResult<Vec<tsbench::study::Override>> {
+    overrides
+        .iter()
+        .map(|s| s.parse().map_err(py_err))
+        .collect()
+}
 
 /// A tsbench error as the Python exception its cause calls for, with the CLI's message.
 fn py_err(e: tsbench::Error) -> PyErr {
@@ -23,16 +203,17 @@ impl Experiment {
     /// Load experiment files; `overrides` are `dotted.key=value` strings (TOML values).
     #[staticmethod]
     fn from_files(paths: Vec<PathBuf>, overrides: Vec<String>) -> PyResult<Self> {
-        let o: Vec<&str> = overrides.iter().map(String::as_str).collect();
-        let inner = tsbench::Experiment::from_paths(&paths, &o).map_err(py_err)?;
+        let o = parse_overrides(&overrides)?;
+        let inner = tsbench::Experiment::load(&paths, &o, &method_table()).map_err(py_err)?;
         Ok(Self { inner })
     }
 
     /// Load an experiment from TOML text.
     #[staticmethod]
     fn from_toml(text: &str, overrides: Vec<String>) -> PyResult<Self> {
-        let o: Vec<&str> = overrides.iter().map(String::as_str).collect();
-        let inner = tsbench::Experiment::from_toml_str(text, &o).map_err(py_err)?;
+        let o = parse_overrides(&overrides)?;
+        let inner =
+            tsbench::Experiment::from_toml_str_with(text, &o, &method_table()).map_err(py_err)?;
         Ok(Self { inner })
     }
 
@@ -133,7 +314,7 @@ impl Study {
 /// The method table: name, family, what it does, its parameter table and that table's defaults (JSON text).
 #[pyfunction]
 fn methods() -> Vec<(String, String, String, Option<String>, String)> {
-    tsbench::methods::table::builtin()
+    method_table()
         .entries()
         .iter()
         .map(|m| {
@@ -265,6 +446,7 @@ fn _tsbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Study>()?;
     m.add_class::<Model>()?;
     m.add_function(wrap_pyfunction!(methods, m)?)?;
+    m.add_function(wrap_pyfunction!(register_law, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -124,3 +124,64 @@ def test_methods_and_reports(tmp_path):
     with pytest.raises(ValueError, match="--force"):
         other.write_reports(tmp_path / "out")
     other.write_reports(tmp_path / "out", force=True)
+
+
+def _one_case_text() -> str:
+    return (ROOT / "examples" / "run_one_case.rs").read_text().split('r#"')[1].split('"#')[0]
+
+
+@tsbench.register_law("py_ts_hd")
+def py_ts_hd(x, p):
+    """TS_Hd (eq. 17) in Python, operation for operation as the built-in law."""
+    e_h = max(x["h"] - x["h_d"], 0.0) if math.isfinite(x["h_d"]) else 0.0
+    return 1.0 - (x["k_h"] * e_h + x["k_hdot"] * x["e_hdot"])
+
+
+@tsbench.register_law("py_ts_g")
+def py_ts_g(x, p):
+    """TS_G (e_H = |h_n|) in Python."""
+    return 1.0 - (x["k_h"] * x["minimal_gradient_norm"] + x["k_hdot"] * x["e_hdot"])
+
+
+def test_laws_written_in_python_reproduce_the_built_in_ones_bit_for_bit():
+    sets = {
+        "methods": ["ts_hd", "py_ts_hd", "ts_g", "py_ts_g"],
+        "scaling.laws.py_ts_hd": {"k_h": 10.0, "k_hdot": 5.0},
+        "scaling.laws.ts_g": {"k_h": 0.5, "k_hdot": 0.5},
+        "scaling.laws.py_ts_g": {"k_h": 0.5, "k_hdot": 0.5},
+    }
+    e = tsbench.Experiment.from_toml(_one_case_text(), overrides=sets)
+    runs = {row.pop("case"): row for row in e.run(threads=2).metrics()}
+    for builtin in ["ts_hd", "ts_g"]:
+        ours, theirs = runs[f"one_case/{builtin}"], runs[f"one_case/py_{builtin}"]
+        assert ours.keys() == theirs.keys()
+        for k in ours:
+            assert ours[k] == theirs[k] or (math.isnan(ours[k]) and math.isnan(theirs[k])), (builtin, k)
+    names = [m["name"] for m in tsbench.methods()]
+    assert "py_ts_hd" in names
+    # a sweep over the Python law's own parameter, and thread counts that do not change a bit
+    swept = dict(sets, methods=["py_ts_hd"], sweeps=[{"method": "py_ts_hd", "axes": {"scaling.laws.py_ts_hd.k_h": [1.0, 50.0]}}])
+    e = tsbench.Experiment.from_toml(_one_case_text(), overrides=swept)
+    assert e.cases() == ["one_case/py_ts_hd", "one_case/py_ts_hd/k_h=1.0", "one_case/py_ts_hd/k_h=50.0"]
+    assert e.run(threads=1).metrics() == e.run(threads=2).metrics()
+
+
+def test_an_exception_in_a_python_law_ends_the_case_naming_it():
+    @tsbench.register_law("py_broken", params={"k_h": 1.0, "k_hdot": 0.0})
+    def broken(x, p):
+        if x["time"] > 0.1:
+            raise RuntimeError("boom")
+        return 1.0
+
+    e = tsbench.Experiment.from_toml(_one_case_text(), overrides={"methods": ["py_broken"]})
+    with pytest.raises(ValueError) as err:
+        e.run()
+    msg = str(err.value)
+    assert "one_case/py_broken" in msg and "RuntimeError: boom" in msg, msg
+    with pytest.raises(ValueError, match="not a built-in method"):
+        tsbench.register_law("ts_hd", broken)
+    with pytest.raises(TypeError, match="allowed: a callable"):
+        tsbench.register_law("py_x", 3)
+    with pytest.raises(ValueError, match="`k_h` is required"):
+        tsbench.register_law("py_nogain", lambda x, p: 1.0)
+        tsbench.Experiment.from_toml(_one_case_text(), overrides={"methods": ["py_nogain"]})

@@ -19,7 +19,7 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence
 from . import _tsbench
 
 __version__: str = _tsbench.__version__
-__all__ = ["Experiment", "Study", "Model", "methods", "__version__"]
+__all__ = ["Experiment", "Study", "Model", "methods", "register_law", "__version__"]
 
 
 def _toml_value(value: Any, key: str) -> str:
@@ -106,6 +106,24 @@ class Experiment:
         if threads is not None and (not isinstance(threads, int) or threads < 1):
             raise ValueError(f"threads: {threads!r}: allowed: an int >= 1 or None")
         return Study(self._inner.run(list(only) if only is not None else None, threads, progress))
+
+
+def register_law(name: str, fn: "Any" = None, params: Optional[Mapping[str, float]] = None) -> "Any":
+    """Register `fn(inputs, params) -> alpha` as the time-scaling law `name`.
+
+    `inputs` has the same inputs as a Rust law: `h`, `h_d` (NaN when its search failed), `minimal_gradient_norm`
+    (|h_n|), `e_hdot`, `curvature` (h'_n, 0 unless computed), `time`, `clock_remaining`, and the gains in force for
+    this level, `k_h`, `k_hdot`, `alpha_min`. `params` holds the law's parameters: `params` given here as
+    defaults, overridden by the experiment's `[scaling.laws.<name>]` (`k_h` and `k_hdot` are required from one of
+    them). The returned alpha is clipped to [alpha_min, 1] and filtered like every law's. An exception ends the case
+    with an error naming its id and the exception. Usable as a decorator: `@register_law("mine")`.
+    """
+    if fn is None:
+        return lambda f: register_law(name, f, params)
+    if not callable(fn):
+        raise TypeError(f"register_law: fn: {type(fn).__name__}: allowed: a callable fn(inputs, params) -> float")
+    _tsbench.register_law(name, fn, None if params is None else {k: float(v) for k, v in params.items()})
+    return fn
 
 
 def methods() -> List[Dict[str, Any]]:

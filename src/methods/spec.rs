@@ -81,6 +81,8 @@ pub type ResolveOther<'a> = dyn Fn(&str) -> Result<(MethodInfo, Driver), String>
 
 /// Everything a method's `resolve` may read.
 pub struct ResolveInput<'a> {
+    /// the name of the method being resolved (one resolver may serve several entries)
+    pub name: &'a str,
     /// the method's parameter table (`params_key` of its entry), None if the file has none
     pub table: Option<&'a toml::Value>,
     /// `scaling.alpha_min`

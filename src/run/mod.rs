@@ -46,6 +46,9 @@ pub enum RunError {
     /// the trajectory clock did not reach the end of the path
     #[error("`simulation`: the clock did not reach the end of the path within {steps} steps")]
     ClockStalled { steps: usize },
+    /// the time-scaling law could not compute its command at time t
+    #[error("the time-scaling law failed at t = {t:.3} s: {message}")]
+    Law { t: f64, message: String },
 }
 
 /// Largest number of samples reserved up front (a longer run grows its buffers).
@@ -529,6 +532,9 @@ impl<'a> Runner<'a> {
             qd,
             self.energy.tank,
         );
+        if let Some(message) = self.decider.law.as_ref().and_then(|l| l.failure()) {
+            return Err(RunError::Law { t, message });
+        }
         let wrench = self.stack.torque(
             &st.impedance,
             &d.reference,

@@ -250,6 +250,7 @@ pub fn method(
             })
     };
     let input = ResolveInput {
+        name,
         table: params,
         alpha_min: f.scaling.alpha_min,
         filter_time_constant: f.scaling.filter_time_constant,

@@ -54,6 +54,12 @@ pub trait TimeScalingLaw: Send + Sync {
         false
     }
 
+    /// Why the law could not compute its last command (a law written in another language raised, say): the
+    /// run ends with this message. None for the built-in laws.
+    fn failure(&self) -> Option<String> {
+        None
+    }
+
     /// Metrics the law reports about itself (e.g. its budget), added to every run that uses it.
     fn metrics(&self) -> Vec<(&'static str, f64)> {
         Vec::new()
