@@ -105,6 +105,9 @@ pub enum Error {
         file: PathBuf,
         message: String,
     },
+    /// The run was stopped (`RunOptions::cancel`) before every case ran; nothing was written.
+    #[error("the run was cancelled before every case ran; nothing was written")]
+    Cancelled,
     /// A file or directory cannot be read or written, or an output directory is refused.
     #[error("{path}: {message}")]
     Io { path: PathBuf, message: String },

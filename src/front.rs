@@ -53,6 +53,9 @@ pub struct RunOptions {
     pub cache: Option<PathBuf>,
     /// run a study larger than [`study::MAX_STUDY_STEPS`] physics steps
     pub allow_large: bool,
+    /// set from another thread to stop the run: cases not started are skipped and the run returns
+    /// [`Error::Cancelled`]
+    pub cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// The finished cases of a run, in case order.
@@ -179,8 +182,15 @@ impl Experiment {
         study::select(&mut loaded, &options.only, options.shard)?;
         study::check_study_size(&loaded, options.allow_large)?;
         let whole = options.only.is_empty() && options.shard.is_none();
-        let run =
-            || study::run_cases_cached(&loaded, options.progress, options.cache.as_deref(), whole);
+        let run = || {
+            study::run_cases_cancellable(
+                &loaded,
+                options.progress,
+                options.cache.as_deref(),
+                whole,
+                options.cancel.as_deref(),
+            )
+        };
         let results = match options.threads {
             None => run()?,
             Some(n) => rayon::ThreadPoolBuilder::new()

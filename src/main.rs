@@ -188,6 +188,7 @@ fn run_options(o: &StudyOptions, only: &[String], shard: Option<study::Shard>) -
         progress: !o.quiet,
         cache: o.cache.clone(),
         allow_large: o.allow_large,
+        cancel: None,
     }
 }
 

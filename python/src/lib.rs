@@ -36,6 +36,8 @@ fn method_table() -> MethodTable {
 struct PythonLaw {
     func: Arc<Py<PyAny>>,
     params: BTreeMap<String, f64>,
+    /// `params` as a Python dict, built at the first call (under the GIL) and passed to every call
+    params_dict: std::sync::OnceLock<Py<PyDict>>,
     failure: Mutex<Option<String>>,
 }
 
@@ -54,10 +56,14 @@ impl PythonLaw {
             inputs.set_item("k_h", p.k_h)?;
             inputs.set_item("k_hdot", p.k_hdot)?;
             inputs.set_item("alpha_min", p.alpha_min)?;
-            let params = PyDict::new(py);
-            for (k, v) in &self.params {
-                params.set_item(k, *v)?;
+            if self.params_dict.get().is_none() {
+                let params = PyDict::new(py);
+                for (k, v) in &self.params {
+                    params.set_item(k, *v)?;
+                }
+                let _ = self.params_dict.set(params.unbind());
             }
+            let params = self.params_dict.get().map(|d| d.bind(py).clone());
             self.func.call1(py, (inputs, params))?.extract::<f64>(py)
         })
     }
@@ -131,6 +137,7 @@ fn resolve_python_law(r: &ResolveInput) -> Result<Resolved, String> {
             law: Arc::new(PythonLaw {
                 func,
                 params: params.clone(),
+                params_dict: std::sync::OnceLock::new(),
                 failure: Mutex::new(None),
             }),
             gains,
@@ -231,15 +238,42 @@ impl Experiment {
         threads: Option<usize>,
         progress: bool,
     ) -> PyResult<Study> {
+        let cancel = Arc::new(std::sync::atomic::AtomicBool::new(false));
         let options = tsbench::RunOptions {
             only: only.unwrap_or_default(),
             threads,
             progress,
+            cancel: Some(cancel.clone()),
             ..Default::default()
         };
-        let inner = py
-            .allow_threads(|| self.inner.run(&options))
-            .map_err(py_err)?;
+        // the study runs on its own thread; this one checks for Ctrl-C (and other signals) every 20 ms and stops
+        // the study at the next case when one arrives
+        let (result, interrupt) = py.allow_threads(|| {
+            std::thread::scope(|s| {
+                let study = s.spawn(|| self.inner.run(&options));
+                let mut interrupt = None;
+                while !study.is_finished() {
+                    std::thread::sleep(std::time::Duration::from_millis(20));
+                    if interrupt.is_none() {
+                        if let Err(e) = Python::with_gil(|py| py.check_signals()) {
+                            cancel.store(true, std::sync::atomic::Ordering::Relaxed);
+                            interrupt = Some(e);
+                        }
+                    }
+                }
+                let result = study.join().unwrap_or_else(|_| {
+                    Err(tsbench::Error::Io {
+                        path: PathBuf::from("<study>"),
+                        message: "the study thread panicked (a bug: please report it)".into(),
+                    })
+                });
+                (result, interrupt)
+            })
+        });
+        if let Some(e) = interrupt {
+            return Err(e);
+        }
+        let inner = result.map_err(py_err)?;
         Ok(Study { inner })
     }
 }

@@ -185,3 +185,22 @@ def test_an_exception_in_a_python_law_ends_the_case_naming_it():
     with pytest.raises(ValueError, match="`k_h` is required"):
         tsbench.register_law("py_nogain", lambda x, p: 1.0)
         tsbench.Experiment.from_toml(_one_case_text(), overrides={"methods": ["py_nogain"]})
+
+
+def test_ctrl_c_stops_a_study_with_keyboard_interrupt():
+    import signal
+    import time
+
+    long_study = tsbench.Experiment.from_file(ROOT / "experiments" / "lwr_scenarios.toml")
+    timer = threading.Timer(1.0, lambda: signal.raise_signal(signal.SIGINT))
+    started = time.perf_counter()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            long_study.run(threads=1)
+    finally:
+        timer.cancel()
+    elapsed = time.perf_counter() - started
+    assert elapsed < 20.0, f"the interrupt took {elapsed:.1f} s to stop the study"
+    # the interpreter is usable afterwards, and a new run completes
+    assert tsbench.Experiment.from_file(FILE, overrides=OVERRIDES).run().metrics()

@@ -379,6 +379,18 @@ pub fn run_cases_cached(
     cache: Option<&Path>,
     refine: bool,
 ) -> Result<Vec<CaseResult>, Error> {
+    run_cases_cancellable(loaded, progress, cache, refine, None)
+}
+
+/// [`run_cases_cached`] that another thread can stop by setting `cancel`: cases not started by then are not run,
+/// and the study ends with [`Error::Cancelled`] (cases already running finish first).
+pub fn run_cases_cancellable(
+    loaded: &[LoadedExperiment],
+    progress: bool,
+    cache: Option<&Path>,
+    refine: bool,
+    cancel: Option<&std::sync::atomic::AtomicBool>,
+) -> Result<Vec<CaseResult>, Error> {
     let table = MethodTable::default();
     let jobs: Vec<(&LoadedExperiment, &Case)> = loaded
         .iter()
@@ -405,9 +417,11 @@ pub fn run_cases_cached(
         let cost = |i: usize| jobs[i].1.expected_cost();
         cost(b).total_cmp(&cost(a)).then(a.cmp(&b))
     });
-    let mut indexed = run_round(&jobs, &first, &[], cache, &table, &bar);
+    let mut indexed = run_round(&jobs, &first, &[], cache, &table, &bar, cancel);
     let second: Vec<usize> = (0..jobs.len()).filter(matched).collect();
-    indexed.extend(run_round(&jobs, &second, &indexed, cache, &table, &bar));
+    indexed.extend(run_round(
+        &jobs, &second, &indexed, cache, &table, &bar, cancel,
+    ));
     indexed.sort_by_key(|(i, _)| *i);
     let results: Vec<Result<CaseResult, Error>> = indexed.into_iter().map(|(_, r)| r).collect();
     let mut results: Vec<CaseResult> = results.into_iter().collect::<Result<_, _>>()?;
@@ -436,7 +450,7 @@ pub fn run_cases_cached(
                 let cost = |i: usize| round_jobs[i].1.expected_cost();
                 cost(b).total_cmp(&cost(a)).then(a.cmp(&b))
             });
-            let mut out = run_round(&round_jobs, &order, &[], cache, &table, &bar);
+            let mut out = run_round(&round_jobs, &order, &[], cache, &table, &bar, cancel);
             out.sort_by_key(|(i, _)| *i);
             for (_, r) in out {
                 results.push(r?);
@@ -537,11 +551,15 @@ fn run_round(
     cache: Option<&Path>,
     table: &MethodTable,
     bar: &indicatif::ProgressBar,
+    cancel: Option<&std::sync::atomic::AtomicBool>,
 ) -> Vec<(usize, Result<CaseResult, Error>)> {
     order
         .par_iter()
         .with_max_len(1)
         .map(|&i| {
+            if cancel.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed)) {
+                return (i, Err(Error::Cancelled));
+            }
             let (l, case) = jobs[i];
             let reference_cycle_time = done.iter().find_map(|(j, r)| match r {
                 Ok(r) if case.matched_reference_of(jobs[*j].1) => {
