@@ -70,12 +70,9 @@ impl PythonLaw {
 }
 
 impl TimeScalingLaw for PythonLaw {
+    /// e_H as TS_Hd defines it (the α command itself comes from Python).
     fn criterion_error(&self, x: &LawInputs) -> f64 {
-        if x.h_d.is_finite() {
-            (x.h - x.h_d).max(0.0)
-        } else {
-            0.0
-        }
+        tsbench::scaling::laws::ts_hd::DesiredValue.criterion_error(x)
     }
 
     fn command(&self, p: &ScalingParams, x: &LawInputs) -> f64 {
