@@ -183,6 +183,35 @@ fn register_law(
     Ok(())
 }
 
+/// Worker pools whose threads each keep one Python thread state for their whole life, so that a Python law's
+/// call takes the GIL without creating and destroying a thread state every control step (`PyGILState_Ensure`
+/// on a thread without one allocates it, and its release frees it again). The pools live until the process
+/// exits, like the threads of any extension's pool; an idle worker holds no GIL.
+fn attached_pool(threads: Option<usize>) -> PyResult<Arc<rayon::ThreadPool>> {
+    static POOLS: Mutex<BTreeMap<usize, Arc<rayon::ThreadPool>>> = Mutex::new(BTreeMap::new());
+    let n = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(p) = pools.get(&n) {
+        return Ok(p.clone());
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .thread_name(|i| format!("tsbench-worker-{i}"))
+        .start_handler(|_| {
+            // SAFETY: the interpreter is initialised (this module is loaded); the state is created with the
+            // GIL and the GIL is given back at once; the thread state stays registered for this thread
+            unsafe {
+                pyo3::ffi::PyGILState_Ensure();
+                pyo3::ffi::PyEval_SaveThread();
+            }
+        })
+        .build()
+        .map_err(|e| PyValueError::new_err(format!("threads = {n}: {e}")))?;
+    let pool = Arc::new(pool);
+    pools.insert(n, pool.clone());
+    Ok(pool)
+}
+
 /// `key=value` overrides, parsed as the CLI parses `--set`.
 fn parse_overrides(overrides: &[String]) -> PyResult<Vec<tsbench::study::Override>> {
     overrides
@@ -236,21 +265,28 @@ impl Experiment {
         progress: bool,
     ) -> PyResult<Study> {
         let cancel = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let pool = attached_pool(threads)?;
         let options = tsbench::RunOptions {
             only: only.unwrap_or_default(),
-            threads,
+            threads: None,
             progress,
             cancel: Some(cancel.clone()),
             ..Default::default()
         };
-        // the study runs on its own thread; this one checks for Ctrl-C (and other signals) every 20 ms and stops
-        // the study at the next case when one arrives
+        // the study runs on its own thread and reports its end over a channel; this one checks for Ctrl-C (and
+        // other signals) every 20 ms meanwhile and stops the study at the next case when one arrives
         let (result, interrupt) = py.allow_threads(|| {
             std::thread::scope(|s| {
-                let study = s.spawn(|| self.inner.run(&options));
+                let (done, finished) = std::sync::mpsc::channel::<()>();
+                let study = s.spawn(move || {
+                    let result = pool.install(|| self.inner.run(&options));
+                    let _ = done.send(());
+                    result
+                });
                 let mut interrupt = None;
-                while !study.is_finished() {
-                    std::thread::sleep(std::time::Duration::from_millis(20));
+                while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
+                    finished.recv_timeout(std::time::Duration::from_millis(20))
+                {
                     if interrupt.is_none() {
                         if let Err(e) = Python::with_gil(|py| py.check_signals()) {
                             cancel.store(true, std::sync::atomic::Ordering::Relaxed);
