@@ -2,7 +2,8 @@
 //! `valgrind --tool=callgrind` and compares the total with `benches/instructions.baseline`). Instruction counts
 //! repeat exactly on a loaded machine, unlike wall-clock benches.
 //!
-//! `cargo run --release --example instruction_workloads -- <lwr_terms | lwr_ts_hd_step | r4_hierarchy_step>`
+//! `cargo run --release --example instruction_workloads -- <lwr_terms | lwr_ts_hd_step | r4_hierarchy_step |
+//! lwr_oracle_eval_step>`
 
 use std::path::Path;
 
@@ -64,9 +65,40 @@ fn main() {
             );
             std::hint::black_box(tsbench::run::run(&l.model, &l.cases[0]).unwrap());
         }
+        "lwr_oracle_eval_step" => {
+            // one oracle evaluation on the LWR's first segment: a schedule (u = 1/α = 1.2 on 8 knots) with the
+            // H_d searches off, as the oracle's evaluations run
+            use tsbench::scaling::schedule::{Schedule, Timeline};
+            let l = load(
+                "lwr_pick_place.toml",
+                &[
+                    r#"methods=["ts_hd"]"#,
+                    "sweeps=[]",
+                    "variants=[]",
+                    "path.rest=0.0",
+                    "settle_time=0.0",
+                    r#"path.points=[{name="1",position=[0.55,-0.25,0.55]},{name="2",position=[0.55,-0.25,0.45]}]"#,
+                    r#"path.sequence=["1","2"]"#,
+                ],
+            );
+            let case = &l.cases[0];
+            let path = tsbench::run::setup::build_path(&case.settings, &l.model);
+            let schedule = Schedule::constant(
+                &Timeline::of(&path),
+                8,
+                1.2,
+                case.settings.scaling.alpha_min,
+            );
+            let driver = tsbench::methods::table::Driver::Schedule(std::sync::Arc::new(schedule));
+            let mut runner = tsbench::run::Runner::new(&l.model, case, &driver)
+                .unwrap()
+                .without_hd_search();
+            while runner.step().unwrap() != tsbench::run::StepStatus::Finished {}
+            std::hint::black_box(runner.samples().len());
+        }
         other => {
             eprintln!(
-                "unknown workload `{other}`: allowed: lwr_terms, lwr_ts_hd_step, r4_hierarchy_step"
+                "unknown workload `{other}`: allowed: lwr_terms, lwr_ts_hd_step, r4_hierarchy_step, lwr_oracle_eval_step"
             );
             std::process::exit(2);
         }

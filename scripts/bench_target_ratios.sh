@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The speed issue's two step ratios (lwr_ts_hd_step / lwr_terms ≤ 2.5, r4_hierarchy_step / lwr_terms ≤ 8) from
-# interleaved rounds: each round runs the three criterion benches alone, one after the other, and takes their
+# The step ratios with a target (r4_hierarchy_step / lwr_terms ≤ 8, lwr_oracle_eval_step / lwr_terms ≤ 3) and
+# lwr_ts_hd_step / lwr_terms (its 2.5 target is retired) from interleaved rounds: each round runs the benches alone, one after the other, and takes their
 # ratios; the script prints every round and the median over rounds. A single `cargo bench --bench step` measures
 # the benches minutes apart, so a drift of the machine's speed within the run moves one side and not the other.
 #
@@ -12,7 +12,7 @@ if ! [[ $rounds =~ ^[1-9][0-9]*$ ]]; then
   echo "ROUNDS = '$rounds': allowed: a whole number ≥ 1" >&2
   exit 2
 fi
-benches="lwr_terms lwr_ts_hd_step r4_hierarchy_step"
+benches="lwr_terms lwr_ts_hd_step r4_hierarchy_step lwr_oracle_eval_step"
 log=$(mktemp)
 out=$(mktemp)
 trap 'rm -f "$log" "$out"' EXIT
@@ -35,13 +35,16 @@ rounds = {}
 for line in open(sys.argv[1]):
     k, name, us = line.split()
     rounds.setdefault(k, {})[name] = float(us)
-print("| round | lwr_terms [µs] | lwr_ts_hd_step [µs] | ratio (≤ 2.5) | r4_hierarchy_step [µs] | ratio (≤ 8) |")
-print("|---|---|---|---|---|---|")
-ts, r4 = [], []
+print("| round | lwr_terms [µs] | lwr_ts_hd_step [µs] | ratio | r4_hierarchy_step [µs] | ratio (≤ 8) "
+      "| lwr_oracle_eval_step [µs] | ratio (≤ 3) |")
+print("|---|---|---|---|---|---|---|---|")
+ts, r4, oracle = [], [], []
 for k, r in rounds.items():
     ts.append(r["lwr_ts_hd_step"] / r["lwr_terms"])
     r4.append(r["r4_hierarchy_step"] / r["lwr_terms"])
+    oracle.append(r["lwr_oracle_eval_step"] / r["lwr_terms"])
     print(f"| {k} | {r['lwr_terms']:.2f} | {r['lwr_ts_hd_step']:.2f} | {ts[-1]:.2f} | "
-          f"{r['r4_hierarchy_step']:.2f} | {r4[-1]:.2f} |")
-print(f"| median | | | {statistics.median(ts):.2f} | | {statistics.median(r4):.2f} |")
+          f"{r['r4_hierarchy_step']:.2f} | {r4[-1]:.2f} | {r['lwr_oracle_eval_step']:.2f} | {oracle[-1]:.2f} |")
+print(f"| median | | | {statistics.median(ts):.2f} | | {statistics.median(r4):.2f} | | "
+      f"{statistics.median(oracle):.2f} |")
 PY

@@ -10,7 +10,7 @@ cargo build --release --quiet --example instruction_workloads
 bin=target/release/examples/instruction_workloads
 status=0
 declare -A measured
-for w in lwr_terms lwr_ts_hd_step r4_hierarchy_step; do
+for w in lwr_terms lwr_ts_hd_step r4_hierarchy_step lwr_oracle_eval_step; do
   out=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null "$bin" "$w" 2>&1 >/dev/null)
   ir=$(echo "$out" | sed -n 's/.*Collected : \([0-9]*\).*/\1/p' | tail -1)
   if [ -z "$ir" ]; then echo "instructions: no count for $w:"; echo "$out" | tail -5; exit 2; fi
@@ -27,7 +27,7 @@ for w in lwr_terms lwr_ts_hd_step r4_hierarchy_step; do
 done
 if [ "${1:-}" = "--update" ]; then
   { echo "# workload instructions (valgrind callgrind Ir; scripts/check_instructions.sh --update)"
-    for w in lwr_terms lwr_ts_hd_step r4_hierarchy_step; do echo "$w ${measured[$w]}"; done; } > "$baseline"
+    for w in lwr_terms lwr_ts_hd_step r4_hierarchy_step lwr_oracle_eval_step; do echo "$w ${measured[$w]}"; done; } > "$baseline"
   cat "$baseline"
 fi
 exit $status
