@@ -77,6 +77,50 @@ fn the_search_finds_the_minimum_of_a_quadratic_in_the_oracles_dimension() {
     );
 }
 
+/// A quadratic in the LWR's dimension (6 segments of 8 knots) whose neighbouring knots are coupled, as a run
+/// couples them through the state, with its minimum inside the box.
+fn coupled_quadratic(x: &[f64]) -> f64 {
+    let centre = |i: usize| 1.3 + 0.1 * (i % 8) as f64 + 0.05 * (i / 8) as f64;
+    let d: Vec<f64> = x.iter().enumerate().map(|(i, a)| a - centre(i)).collect();
+    let diagonal: f64 = d
+        .iter()
+        .enumerate()
+        .map(|(i, e)| (1.0 + (i % 5) as f64) * e * e)
+        .sum();
+    let coupling: f64 = d.windows(2).map(|w| 0.4 * w[0] * w[1]).sum();
+    diagonal + coupling
+}
+
+#[test]
+fn the_segment_blocks_beat_one_whole_search_at_equal_evaluations() {
+    use tsbench::run::oracle::{minimise, minimise_in_blocks, Blocks};
+    let start = [1.0; 48];
+    let blocks = Blocks {
+        ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
+        evaluations_per_visit: 25,
+    };
+    let by_blocks = minimise_in_blocks(&coupled_quadratic, &start, &blocks, 0.3, 1.0 / 0.3, 1000);
+    let whole = minimise(&coupled_quadratic, &start, 0.3, 1.0 / 0.3, 1000);
+    assert_eq!(by_blocks.history.len(), 1000);
+    assert_eq!(by_blocks.start_value, whole.start_value);
+    assert!(
+        by_blocks.history.windows(2).all(|w| w[1] <= w[0]),
+        "the best never gets worse"
+    );
+    // measured: blocks 0.25 from a start of 106, one whole search 57
+    assert!(
+        by_blocks.best_value < 0.01 * by_blocks.start_value,
+        "{} of {}",
+        by_blocks.best_value,
+        by_blocks.start_value
+    );
+    assert!(by_blocks.best_value < 0.1 * whole.best_value);
+    // with 20 times the budget the blocks close in on the minimum (measured 3.7e-4; coupled blocks converge
+    // slowly, as block-coordinate descent does)
+    let long = minimise_in_blocks(&coupled_quadratic, &start, &blocks, 0.3, 1.0 / 0.3, 20_000);
+    assert!(long.best_value < 1e-3, "{}", long.best_value);
+}
+
 /// The oracle at TS_Hd's cycle time: (oracle result, TS_Hd result).
 fn oracle_against_ts_hd(
     file: &str,
@@ -133,9 +177,32 @@ fn the_oracle_is_never_worse_than_its_start_on_the_4r() {
 
 #[test]
 fn the_oracle_is_never_worse_than_its_start_on_both_lwr_geometries() {
-    // the start simplex of 48 knots and a few Nelder–Mead steps: what a CI run affords
+    // two visits of a segment's block (25 evaluations each) and a start: what a CI run affords
     check_oracle("lwr_pick_place.toml", 52);
     check_oracle("lwr_pick_place_asym.toml", 52);
+}
+
+#[test]
+fn a_stored_oracle_case_keeps_its_knots_and_history_bit_for_bit() {
+    // what a cached or sharded run reads back is what `oracle_<experiment>.json` is written from
+    let l = load(
+        "planar4r_hierarchy.toml",
+        &["baselines.oracle={max_evaluations=12}"],
+    );
+    let r = run(&l.model, case(&l, "oracle")).unwrap();
+    let dir = std::env::temp_dir().join(format!("tsbench-oracle-record-{}", std::process::id()));
+    let table = tsbench::methods::table::builtin();
+    tsbench::study::records::write(&dir, "oracle", &r).unwrap();
+    let back = tsbench::study::records::read(&dir, "oracle", &table)
+        .unwrap()
+        .expect("the record just written");
+    let (a, b) = (r.oracle.unwrap(), back.oracle.expect("the oracle record"));
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(a.history.len(), 12);
+    assert_eq!(bits(&a.history), bits(&b.history));
+    assert_eq!(bits(&a.knots_u), bits(&b.knots_u));
+    assert_eq!(bits(&a.knot_times), bits(&b.knot_times));
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -9,8 +9,10 @@
 //! `Runner` with the schedule as the method's one input (the clock); with `h_mean_sigma` the H_d searches are
 //! skipped inside the loop, and the best schedule is rerun once with every metric. The search starts from the
 //! reference method's realized α(τ) projected onto the knots and keeps the best point seen, so it never returns
-//! worse than its start. Optimiser: Nelder–Mead of the `argmin` crate from an axis simplex around the start (its
-//! first n + 1 evaluations run in parallel over rayon).
+//! worse than its start. Optimiser (`search`): block-coordinate Nelder–Mead of the `argmin` crate, one block per
+//! segment's knots, visited in path order round after round with `block_evaluations` new evaluations a visit
+//! (default), or one Nelder–Mead over every knot (`whole`); each simplex starts as an axis simplex around the
+//! best point so far, its new vertices evaluated in parallel over rayon.
 
 use super::spec::{parse, to_json, Driver, Family, ResolveInput, Resolved};
 use serde::{Deserialize, Serialize};
@@ -35,6 +37,16 @@ impl OracleObjective {
     }
 }
 
+/// How the oracle's search splits the knots.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OracleSearch {
+    /// block-coordinate: one block per segment's knots (`segments`, the default)
+    Segments,
+    /// one Nelder–Mead over every knot (`whole`)
+    Whole,
+}
+
 /// `[baselines.oracle]`.
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
@@ -54,6 +66,11 @@ pub struct OracleParams {
     pub max_evaluations: usize,
     /// size of the start simplex's steps in u = 1/α (default 0.3)
     pub initial_step: f64,
+    /// "segments" (default: block-coordinate over each segment's knots; one search, as "whole", on a path of one
+    /// segment) or "whole"
+    pub search: OracleSearch,
+    /// new evaluations one visit of a segment's block may spend with `search = "segments"` (default 25)
+    pub block_evaluations: usize,
 }
 
 impl Default for OracleParams {
@@ -66,6 +83,8 @@ impl Default for OracleParams {
             objective: OracleObjective::HMeanSigma,
             max_evaluations: 200,
             initial_step: 0.3,
+            search: OracleSearch::Segments,
+            block_evaluations: 25,
         }
     }
 }
@@ -99,6 +118,12 @@ pub fn resolve(r: &ResolveInput) -> Result<Resolved, String> {
         return Err(format!(
             "initial_step = {}: allowed: a finite number > 0",
             p.initial_step
+        ));
+    }
+    if !(2..=100_000).contains(&p.block_evaluations) {
+        return Err(format!(
+            "block_evaluations = {}: allowed: 2 … 100000",
+            p.block_evaluations
         ));
     }
     if p.reference == "oracle" {

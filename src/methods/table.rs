@@ -309,7 +309,7 @@ fn baselines() -> Vec<MethodInfo> {
                 family: Family::Clock,
                 label: "offline optimum",
                 colour: (0, 190, 255),
-                doc: "the best open-loop schedule α(τ) at a cycle-time budget (Nelder–Mead over whole runs; a bound, not a controller)",
+                doc: "the best open-loop schedule α(τ) at a cycle-time budget (block-coordinate Nelder–Mead over whole runs; a bound, not a controller)",
                 params_key: Some("baselines.oracle"),
                 runs: Runs::Everywhere,
                 resolve: oracle::resolve,

@@ -4,6 +4,7 @@
 //! with d_k < 0: lower is better for every headline metric) and n. Only scenarios where both runs have a finite
 //! value count.
 
+use super::headroom::HeadroomSummary;
 use crate::run::CaseResult;
 use crate::study::scenarios::Stream;
 use serde::Serialize;
@@ -206,19 +207,66 @@ pub fn compare_equal_time(cases: &[&CaseResult]) -> Vec<Pair> {
     out
 }
 
-/// `comparisons.json`: `{"<experiment>": {"pairs": [...]}}`.
-pub fn json(all: &BTreeMap<String, Vec<Pair>>, across: &[RobotRow]) -> String {
+/// `comparisons.json`: `{"<experiment>": {"pairs": [...], "headroom": [...]}}` (`headroom` where the study
+/// has oracle cases), and `across_robots` (`rows`, and `headroom_captured`: TS_Hd's per robot) when the studies
+/// cover more than one robot.
+pub fn json(
+    all: &BTreeMap<String, Vec<Pair>>,
+    across: &[RobotRow],
+    headroom: &BTreeMap<String, Vec<HeadroomSummary>>,
+) -> String {
     let mut wrapped: BTreeMap<String, serde_json::Value> = all
         .iter()
-        .map(|(k, v)| (k.clone(), serde_json::json!({ "pairs": v })))
+        .map(|(k, v)| {
+            let value = match headroom.get(k) {
+                Some(h) => serde_json::json!({ "pairs": v, "headroom": h }),
+                None => serde_json::json!({ "pairs": v }),
+            };
+            (k.clone(), value)
+        })
         .collect();
     if across.iter().any(|r| r.robot != across[0].robot) {
-        wrapped.insert(
-            "across_robots".into(),
-            serde_json::json!({ "rows": across }),
-        );
+        let per_robot = robot_headroom(across, headroom);
+        let value = if per_robot.is_empty() {
+            serde_json::json!({ "rows": across })
+        } else {
+            serde_json::json!({ "rows": across, "headroom_captured": per_robot })
+        };
+        wrapped.insert("across_robots".into(), value);
     }
     serde_json::to_string_pretty(&wrapped).unwrap_or_else(|_| "{}".into()) + "\n"
+}
+
+/// TS_Hd's headroom on one robot's scenario study.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RobotHeadroom {
+    pub experiment: String,
+    pub robot: String,
+    #[serde(flatten)]
+    pub summary: HeadroomSummary,
+}
+
+/// TS_Hd's headroom summary of each study in the cross-robot rows that has one, in the rows' order.
+fn robot_headroom(
+    across: &[RobotRow],
+    headroom: &BTreeMap<String, Vec<HeadroomSummary>>,
+) -> Vec<RobotHeadroom> {
+    let mut experiments: Vec<(&str, &str)> = across
+        .iter()
+        .map(|r| (r.experiment.as_str(), r.robot.as_str()))
+        .collect();
+    experiments.dedup();
+    experiments
+        .into_iter()
+        .filter_map(|(e, robot)| {
+            let h = headroom.get(e)?.iter().find(|h| h.method == "ts_hd")?;
+            Some(RobotHeadroom {
+                experiment: e.to_string(),
+                robot: robot.to_string(),
+                summary: h.clone(),
+            })
+        })
+        .collect()
 }
 
 /// The methods TS_Hd is compared with in the cross-robot table: equal time, and each way of relaxing the task.
@@ -277,14 +325,22 @@ pub fn across_robots(
     rows
 }
 
-/// The cross-robot table: one row per robot, one column per compared method.
-pub fn across_markdown(rows: &[RobotRow]) -> String {
+/// The cross-robot table: one row per robot, one column per compared method, and TS_Hd's headroom captured
+/// (a column only when some study has the oracle).
+pub fn across_markdown(
+    rows: &[RobotRow],
+    headroom: &BTreeMap<String, Vec<HeadroomSummary>>,
+) -> String {
+    let per_robot = robot_headroom(rows, headroom);
     let mut s = String::from("| robot (study) |");
     for m in ACROSS_ROBOTS {
         s.push_str(&format!(" TS_Hd − `{m}` |"));
     }
+    if !per_robot.is_empty() {
+        s.push_str(" TS_Hd headroom captured |");
+    }
     s.push_str("\n|---|");
-    s.push_str(&"---|".repeat(ACROSS_ROBOTS.len()));
+    s.push_str(&"---|".repeat(ACROSS_ROBOTS.len() + usize::from(!per_robot.is_empty())));
     s.push('\n');
     let mut experiments: Vec<&str> = rows.iter().map(|r| r.experiment.as_str()).collect();
     experiments.dedup();
@@ -303,6 +359,15 @@ pub fn across_markdown(rows: &[RobotRow]) -> String {
                     r.ci95[1],
                     100.0 * r.win_rate,
                     r.n
+                )),
+                None => s.push_str(" – |"),
+            }
+        }
+        if !per_robot.is_empty() {
+            match per_robot.iter().find(|h| h.experiment == e) {
+                Some(h) => s.push_str(&format!(
+                    " {:.2} [{:.2}, {:.2}], n = {} |",
+                    h.summary.mean, h.summary.ci95[0], h.summary.ci95[1], h.summary.n
                 )),
                 None => s.push_str(" – |"),
             }
@@ -384,5 +449,52 @@ mod tests {
             bootstrap_mean(&[0.5; 5], &mut Stream::new(3, 4)).1,
             [0.5, 0.5]
         );
+    }
+
+    #[test]
+    fn the_headroom_of_each_study_goes_into_comparisons_json_and_the_robot_table() {
+        let row = |experiment: &str, robot: &str| RobotRow {
+            experiment: experiment.into(),
+            robot: robot.into(),
+            other: "constant_matched".into(),
+            metric: "h_mean_sigma".into(),
+            mean_diff: -0.01,
+            ci95: [-0.02, -0.005],
+            win_rate: 0.9,
+            n: 10,
+        };
+        let across = [row("a_scenarios", "lwr4"), row("b_scenarios", "panda")];
+        let summary = |method: &str, mean: f64| HeadroomSummary {
+            method: method.into(),
+            n: 10,
+            mean,
+            ci95: [mean - 0.1, mean + 0.1],
+            median: mean,
+        };
+        let headroom: BTreeMap<String, Vec<HeadroomSummary>> = [(
+            "a_scenarios".to_string(),
+            vec![summary("ts_g", 0.8), summary("ts_hd", 0.6)],
+        )]
+        .into();
+        let all: BTreeMap<String, Vec<Pair>> = [
+            ("a_scenarios".to_string(), Vec::new()),
+            ("b_scenarios".to_string(), Vec::new()),
+        ]
+        .into();
+        let v: serde_json::Value = serde_json::from_str(&json(&all, &across, &headroom)).unwrap();
+        assert_eq!(v["a_scenarios"]["headroom"][1]["method"], "ts_hd");
+        assert!(
+            v["b_scenarios"].get("headroom").is_none(),
+            "no oracle, no headroom"
+        );
+        let per_robot = v["across_robots"]["headroom_captured"].as_array().unwrap();
+        assert_eq!(per_robot.len(), 1);
+        assert_eq!(per_robot[0]["robot"], "lwr4");
+        assert_eq!(per_robot[0]["mean"], 0.6);
+        let table = across_markdown(&across, &headroom);
+        assert!(table.contains("TS_Hd headroom captured"), "{table}");
+        assert!(table.contains("0.60 [0.50, 0.70], n = 10"), "{table}");
+        // without any oracle the table keeps its four columns
+        assert!(!across_markdown(&across, &BTreeMap::new()).contains("headroom"));
     }
 }

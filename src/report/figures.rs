@@ -375,7 +375,8 @@ fn axis_title(key: &str, what: &str) -> String {
 }
 
 /// Every figure of one experiment into `dir`: the paper's Fig. 3 (single task: segments 1→2, 1→3, 3→4 if present,
-/// else the first three) or Fig. 4 (hierarchy) with the paper's variants only, the same layout for the
+/// else the first three) or Fig. 4 (hierarchy) with the paper's variants only (and the oracle at its base
+/// budget, if the experiment has it), the same layout for the
 /// baselines and ablations (`baselines_<name>.svg`), and the trade-off fronts.
 pub fn experiment_figures(
     dir: &Path,
@@ -391,10 +392,11 @@ pub fn experiment_figures(
     } else {
         &PAPER_FIG3
     };
+    // the paper's methods, and the oracle's α(t) over them as the bound when the experiment has one
     let of_paper: Vec<&CaseResult> = base
         .iter()
         .copied()
-        .filter(|c| paper.contains(&c.key.method.as_str()))
+        .filter(|c| paper.contains(&c.key.method.as_str()) || c.key.method == "oracle")
         .collect();
     // the baselines figure keeps NS as the reference
     let others: Vec<&CaseResult> = base

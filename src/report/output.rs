@@ -321,10 +321,11 @@ pub fn write_reports(
         }
         write_file(dir, "claims.json", crate::report::claims::json(&claims))?;
         let across = crate::report::tables::across_robots(&ctx, &comparisons);
+        let headroom = crate::report::tables::evaluate_study_headroom(&ctx, cases);
         write_file(
             dir,
             "comparisons.json",
-            crate::report::comparisons::json(&comparisons, &across),
+            crate::report::comparisons::json(&comparisons, &across, &headroom),
         )?;
         for (name, pairs) in &comparisons {
             crate::report::figures::forest(&dir.join(format!("forest_{name}.svg")), pairs, "ts_hd")

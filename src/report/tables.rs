@@ -82,14 +82,18 @@ pub fn table(cases: &[&CaseResult], columns: &[(String, String)]) -> String {
 }
 
 /// A run whose torque exceeded an effort limit, or whose joints left their position limits, somewhere (nothing
-/// clips torques and no controller avoids joint limits) is flagged.
+/// clips torques and no controller avoids joint limits), or whose criterion self-motion cannot change near the
+/// start, is flagged.
 fn limit_flags(c: &CaseResult) -> String {
     let mut flags = String::new();
-    if c.metric("tau_limit_frac") > 1.0 {
+    if c.metric("tau_limit_ratio_max") > 1.0 {
         flags.push_str(" (τ > τ_max)");
     }
-    if c.metric("qlimit_margin_min") < 0.0 {
+    if c.metric("joint_limit_margin_min") < 0.0 {
         flags.push_str(" (q beyond a limit)");
+    }
+    if c.metric("null_space_mobility") < crate::run::setup::IMMOBILE_CRITERION {
+        flags.push_str(" (criterion fixed in the null space)");
     }
     flags
 }
@@ -234,6 +238,25 @@ pub fn evaluate_comparisons(
         .collect()
 }
 
+/// The headroom summary of every scenario study that has oracle cases, by experiment name.
+pub fn evaluate_study_headroom(
+    ctx: &ReportContext,
+    cases: &[CaseResult],
+) -> std::collections::BTreeMap<String, Vec<super::headroom::HeadroomSummary>> {
+    ctx.experiments
+        .iter()
+        .filter(|e| e.scenarios)
+        .filter_map(|e| {
+            let mine: Vec<&CaseResult> = cases
+                .iter()
+                .filter(|c| c.key.experiment == e.name)
+                .collect();
+            let rows = super::headroom::evaluate_study(&mine);
+            (!rows.is_empty()).then(|| (e.name.clone(), rows))
+        })
+        .collect()
+}
+
 /// The cross-robot rows of the scenario studies in `comparisons`.
 pub fn across_robots(
     ctx: &ReportContext,
@@ -324,13 +347,16 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
         }
         let across = across_robots(ctx, &comparisons);
         if across.iter().any(|r| r.robot != across[0].robot) {
+            let headroom = evaluate_study_headroom(ctx, cases);
             let _ = writeln!(
                 s,
                 "### Across robots\n\nTS_Hd against equal time and each way of relaxing the task, on every robot's \
                  scenario study: mean of TS_Hd − other on the mean reflected mass over σ, 95 % interval, share of \
-                 scenarios where TS_Hd is lower, n (`comparisons.json`: `across_robots`).\n"
+                 scenarios where TS_Hd is lower, n; and the share of the oracle's gain over a constant slowdown \
+                 that TS_Hd captures at its cycle time, mean [95 % interval], n, where the study has the oracle \
+                 (`comparisons.json`: `across_robots`).\n"
             );
-            s.push_str(&super::comparisons::across_markdown(&across));
+            s.push_str(&super::comparisons::across_markdown(&across, &headroom));
             s.push('\n');
         }
     }
@@ -412,8 +438,9 @@ fn experiment_sections(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]
             if !flagged.is_empty() {
                 let _ = writeln!(
                     s,
-                    "Cases over an effort limit (max_i |τ_i| / τ_max,i > 1) or beyond a joint's position limit \
-                     (torques are never clipped and no controller avoids joint limits): {}.\n",
+                    "Cases over an effort limit (max_i |τ_i| / τ_max,i > 1), beyond a joint's position limit \
+                     (torques are never clipped and no controller avoids joint limits), or whose criterion \
+                     self-motion cannot change near the start (`null_space_mobility` < 1e-6): {}.\n",
                     flagged.join(", ")
                 );
             }

@@ -50,8 +50,9 @@ pub const DEFINITIONS: &[MetricDef] = &[
     def("lag_time_max", "s", "largest along-path lag expressed in time, abs(lag) / ‖ẋ_d‖, over the moving steps where ‖ẋ_d‖ exceeds 10 % of its peak", true),
     def("alpha_observed_min", "–", "smallest α observed in the run (the parameter is `scaling.alpha_min`)", true),
     def("time_at_alpha_min", "s", "time with α ≤ α_min + 1e-3 (α_min the parameter)", true),
-    def("tau_limit_frac", "–", "largest max_i abs(τ_i) / τ_max,i", true),
-    def("qlimit_margin_min", "rad", "smallest distance of a joint to its position limit", true),
+    def("tau_limit_ratio_max", "–", "largest max_i abs(τ_i) / τ_max,i", true),
+    def("joint_limit_margin_min", "rad", "smallest distance of a joint to its position limit", true),
+    def("null_space_mobility", "–", "largest abs(Z ∇H) / abs(∇H) at the start configuration and at the 2r probes ±0.05 rad along the rows of the primary task's null-space basis Z; below 1e-6 self-motion cannot change the criterion near the start (flagged in the tables)", false),
     def("duration", "s", "time the reference is moving (summed over the segments; per segment: segment K)", true),
     def("concave_time", "s", "laws that compute h′_n only: time during which h′_n < 0", false),
     def("hd_fail_count", "–", "H_d searches that failed numerically (every level of a hierarchy counts)", false),
@@ -219,11 +220,11 @@ pub fn compute_metrics(
     whole.insert("alpha_observed_min".into(), alpha_all);
     // limits over the whole run, rests included
     whole.insert(
-        "tau_limit_frac".into(),
+        "tau_limit_ratio_max".into(),
         samples.iter().map(|x| x.tau_frac).fold(0.0, f64::max),
     );
     whole.insert(
-        "qlimit_margin_min".into(),
+        "joint_limit_margin_min".into(),
         samples
             .iter()
             .map(|x| x.qmargin)
@@ -291,9 +292,9 @@ fn window_metrics(s: &[&Sample], dt: f64, alpha_min: f64) -> BTreeMap<String, f6
             .map(|x| x.lag.abs() / x.ref_speed)
             .fold(0.0, f64::max),
     );
-    m.insert("tau_limit_frac".into(), fold_max(&|x| x.tau_frac));
+    m.insert("tau_limit_ratio_max".into(), fold_max(&|x| x.tau_frac));
     m.insert(
-        "qlimit_margin_min".into(),
+        "joint_limit_margin_min".into(),
         s.iter().map(|x| x.qmargin).fold(f64::INFINITY, f64::min),
     );
     m

@@ -618,6 +618,17 @@ impl<'a> Runner<'a> {
         let samples = self.samples;
         let path = &self.path;
         let mut metrics = compute_metrics(&samples, path, cycle_time, st.scaling.alpha_min);
+        let q_start = DVector::from_column_slice(&self.q_start);
+        metrics.insert(
+            "null_space_mobility".into(),
+            setup::null_space_mobility(
+                self.model,
+                st,
+                self.crit.as_ref(),
+                &q_start,
+                &path.segments[0].direction(),
+            ),
+        );
         metrics.insert("hd_fail_count".into(), self.counts.failed);
         metrics.insert("hd_not_converged_count".into(), self.counts.not_converged);
         if self.curvature_step.is_some() {

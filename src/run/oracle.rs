@@ -4,7 +4,7 @@
 use super::case::Case;
 use super::result::CaseResult;
 use super::{run_driver, RunError, Runner, StepStatus};
-use crate::methods::oracle::{OracleObjective, OracleParams};
+use crate::methods::oracle::{OracleObjective, OracleParams, OracleSearch};
 use crate::methods::table::Driver;
 use crate::robot::model::Model;
 use crate::scaling::schedule::{Schedule, Timeline};
@@ -12,6 +12,7 @@ use argmin::core::{CostFunction, Error, Executor};
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
 use std::collections::HashMap;
+use std::ops::Range;
 use std::sync::{Arc, Mutex};
 
 /// The objective of one schedule: one whole run (H_d searches off unless the objective needs them).
@@ -56,14 +57,8 @@ pub struct SearchOutcome {
     pub history: Vec<f64>,
 }
 
-/// The search's view of the objective: every evaluation is counted and remembered (by the bits of its point),
-/// and the best one is kept (the first on ties, in evaluation order).
-struct Problem<'f> {
-    objective: &'f (dyn Fn(&[f64]) -> f64 + Sync),
-    max_evaluations: usize,
-    log: Mutex<Log>,
-}
-
+/// The evaluations of a search: every one is counted and remembered (by the bits of its whole point), and the
+/// best one is kept (the first on ties, in evaluation order).
 #[derive(Default)]
 struct Log {
     seen: HashMap<Vec<u64>, f64>,
@@ -91,34 +86,59 @@ fn bits(x: &[f64]) -> Vec<u64> {
 #[error("evaluation budget spent")]
 struct BudgetSpent;
 
-/// The problem as the optimiser owns it (the log stays with the caller).
-struct Shared<'p, 'f>(&'p Problem<'f>);
+/// One block's view of the objective as the optimiser owns it: the block's coordinates are the optimiser's
+/// point, the others stay at `base`; evaluations go into the shared log, up to `end` evaluations in all.
+struct BlockProblem<'a> {
+    objective: &'a (dyn Fn(&[f64]) -> f64 + Sync),
+    base: &'a [f64],
+    block: Range<usize>,
+    end: usize,
+    log: &'a Mutex<Log>,
+}
 
-impl CostFunction for Shared<'_, '_> {
+impl BlockProblem<'_> {
+    fn whole(&self, y: &[f64]) -> Vec<f64> {
+        let mut x = self.base.to_vec();
+        x[self.block.clone()].copy_from_slice(y);
+        x
+    }
+}
+
+impl CostFunction for BlockProblem<'_> {
     type Param = Vec<f64>;
     type Output = f64;
 
-    fn cost(&self, x: &Self::Param) -> Result<f64, Error> {
-        let problem = self.0;
+    fn cost(&self, y: &Self::Param) -> Result<f64, Error> {
+        let x = self.whole(y);
         {
-            let log = problem.log.lock().expect("log");
-            if let Some(j) = log.seen.get(&bits(x)) {
+            let log = self.log.lock().expect("log");
+            if let Some(j) = log.seen.get(&bits(&x)) {
                 return Ok(*j);
             }
-            if log.history.len() >= problem.max_evaluations {
+            if log.history.len() >= self.end {
                 return Err(BudgetSpent.into());
             }
         }
-        let j = (problem.objective)(x);
-        problem.log.lock().expect("log").record(x, j);
+        let j = (self.objective)(&x);
+        self.log.lock().expect("log").record(&x, j);
         Ok(j)
     }
 }
 
-/// Minimise `objective` from `start` with at most `max_evaluations` evaluations: Nelder–Mead (`argmin`) from the
-/// axis simplex {start, start + step·e_i} (a step goes down instead where start_i + step > `upper`), whose n + 1
-/// points are evaluated first, in parallel over rayon and recorded in vertex order; the best point seen is
-/// returned, so never one worse than the start. Deterministic for any thread count.
+/// How the search is split (see [`minimise_in_blocks`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Blocks {
+    /// coordinate ranges, visited in order, round after round
+    pub ranges: Vec<Range<usize>>,
+    /// evaluations one visit of a block may spend
+    pub evaluations_per_visit: usize,
+}
+
+/// Minimise `objective` from `start` with at most `max_evaluations` evaluations: Nelder–Mead (`argmin`) over
+/// the whole point, from the axis simplex {start, start + step·e_i} (a step goes down instead where
+/// start_i + step > `upper`), whose n + 1 points are evaluated first, in parallel over rayon and recorded in
+/// vertex order. The best point seen is returned, so never one worse than the start. Deterministic for any
+/// thread count.
 pub fn minimise(
     objective: &(dyn Fn(&[f64]) -> f64 + Sync),
     start: &[f64],
@@ -126,34 +146,46 @@ pub fn minimise(
     upper: f64,
     max_evaluations: usize,
 ) -> SearchOutcome {
-    let problem = Problem {
-        objective,
-        max_evaluations,
-        log: Mutex::new(Log::default()),
+    let blocks = Blocks {
+        ranges: std::iter::once(0..start.len()).collect(),
+        evaluations_per_visit: max_evaluations,
     };
-    let mut simplex = vec![start.to_vec()];
-    for i in 0..start.len() {
-        let mut p = start.to_vec();
-        p[i] += if p[i] + step <= upper { step } else { -step };
-        simplex.push(p);
-    }
-    let first = simplex.len().min(max_evaluations.max(1));
-    let values: Vec<f64> = simplex[..first].par_iter().map(|p| objective(p)).collect();
-    {
-        let mut log = problem.log.lock().expect("log");
-        for (p, j) in simplex.iter().zip(values) {
-            log.record(p, j);
+    minimise_in_blocks(objective, start, &blocks, step, upper, max_evaluations)
+}
+
+/// Block-coordinate Nelder–Mead: visit the blocks in order, round after round; a visit runs [`minimise`]'s
+/// search over that block's coordinates only (the others held at the best point so far) with at most
+/// `evaluations_per_visit` new evaluations, and the next visit starts from the best point seen. Points already
+/// evaluated are looked up, not rerun or counted; the search ends when `max_evaluations` are spent or a whole
+/// round finds nothing new to evaluate. Never worse than the start; deterministic for any thread count.
+pub fn minimise_in_blocks(
+    objective: &(dyn Fn(&[f64]) -> f64 + Sync),
+    start: &[f64],
+    blocks: &Blocks,
+    step: f64,
+    upper: f64,
+    max_evaluations: usize,
+) -> SearchOutcome {
+    let log = Mutex::new(Log::default());
+    let mut x = start.to_vec();
+    'rounds: loop {
+        let round_start = log.lock().expect("log").history.len();
+        for block in &blocks.ranges {
+            let spent = log.lock().expect("log").history.len();
+            if spent >= max_evaluations {
+                break 'rounds;
+            }
+            let end = (spent + blocks.evaluations_per_visit).min(max_evaluations);
+            visit(objective, &x, block.clone(), step, upper, end, &log);
+            if let Some((_, best)) = &log.lock().expect("log").best {
+                x.clone_from(best);
+            }
+        }
+        if log.lock().expect("log").history.len() == round_start {
+            break;
         }
     }
-    if first == simplex.len() && first < max_evaluations {
-        // the budget error and a collapsed simplex both end the search; the log has its outcome
-        if let Ok(solver) = NelderMead::new(simplex).with_sd_tolerance(1e-12) {
-            let _ = Executor::new(Shared(&problem), solver)
-                .configure(|s| s.max_iters(max_evaluations as u64))
-                .run();
-        }
-    }
-    let log = problem.log.into_inner().expect("log");
+    let log = log.into_inner().expect("log");
     let start_value = log.seen.get(&bits(start)).copied().unwrap_or(f64::NAN);
     let (best_value, best) = log.best.unwrap_or((start_value, start.to_vec()));
     SearchOutcome {
@@ -161,6 +193,64 @@ pub fn minimise(
         best_value,
         start_value,
         history: log.history,
+    }
+}
+
+/// One visit of `block` from `x`: the axis simplex's points not seen yet evaluated in parallel (as many as the
+/// budget `end` leaves, recorded in vertex order), then Nelder–Mead until the budget or its tolerance.
+fn visit(
+    objective: &(dyn Fn(&[f64]) -> f64 + Sync),
+    x: &[f64],
+    block: Range<usize>,
+    step: f64,
+    upper: f64,
+    end: usize,
+    log: &Mutex<Log>,
+) {
+    let problem = BlockProblem {
+        objective,
+        base: x,
+        block: block.clone(),
+        end,
+        log,
+    };
+    let y0 = x[block].to_vec();
+    let mut simplex = vec![y0.clone()];
+    for i in 0..y0.len() {
+        let mut p = y0.clone();
+        p[i] += if p[i] + step <= upper { step } else { -step };
+        simplex.push(p);
+    }
+    let fresh: Vec<Vec<f64>> = {
+        let l = log.lock().expect("log");
+        let mut fresh: Vec<Vec<f64>> = Vec::new();
+        for p in &simplex {
+            let w = problem.whole(p);
+            if !l.seen.contains_key(&bits(&w)) && !fresh.contains(&w) {
+                fresh.push(w);
+            }
+        }
+        fresh.truncate(end.saturating_sub(l.history.len()));
+        fresh
+    };
+    let values: Vec<f64> = fresh.par_iter().map(|w| objective(w)).collect();
+    let complete = {
+        let mut l = log.lock().expect("log");
+        for (w, j) in fresh.iter().zip(values) {
+            l.record(w, j);
+        }
+        simplex
+            .iter()
+            .all(|p| l.seen.contains_key(&bits(&problem.whole(p))))
+            && l.history.len() < end
+    };
+    if complete {
+        // the budget error and a collapsed simplex both end the search; the log has its outcome
+        if let Ok(solver) = NelderMead::new(simplex).with_sd_tolerance(1e-12) {
+            let _ = Executor::new(problem, solver)
+                .configure(|s| s.max_iters(end as u64))
+                .run();
+        }
     }
 }
 
@@ -204,9 +294,22 @@ pub fn run_oracle(
         None => f64::MAX,
     };
     let top = 1.0 / st.scaling.alpha_min;
-    let found = minimise(
+    let k = params.knots_per_segment;
+    let blocks = match params.search {
+        // one segment is one block: a restart would only throw its simplex away
+        OracleSearch::Segments if start.len() > k => Blocks {
+            ranges: (0..start.len() / k).map(|b| b * k..(b + 1) * k).collect(),
+            evaluations_per_visit: params.block_evaluations,
+        },
+        OracleSearch::Segments | OracleSearch::Whole => Blocks {
+            ranges: std::iter::once(0..start.len()).collect(),
+            evaluations_per_visit: params.max_evaluations,
+        },
+    };
+    let found = minimise_in_blocks(
         &objective,
         &start,
+        &blocks,
         params.initial_step,
         top,
         params.max_evaluations,

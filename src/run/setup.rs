@@ -85,3 +85,54 @@ pub fn start_configuration(
     }
     Ok(q)
 }
+
+/// Step of the probes along the null space in [`null_space_mobility`] [rad].
+pub const NULL_SPACE_PROBE: f64 = 0.05;
+
+/// Below this [`null_space_mobility`] the criterion cannot move in the null space near the start (flagged).
+pub const IMMOBILE_CRITERION: f64 = 1e-6;
+
+/// How far self-motion can change the criterion near `q0`: the largest |Z ∇H| / |∇H| over q0 and the 2r probes
+/// q0 ± δ z_k (z_k the rows of the primary task's null-space basis at q0, δ = [`NULL_SPACE_PROBE`]), Z taken at
+/// each point and ∇H in the direction `u` of the first segment. Near 0 the criterion depends on the task
+/// coordinates alone there and the null-space controller has nothing to do; a start at a null-space minimum
+/// still scores high, since the probes leave the minimum. NaN where an evaluation fails.
+pub fn null_space_mobility(
+    model: &Model,
+    st: &CaseSettings,
+    crit: &dyn Criterion,
+    q0: &DVector<f64>,
+    u: &nalgebra::Vector3<f64>,
+) -> f64 {
+    let n = model.nv;
+    let mut terms = TaskTerms::new(model, st.frame, st.task);
+    let mut ns = crate::control::redundancy::NullSpace::new(n, st.task.dim());
+    let mut grad = DVector::zeros(n);
+    let qd = DVector::zeros(n);
+    let mut ratio_at =
+        |q: &DVector<f64>, basis: Option<&mut nalgebra::DMatrix<f64>>| -> Option<f64> {
+            terms.update(model, q, &qd).ok()?;
+            crit.evaluate(model, &mut terms, u, &mut grad).ok()?;
+            ns.update(&terms).ok()?;
+            if let Some(b) = basis {
+                b.clone_from(&ns.z);
+            }
+            let full = grad.norm();
+            let projected = (&ns.z * &grad).norm();
+            Some(if full > 0.0 { projected / full } else { 0.0 })
+        };
+    let mut basis = nalgebra::DMatrix::zeros(0, 0);
+    let Some(mut best) = ratio_at(q0, Some(&mut basis)) else {
+        return f64::NAN;
+    };
+    for k in 0..basis.nrows() {
+        for sign in [1.0, -1.0] {
+            let q = q0 + basis.row(k).transpose() * (sign * NULL_SPACE_PROBE);
+            match ratio_at(&q, None) {
+                Some(r) => best = best.max(r),
+                None => return f64::NAN,
+            }
+        }
+    }
+    best
+}

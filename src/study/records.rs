@@ -102,6 +102,17 @@ struct Header {
     q_end: Vec<u64>,
     step_cost_us: [f64; 2],
     samples: usize,
+    /// an oracle case's knots and convergence (bit patterns), absent for every other method
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    oracle: Option<OracleBits>,
+}
+
+/// [`crate::run::oracle::OracleRecord`] as bit patterns.
+#[derive(Serialize, Deserialize)]
+struct OracleBits {
+    knots_u: Vec<u64>,
+    knot_times: Vec<u64>,
+    history: Vec<u64>,
 }
 
 fn bits(v: &[f64]) -> Vec<u64> {
@@ -158,6 +169,11 @@ pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
         q_end: bits(&r.q_end),
         step_cost_us: r.step_cost_us,
         samples: r.samples.len(),
+        oracle: r.oracle.as_ref().map(|o| OracleBits {
+            knots_u: bits(&o.knots_u),
+            knot_times: bits(&o.knot_times),
+            history: bits(&o.history),
+        }),
     };
     let json = serde_json::to_vec(&header).map_err(|e| e.to_string())?;
     // the header last: a record counts only once both files are complete
@@ -216,7 +232,11 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
         q_end: unbits(&h.q_end),
         step_cost_us: h.step_cost_us,
         energy: None,
-        oracle: None,
+        oracle: h.oracle.map(|o| crate::run::oracle::OracleRecord {
+            knots_u: unbits(&o.knots_u),
+            knot_times: unbits(&o.knot_times),
+            history: unbits(&o.history),
+        }),
     }))
 }
 
