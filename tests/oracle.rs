@@ -202,6 +202,8 @@ fn a_stored_oracle_case_keeps_its_knots_and_history_bit_for_bit() {
     assert_eq!(bits(&a.history), bits(&b.history));
     assert_eq!(bits(&a.knots_u), bits(&b.knots_u));
     assert_eq!(bits(&a.knot_times), bits(&b.knot_times));
+    assert_eq!(a.search_seconds.to_bits(), b.search_seconds.to_bits());
+    assert!(a.search_seconds > 0.0);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

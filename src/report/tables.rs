@@ -165,13 +165,14 @@ pub fn timings_json(cases: &[CaseResult]) -> String {
     let map: BTreeMap<&str, BTreeMap<&str, f64>> = cases
         .iter()
         .map(|c| {
-            (
-                c.id.as_str(),
-                BTreeMap::from([
-                    ("step_p50_us", c.step_cost_us[0]),
-                    ("step_p99_us", c.step_cost_us[1]),
-                ]),
-            )
+            let mut t = BTreeMap::from([
+                ("step_p50_us", c.step_cost_us[0]),
+                ("step_p99_us", c.step_cost_us[1]),
+            ]);
+            if let Some(o) = &c.oracle {
+                t.insert("oracle_search_s", o.search_seconds);
+            }
+            (c.id.as_str(), t)
         })
         .collect();
     serde_json::to_string_pretty(&map).unwrap_or_default() + "\n"
@@ -480,6 +481,17 @@ fn experiment_sections(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]
                  constant slowdowns and of the offline oracle interpolated in cycle time (`headroom.json`):\n"
             );
             s.push_str(&super::headroom::markdown(&headroom));
+            let searches: Vec<String> = mine
+                .iter()
+                .filter(|c| c.oracle.is_some())
+                .map(|c| format!("`{}` {:.0}", c.id, c.metric("oracle_evaluations")))
+                .collect();
+            let _ = writeln!(
+                s,
+                "\nOracle searches, evaluations each (whole closed-loop runs; their wall-clock time on the machine \
+                 that ran them is `oracle_search_s` in `timings.json`): {}.",
+                searches.join(", ")
+            );
             s.push('\n');
         }
     }

@@ -294,6 +294,7 @@ pub fn run_oracle(
         None => f64::MAX,
     };
     let top = 1.0 / st.scaling.alpha_min;
+    let search_start = std::time::Instant::now();
     let k = params.knots_per_segment;
     let blocks = match params.search {
         // one segment is one block: a restart would only throw its simplex away
@@ -321,6 +322,7 @@ pub fn run_oracle(
             key: "baselines.oracle",
             message: "no schedule meets the budget".into(),
         })?;
+    let search_seconds = search_start.elapsed().as_secs_f64();
     let knots = schedule.u.clone();
     let mut result = run_driver(model, case, &Driver::Schedule(Arc::new(schedule)), None)?;
     let m = &mut result.metrics;
@@ -336,6 +338,7 @@ pub fn run_oracle(
         knots_u: knots,
         knot_times: base.knot_times(),
         history: found.history,
+        search_seconds,
     });
     Ok(result)
 }
@@ -349,4 +352,6 @@ pub struct OracleRecord {
     pub knot_times: Vec<f64>,
     /// best objective after each evaluation
     pub history: Vec<f64>,
+    /// wall-clock time of the search on this machine \[s\] (machine dependent: `timings.json` only)
+    pub search_seconds: f64,
 }

@@ -113,6 +113,8 @@ struct OracleBits {
     knots_u: Vec<u64>,
     knot_times: Vec<u64>,
     history: Vec<u64>,
+    #[serde(default)]
+    search_seconds: f64,
 }
 
 fn bits(v: &[f64]) -> Vec<u64> {
@@ -173,6 +175,7 @@ pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
             knots_u: bits(&o.knots_u),
             knot_times: bits(&o.knot_times),
             history: bits(&o.history),
+            search_seconds: o.search_seconds,
         }),
     };
     let json = serde_json::to_vec(&header).map_err(|e| e.to_string())?;
@@ -236,6 +239,7 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
             knots_u: unbits(&o.knots_u),
             knot_times: unbits(&o.knot_times),
             history: unbits(&o.history),
+            search_seconds: o.search_seconds,
         }),
     }))
 }
