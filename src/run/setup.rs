@@ -86,7 +86,7 @@ pub fn start_configuration(
     Ok(q)
 }
 
-/// Step of the probes along the null space in [`null_space_mobility`] [rad].
+/// Step of the probes along the null space in [`null_space_mobility`] \[rad\].
 pub const NULL_SPACE_PROBE: f64 = 0.05;
 
 /// Below this [`null_space_mobility`] the criterion cannot move in the null space near the start (flagged).
