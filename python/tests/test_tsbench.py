@@ -192,6 +192,9 @@ def test_ctrl_c_stops_a_study_with_keyboard_interrupt():
     import time
 
     long_study = tsbench.Experiment.from_file(ROOT / "experiments" / "lwr_scenarios.toml")
+    # a process started in the background by a non-interactive shell inherits SIGINT ignored, and Python then
+    # installs no handler: put Python's own back for this test
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(1.0, lambda: signal.raise_signal(signal.SIGINT))
     started = time.perf_counter()
     timer.start()
@@ -200,6 +203,7 @@ def test_ctrl_c_stops_a_study_with_keyboard_interrupt():
             long_study.run(threads=1)
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     elapsed = time.perf_counter() - started
     assert elapsed < 20.0, f"the interrupt took {elapsed:.1f} s to stop the study"
     # the interpreter is usable afterwards, and a new run completes
