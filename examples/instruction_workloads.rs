@@ -18,6 +18,26 @@ fn load(file: &str, sets: &[&str]) -> tsbench::study::LoadedExperiment {
         .remove(0)
 }
 
+/// The LWR pick and place cut to TS_Hd on one straight segment from (0.55, −0.25, 0.55) down to z = `end_z` [m],
+/// without rest or settling.
+fn lwr_segment(end_z: &str) -> tsbench::study::LoadedExperiment {
+    let points = format!(
+        r#"path.points=[{{name="1",position=[0.55,-0.25,0.55]}},{{name="2",position=[0.55,-0.25,{end_z}]}}]"#
+    );
+    load(
+        "lwr_pick_place.toml",
+        &[
+            r#"methods=["ts_hd"]"#,
+            "sweeps=[]",
+            "variants=[]",
+            "path.rest=0.0",
+            "settle_time=0.0",
+            &points,
+            r#"path.sequence=["1","2"]"#,
+        ],
+    )
+}
+
 fn main() {
     let which = std::env::args().nth(1).unwrap_or_default();
     match which.as_str() {
@@ -37,18 +57,7 @@ fn main() {
         }
         "lwr_ts_hd_step" => {
             // one short TS_Hd case on the LWR: a 2 cm segment, ≈ 60 control steps after the start search
-            let l = load(
-                "lwr_pick_place.toml",
-                &[
-                    r#"methods=["ts_hd"]"#,
-                    "sweeps=[]",
-                    "variants=[]",
-                    "path.rest=0.0",
-                    "settle_time=0.0",
-                    r#"path.points=[{name="1",position=[0.55,-0.25,0.55]},{name="2",position=[0.55,-0.25,0.53]}]"#,
-                    r#"path.sequence=["1","2"]"#,
-                ],
-            );
+            let l = lwr_segment("0.53");
             std::hint::black_box(tsbench::run::run(&l.model, &l.cases[0]).unwrap());
         }
         "r4_hierarchy_step" => {
@@ -69,18 +78,7 @@ fn main() {
             // one oracle evaluation on the LWR's first segment: a schedule (u = 1/α = 1.2 on 8 knots) with the
             // H_d searches off, as the oracle's evaluations run
             use tsbench::scaling::schedule::{Schedule, Timeline};
-            let l = load(
-                "lwr_pick_place.toml",
-                &[
-                    r#"methods=["ts_hd"]"#,
-                    "sweeps=[]",
-                    "variants=[]",
-                    "path.rest=0.0",
-                    "settle_time=0.0",
-                    r#"path.points=[{name="1",position=[0.55,-0.25,0.55]},{name="2",position=[0.55,-0.25,0.45]}]"#,
-                    r#"path.sequence=["1","2"]"#,
-                ],
-            );
+            let l = lwr_segment("0.45");
             let case = &l.cases[0];
             let path = tsbench::run::setup::build_path(&case.settings, &l.model);
             let schedule = Schedule::constant(
