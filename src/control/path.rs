@@ -73,6 +73,19 @@ pub enum DirectionSwitch {
     RestStart,
 }
 
+/// What the trajectory clock does during a rest (experiment key `scaling.in_rests`). The reference stands still
+/// in a rest whatever α is, so α there only sets how long the rest lasts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RestClock {
+    /// the method's α runs the clock in rests too: a rest lasts rest/α (up to rest/α_min)
+    #[default]
+    Scale,
+    /// α = 1 in rests: every rest lasts exactly its nominal time (the paper's path has no rests); a law and its
+    /// filter keep running there, only the clock ignores them
+    Nominal,
+}
+
 /// Nominal motion duration of a straight segment of `length` \[m\] at peak speed `v_peak` [m/s]: T = 1.875 L / v.
 pub fn segment_duration(length: f64, v_peak: f64) -> f64 {
     1.875 * length / v_peak

@@ -122,6 +122,8 @@ pub struct ScalingSettings {
     pub hess_probe: crate::scaling::HessProbe,
     /// initial energy of the scaling's energy tank \[J\]
     pub tank_initial: f64,
+    /// what the clock does during the rests before the segments
+    pub in_rests: crate::control::path::RestClock,
 }
 
 /// Priority levels between the primary task and the criterion (paper Sec. V).

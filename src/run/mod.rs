@@ -20,7 +20,7 @@ use crate::control::criteria::{criterion_by_name, Criterion};
 use crate::control::impedance::TaskReference;
 use crate::control::levels::MAX_LEVELS;
 use crate::control::orientation_error;
-use crate::control::path::Path;
+use crate::control::path::{Path, RestClock};
 use crate::methods::table::Driver;
 use crate::methods::{Input, MethodState};
 use crate::robot::model::Model;
@@ -496,7 +496,8 @@ impl<'a> Runner<'a> {
         let numeric = |message: String| RunError::Numeric { t, message };
         self.steps += 1;
         let (model, path, clock) = (self.model, &self.path, self.clock);
-        let u_segment = path.direction_segment(&path.locate(clock), st.path.u_switch);
+        let located = path.locate(clock);
+        let u_segment = path.direction_segment(&located, st.path.u_switch);
         let u = path.segments[u_segment].direction();
         if u_segment != self.last_segment {
             self.stack.reset_searches();
@@ -522,7 +523,7 @@ impl<'a> Runner<'a> {
             x.time = t;
             x.clock_remaining = (self.nominal - clock).max(0.0);
         }
-        let d = self.decider.decide(
+        let mut d = self.decider.decide(
             self.case,
             &self.stack,
             &self.inputs,
@@ -532,6 +533,11 @@ impl<'a> Runner<'a> {
             qd,
             self.energy.tank,
         );
+        if located.resting && d.on_clock && st.scaling.in_rests == RestClock::Nominal {
+            // the reference stands still in a rest whatever α is: only the rest's duration changes
+            d.alpha = 1.0;
+            d.alpha_dot = 0.0;
+        }
         if let Some(message) = self.decider.law.as_ref().and_then(|l| l.failure()) {
             return Err(RunError::Law { t, message });
         }

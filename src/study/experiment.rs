@@ -341,6 +341,10 @@ pub struct ScalingConfig {
     /// down returned; see `run::energy`)
     #[serde(default)]
     pub tank_initial: f64,
+    /// the clock during the rests before the segments: "scale" (default: the method's α runs the clock there
+    /// too) or "nominal" (α = 1, every rest lasts exactly its nominal time)
+    #[serde(default)]
+    pub in_rests: crate::control::path::RestClock,
     /// gains of the laws, `[scaling.laws.<name>]` (owned and validated by the laws)
     #[serde(default)]
     pub laws: BTreeMap<String, toml::Value>,

@@ -167,6 +167,7 @@ pub fn settings(
             hess_step: f.scaling.hess_step,
             hess_probe: f.scaling.hess_probe,
             tank_initial: f.scaling.tank_initial,
+            in_rests: f.scaling.in_rests,
         },
         search: f.hd_search,
         hierarchy,
