@@ -77,22 +77,25 @@ fn step_case(l: &tsbench::study::LoadedExperiment, iters: u64) -> Duration {
     step_runs(iters, || Runner::new(&l.model, case, &case.driver).unwrap())
 }
 
-/// Time `iters` control steps of an oracle evaluation: the LWR case run by a schedule (TS_Hd's realized α(τ) on
-/// 8 knots a segment, as the oracle's start) with the H_d searches off, as the oracle's evaluations run.
+/// Time `iters` control steps of an oracle evaluation: the LWR case run by a schedule (TS_Hd's own α command
+/// through the α filter, as the oracle's start) with the H_d searches off, as the oracle's evaluations run.
 fn oracle_eval_steps(l: &tsbench::study::LoadedExperiment, iters: u64) -> Duration {
     use std::sync::Arc;
-    use tsbench::scaling::schedule::{Schedule, Timeline};
+    use tsbench::scaling::schedule::{RecordedCommand, Schedule};
     let case = &l.cases[0];
-    let hd = tsbench::run::run(&l.model, case).unwrap();
+    let mut reference = Runner::new(&l.model, case, &case.driver)
+        .unwrap()
+        .recording_commands();
+    while reference.step().unwrap() == StepStatus::Running {}
+    let command = reference.take_commands();
+    let clock: Vec<f64> = reference.samples().iter().map(|s| s.clock).collect();
     let path = tsbench::run::setup::build_path(&case.settings, &l.model);
-    let realized: Vec<(f64, f64)> = hd.samples.iter().map(|s| (s.clock, s.alpha)).collect();
-    let base = Schedule::constant(
-        &Timeline::of(&path),
+    let schedule = Schedule::around(
+        &case.settings.clock_model(&path),
         8,
-        1.0,
-        case.settings.scaling.alpha_min,
+        Arc::new(RecordedCommand { clock, command }),
     );
-    let driver = tsbench::methods::table::Driver::Schedule(Arc::new(base.project(&realized)));
+    let driver = tsbench::methods::table::Driver::Schedule(Arc::new(schedule));
     step_runs(iters, || {
         Runner::new(&l.model, case, &driver)
             .unwrap()

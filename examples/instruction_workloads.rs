@@ -75,17 +75,16 @@ fn main() {
             std::hint::black_box(tsbench::run::run(&l.model, &l.cases[0]).unwrap());
         }
         "lwr_oracle_eval_step" => {
-            // one oracle evaluation on the LWR's first segment: a schedule (u = 1/α = 1.2 on 8 knots) with the
-            // H_d searches off, as the oracle's evaluations run
-            use tsbench::scaling::schedule::{Schedule, Timeline};
+            // one oracle evaluation on the LWR's first segment: a schedule (the command α = 0.8 through the α
+            // filter, 8 knots) with the H_d searches off, as the oracle's evaluations run
+            use tsbench::scaling::schedule::{RecordedCommand, Schedule};
             let l = lwr_segment("0.45");
             let case = &l.cases[0];
             let path = tsbench::run::setup::build_path(&case.settings, &l.model);
-            let schedule = Schedule::constant(
-                &Timeline::of(&path),
+            let schedule = Schedule::around(
+                &case.settings.clock_model(&path),
                 8,
-                1.2,
-                case.settings.scaling.alpha_min,
+                std::sync::Arc::new(RecordedCommand::constant(0.8)),
             );
             let driver = tsbench::methods::table::Driver::Schedule(std::sync::Arc::new(schedule));
             let mut runner = tsbench::run::Runner::new(&l.model, case, &driver)

@@ -1,11 +1,11 @@
 //! The offline oracle over time-scaling schedules: the equal-time map in closed loop, the optimiser on a known
-//! minimum, never worse than its start, thread-count independence, and how much the knot count matters.
+//! minimum, a family that contains TS_Hd's own schedule, thread-count independence, and nested refinement.
 
 use std::path::Path;
 use std::sync::Arc;
 use tsbench::methods::table::Driver;
 use tsbench::run::{run, run_driver};
-use tsbench::scaling::schedule::{Schedule, Timeline};
+use tsbench::scaling::schedule::{RecordedCommand, Schedule};
 use tsbench::study::{load_with, LoadedExperiment, Override};
 
 fn load(file: &str, sets: &[&str]) -> LoadedExperiment {
@@ -33,21 +33,23 @@ fn the_equal_time_map_meets_the_budget_in_closed_loop_within_one_step() {
     let l = load("planar4r_hierarchy.toml", &[]);
     let c = case(&l, "ts_hd");
     let path = tsbench::run::setup::build_path(&c.settings, &l.model);
-    let base = Schedule::constant(&Timeline::of(&path), 8, 1.0, c.settings.scaling.alpha_min);
+    let clock = c.settings.clock_model(&path);
+    let base = Schedule::around(&clock, 8, Arc::new(RecordedCommand::constant(0.8)));
     let mut x = 0.61_f64;
     for budget in [2.2, 3.0, 4.5] {
-        let raw: Vec<f64> = (0..base.len())
+        let delta: Vec<f64> = (0..base.len())
             .map(|_| {
                 x = (x * 9.73 + 0.17).fract();
-                0.5 + 3.0 * x
+                0.6 * x - 0.3
             })
             .collect();
-        let u = base.equal_time(&raw, budget).unwrap();
-        let schedule = base.with_values(&u);
+        let shift = base.equal_time(&clock, &delta, budget).unwrap();
+        let schedule = base.with(&delta, shift);
         let r = run_driver(&l.model, c, &Driver::Schedule(Arc::new(schedule)), None).unwrap();
         let t = r.metrics["cycle_time"];
+        // the continuous clock crosses the end inside the step that the run counts in full
         assert!(
-            (t - budget).abs() <= c.settings.dt + 1e-12,
+            t >= budget - 1e-9 && t <= budget + c.settings.dt + 1e-9,
             "budget {budget} s, simulated {t} s"
         );
     }
@@ -138,19 +140,22 @@ fn oracle_against_ts_hd(
     )
 }
 
-/// How far the start (TS_Hd's realized α(τ) projected onto 8 knots a segment) may lie above TS_Hd's own mean
-/// m_u over σ: the projection error of the schedule family, measured −3.6e-4 kg (4R, below TS_Hd), 5.2e-4 kg
-/// (LWR) and 9.6e-4 kg (asymmetric LWR); the bound leaves twice the largest.
-const PROJECTION_TOLERANCE: f64 = 2e-3;
-
+/// The oracle's family contains TS_Hd's own schedule (its command through the same α filter): the search's
+/// start reproduces TS_Hd's objective, so the oracle is never worse than TS_Hd.
 fn check_oracle(file: &str, evaluations: usize) {
     let (o, hd) = oracle_against_ts_hd(file, evaluations);
     let m = &o.metrics;
     let (start, best) = (m["oracle_objective_start"], m["oracle_objective_best"]);
+    let reference = hd.metrics["h_mean_sigma"];
     eprintln!(
-        "{file}: TS_Hd {} kg, start {start} kg, best {best} kg, {} evaluations",
-        hd.metrics["h_mean_sigma"], m["oracle_evaluations"]
+        "{file}: TS_Hd {reference} kg, start {start} kg, best {best} kg, {} evaluations",
+        m["oracle_evaluations"]
     );
+    assert!(
+        (start - reference).abs() <= 1e-6,
+        "the start is TS_Hd's own schedule: {start} vs {reference}"
+    );
+    assert_eq!(m["oracle_reference_objective"], reference);
     assert!(best <= start, "never worse than its start");
     assert_eq!(
         m["h_mean_sigma"].to_bits(),
@@ -162,12 +167,21 @@ fn check_oracle(file: &str, evaluations: usize) {
         (m["cycle_time"] - hd.metrics["cycle_time"]).abs() <= 0.0011,
         "equal time"
     );
-    assert!(
-        start - hd.metrics["h_mean_sigma"] <= PROJECTION_TOLERANCE,
-        "the start reproduces TS_Hd up to the projection error"
-    );
-    assert!(best <= hd.metrics["h_mean_sigma"] + PROJECTION_TOLERANCE);
     assert!(m["oracle_evaluations"] <= evaluations as f64);
+    // the oracle's α is a filtered one: no faster than a law's, (1 − α_min)/(e T_f) for the filter's largest
+    // step of command (12.9 /s at α_min = 0.3, T_f = 20 ms)
+    let s = load(file, &[]).settings;
+    let bound =
+        (1.0 - s.scaling.alpha_min) / (std::f64::consts::E * s.scaling.filter_time_constant);
+    let rate = o
+        .samples
+        .windows(2)
+        .map(|w| (w[1].alpha - w[0].alpha).abs() / s.dt)
+        .fold(0.0, f64::max);
+    assert!(
+        rate <= bound * 1.001,
+        "{file}: |α̇| up to {rate} /s, bound {bound} /s"
+    );
 }
 
 #[test]
@@ -200,7 +214,9 @@ fn a_stored_oracle_case_keeps_its_knots_and_history_bit_for_bit() {
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(a.history.len(), 12);
     assert_eq!(bits(&a.history), bits(&b.history));
-    assert_eq!(bits(&a.knots_u), bits(&b.knots_u));
+    assert_eq!(bits(&a.knots_delta), bits(&b.knots_delta));
+    assert_eq!(a.shift.to_bits(), b.shift.to_bits());
+    assert_eq!(a.levels, b.levels);
     assert_eq!(bits(&a.knot_times), bits(&b.knot_times));
     assert_eq!(a.search_seconds.to_bits(), b.search_seconds.to_bits());
     assert!(a.search_seconds > 0.0);
@@ -230,42 +246,25 @@ fn thread_count_does_not_change_a_bit() {
 }
 
 #[test]
-fn doubling_the_knots_barely_moves_the_projected_schedule() {
-    // TS_Hd's realized α(τ) on 8 and on 16 knots a segment, each on TS_Hd's cycle time: the family is rich
-    // enough when the two objectives differ by less than the oracle's gains are worth reporting
-    for file in ["planar4r_hierarchy.toml", "lwr_pick_place.toml"] {
-        let l = load(file, &[]);
-        let c = case(&l, "ts_hd");
-        let hd = run(&l.model, c).unwrap();
-        let budget = hd.metrics["cycle_time"];
-        let path = tsbench::run::setup::build_path(&c.settings, &l.model);
-        let realized: Vec<(f64, f64)> = hd.samples.iter().map(|s| (s.clock, s.alpha)).collect();
-        let objective = |knots: usize| {
-            let base = Schedule::constant(
-                &Timeline::of(&path),
-                knots,
-                1.0,
-                c.settings.scaling.alpha_min,
-            );
-            let u = base.equal_time(&base.project(&realized).u, budget).unwrap();
-            let r = run_driver(
-                &l.model,
-                c,
-                &Driver::Schedule(Arc::new(base.with_values(&u))),
-                None,
-            )
-            .unwrap();
-            r.metrics["h_mean_sigma"]
-        };
-        let (eight, sixteen) = (objective(8), objective(16));
-        eprintln!(
-            "{file}: TS_Hd {} kg, 8 knots {eight} kg, 16 knots {sixteen} kg",
-            hd.metrics["h_mean_sigma"]
-        );
-        // measured 7e-5 kg (4R) and 3.9e-4 kg (LWR)
-        assert!(
-            (eight - sixteen).abs() < 1e-3,
-            "{file}: {eight} vs {sixteen}"
-        );
-    }
+fn a_refined_level_starts_where_the_coarser_one_ended() {
+    let l = load(
+        "planar4r_hierarchy.toml",
+        &["baselines.oracle={max_evaluations=16,refinements=1,refine_tol=0.0}"],
+    );
+    let r = run(&l.model, case(&l, "oracle")).unwrap();
+    let o = r.oracle.unwrap();
+    assert_eq!(o.levels.len(), 2, "{:?}", o.levels);
+    assert_eq!(o.levels[0].knots_per_segment, 8);
+    assert_eq!(o.levels[1].knots_per_segment, 15);
+    assert_eq!(o.knots_delta.len(), o.knot_times.len());
+    assert_eq!(o.history.len(), 32);
+    // the finer level's first evaluation is the coarse optimum on nested knots: the same run up to rounding
+    let first_fine = o.history[16];
+    assert!(
+        (first_fine - o.levels[0].best_value).abs() < 1e-9,
+        "{first_fine} vs {}",
+        o.levels[0].best_value
+    );
+    assert!(o.levels[1].best_value <= o.levels[0].best_value);
+    assert_eq!(r.metrics["oracle_knots_per_segment"], 15.0);
 }

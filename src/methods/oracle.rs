@@ -1,18 +1,23 @@
 //! `oracle`: the offline optimum over open-loop time-scaling schedules at a cycle-time budget — the yardstick
 //! of every clock method (family clock, offline).
 //!
-//! Problem: minimise J(α) (the mean of H over σ, or of H − H_d) over schedules α(τ) on the nominal timeline
-//! (`crate::scaling::schedule`: u = 1/α piecewise linear between `knots_per_segment` knots of each segment's
-//! motion, α = 1 during rests), subject to the cycle time T(α) = T_budget. The constraint is met in closed form
-//! by the equal-time map (a shift of every knot of u, clipped to [1, 1/α_min]), so the optimiser sees an
-//! unconstrained problem in the raw knots. Each evaluation of J is one whole closed-loop run through the shared
-//! `Runner` with the schedule as the method's one input (the clock); with `h_mean_sigma` the H_d searches are
-//! skipped inside the loop, and the best schedule is rerun once with every metric. The search starts from the
-//! reference method's realized α(τ) projected onto the knots and keeps the best point seen, so it never returns
-//! worse than its start. Optimiser (`search`): block-coordinate Nelder–Mead of the `argmin` crate, one block per
-//! segment's knots, visited in path order round after round with `block_evaluations` new evaluations a visit
-//! (default), or one Nelder–Mead over every knot (`whole`); each simplex starts as an axis simplex around the
-//! best point so far, its new vertices evaluated in parallel over rayon.
+//! Problem: minimise J (the mean of H over σ, or of H − H_d) over the α commands
+//! a(τ) = a_ref(τ) + δ(τ) + c (`crate::scaling::schedule`): a_ref is the reference method's own command,
+//! recorded at each of its control steps; δ is piecewise linear between `knots_per_segment` knots over each
+//! segment's nominal moving time; c is one shift. The command reaches the clock exactly as a law's does, through
+//! the same α filter, bounds [α_min, 1] and rest rule (`scaling.in_rests`), so every schedule of the family is
+//! one a law could produce, and the reference's own (δ = 0, c = 0) is a member: the search starts there, keeps
+//! the best point seen, and never returns worse than the reference. The constraint T(a) = T_budget is met by
+//! the equal-time map (c by bisection on the cycle time of the clock alone, which does not depend on the robot),
+//! so the optimiser sees an unconstrained problem in δ. Each evaluation of J is one whole closed-loop run
+//! through the shared `Runner` with the schedule as the method's one input (the clock); with `h_mean_sigma`
+//! the H_d searches are skipped inside the loop, and the best schedule is rerun once with every metric.
+//! Optimiser (`search`): block-coordinate Nelder–Mead of the `argmin` crate, one block per segment's knots,
+//! visited in path order round after round with `block_evaluations` new evaluations a visit (default), or one
+//! Nelder–Mead over every knot (`whole`); each simplex starts as an axis simplex around the best point so far,
+//! its new vertices evaluated in parallel over rayon. With `refinements` > 0 the knots are then refined
+//! m → 2m − 1 (nested, the same command), each level warm-started from the coarser optimum with
+//! `max_evaluations` of its own, until a level gains less than `refine_tol` of the gain so far.
 
 use super::spec::{parse, to_json, Driver, Family, ResolveInput, Resolved};
 use serde::{Deserialize, Serialize};
@@ -64,13 +69,17 @@ pub struct OracleParams {
     pub objective: OracleObjective,
     /// whole closed-loop runs the search may spend (default 200)
     pub max_evaluations: usize,
-    /// size of the start simplex's steps in u = 1/α (default 0.3)
+    /// size of the start simplex's steps in δ, units of α (default 0.1)
     pub initial_step: f64,
     /// "segments" (default: block-coordinate over each segment's knots; one search, as "whole", on a path of one
     /// segment) or "whole"
     pub search: OracleSearch,
     /// new evaluations one visit of a segment's block may spend with `search = "segments"` (default 25)
     pub block_evaluations: usize,
+    /// most knot refinements m → 2m − 1 after the first search, each with `max_evaluations` (default 0)
+    pub refinements: usize,
+    /// a refinement that gains less than this fraction of the gain so far ends them (default 0.01)
+    pub refine_tol: f64,
 }
 
 impl Default for OracleParams {
@@ -82,9 +91,11 @@ impl Default for OracleParams {
             reference: "ts_hd".into(),
             objective: OracleObjective::HMeanSigma,
             max_evaluations: 200,
-            initial_step: 0.3,
+            initial_step: 0.1,
             search: OracleSearch::Segments,
             block_evaluations: 25,
+            refinements: 0,
+            refine_tol: 0.01,
         }
     }
 }
@@ -124,6 +135,18 @@ pub fn resolve(r: &ResolveInput) -> Result<Resolved, String> {
         return Err(format!(
             "block_evaluations = {}: allowed: 2 … 100000",
             p.block_evaluations
+        ));
+    }
+    if p.refinements > 4 {
+        return Err(format!(
+            "refinements = {}: allowed: 0 … 4 (each level doubles the knots)",
+            p.refinements
+        ));
+    }
+    if !(p.refine_tol.is_finite() && p.refine_tol >= 0.0 && p.refine_tol < 1.0) {
+        return Err(format!(
+            "refine_tol = {}: allowed: a fraction in [0, 1)",
+            p.refine_tol
         ));
     }
     if p.reference == "oracle" {

@@ -237,7 +237,9 @@ fn write_oracles(
                         "objective_start": c.metric("oracle_objective_start"),
                         "objective_best": c.metric("oracle_objective_best"),
                         "knot_times": o.knot_times,
-                        "knots_u": o.knots_u,
+                        "knots_delta": o.knots_delta,
+                        "shift": o.shift,
+                        "levels": o.levels,
                         "history": o.history,
                     })
                 })

@@ -81,6 +81,22 @@ pub struct CaseSettings {
     pub hierarchy: Option<HierarchySettings>,
 }
 
+impl CaseSettings {
+    /// The clock of `path` under these settings: what an open-loop schedule's cycle time depends on.
+    pub fn clock_model(
+        &self,
+        path: &crate::control::path::Path,
+    ) -> crate::scaling::schedule::ClockModel {
+        crate::scaling::schedule::ClockModel::of(
+            path,
+            self.dt,
+            self.scaling.filter_time_constant,
+            self.scaling.alpha_min,
+            self.scaling.in_rests,
+        )
+    }
+}
+
 /// The path: named points in sequence order, timing and start configuration.
 #[derive(Clone, Debug)]
 pub struct PathSettings {

@@ -118,8 +118,10 @@ struct Decider {
     params: ScalingParams,
     filter: AlphaFilter,
     method_state: Option<MethodState>,
-    /// an open-loop schedule α(τ) (the oracle's evaluations)
+    /// an open-loop α command a(τ) (the oracle's evaluations)
     schedule: Option<std::sync::Arc<crate::scaling::schedule::Schedule>>,
+    /// the α command of the last step before the α filter (a baseline's α; 1 for set-point methods)
+    last_command: f64,
 }
 
 impl Decider {
@@ -162,6 +164,7 @@ impl Decider {
             params,
             method_state,
             schedule,
+            last_command: 1.0,
         }
     }
 
@@ -196,14 +199,20 @@ impl Decider {
             on_clock: true,
         };
         if let Some(schedule) = &self.schedule {
-            let (alpha, alpha_dot) = schedule.alpha_at(clock);
+            // an open-loop command reaches the clock as a law's does: through the α filter and its bounds
+            let command = schedule.command(clock);
+            self.last_command = command;
+            let (alpha, alpha_dot) = self.filter.step(command, dt, self.params.alpha_min, 1.0);
             return on_path(alpha, alpha_dot, 0.0);
         }
         if let Some(ms) = self.method_state.as_mut() {
             let (h, hd, grad) = stack.criterion();
             ms.fill_snapshot(stack.terms(), grad, h, hd, q, qd, dt);
             return match ms.decide(path, clock, stack.terms()) {
-                Input::Clock { alpha, alpha_dot } => on_path(alpha, alpha_dot, 0.0),
+                Input::Clock { alpha, alpha_dot } => {
+                    self.last_command = alpha;
+                    on_path(alpha, alpha_dot, 0.0)
+                }
                 Input::SetPoint {
                     position,
                     rotation,
@@ -225,10 +234,14 @@ impl Decider {
             };
         }
         let (alpha, alpha_dot) = match &self.law {
-            None => (1.0, 0.0),
+            None => {
+                self.last_command = 1.0;
+                (1.0, 0.0)
+            }
             Some(l) => {
                 let command =
                     law_command(case, stack, l.as_ref(), &self.params, self.combine, inputs);
+                self.last_command = command;
                 let previous = self.filter.alpha;
                 let filtered = self.filter.step(command, dt, self.params.alpha_min, 1.0);
                 if l.tank_limited() {
@@ -405,6 +418,8 @@ pub struct Runner<'a> {
     inputs: [LawInputs; MAX_LEVELS],
     energy: energy::EnergyMonitor,
     last_step_cost: std::time::Duration,
+    /// the α command of every step, when asked for ([`Runner::recording_commands`])
+    commands: Option<Vec<f64>>,
 }
 
 impl<'a> Runner<'a> {
@@ -457,6 +472,7 @@ impl<'a> Runner<'a> {
             }; MAX_LEVELS],
             energy: energy::EnergyMonitor::new(n, st.scaling.tank_initial),
             last_step_cost: std::time::Duration::ZERO,
+            commands: None,
             crit,
             path,
             stack,
@@ -468,6 +484,18 @@ impl<'a> Runner<'a> {
     pub fn without_hd_search(mut self) -> Self {
         self.stack.set_hd_search(false);
         self
+    }
+
+    /// Keep the α command of every step (before the α filter; see [`Runner::commands`]).
+    pub fn recording_commands(mut self) -> Self {
+        self.commands = Some(Vec::with_capacity(self.samples.capacity()));
+        self
+    }
+
+    /// The α commands recorded so far, one per step, taken out of the runner (empty unless
+    /// [`Runner::recording_commands`]).
+    pub fn take_commands(&mut self) -> Vec<f64> {
+        self.commands.take().unwrap_or_default()
     }
 
     /// The plant's state (q, q̇, t) before the next step.
@@ -537,6 +565,9 @@ impl<'a> Runner<'a> {
             // the reference stands still in a rest whatever α is: only the rest's duration changes
             d.alpha = 1.0;
             d.alpha_dot = 0.0;
+        }
+        if let Some(c) = self.commands.as_mut() {
+            c.push(self.decider.last_command);
         }
         if let Some(message) = self.decider.law.as_ref().and_then(|l| l.failure()) {
             return Err(RunError::Law { t, message });

@@ -7,7 +7,7 @@ use super::{run_driver, RunError, Runner, StepStatus};
 use crate::methods::oracle::{OracleObjective, OracleParams, OracleSearch};
 use crate::methods::table::Driver;
 use crate::robot::model::Model;
-use crate::scaling::schedule::{Schedule, Timeline};
+use crate::scaling::schedule::{RecordedCommand, Schedule};
 use argmin::core::{CostFunction, Error, Executor};
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
@@ -254,7 +254,22 @@ fn visit(
     }
 }
 
-/// Run the oracle of `case`: `reference` gives the budget (unless `params.budget`) and the start.
+/// The reference's run with its α command at every step (what the oracle's family is built around).
+fn run_recording(
+    model: &Model,
+    case: &Case,
+    reference: &Driver,
+) -> Result<(CaseResult, RecordedCommand), RunError> {
+    let mut runner = Runner::new(model, case, reference)?.recording_commands();
+    while runner.step()? == StepStatus::Running {}
+    let command = runner.take_commands();
+    let result = runner.finish(None)?;
+    let clock = result.samples.iter().map(|s| s.clock).collect();
+    Ok((result, RecordedCommand { clock, command }))
+}
+
+/// Run the oracle of `case`: `reference` gives the budget (unless `params.budget`) and the schedule the family
+/// is built around (see `crate::methods::oracle`).
 pub fn run_oracle(
     model: &Model,
     case: &Case,
@@ -263,95 +278,137 @@ pub fn run_oracle(
 ) -> Result<CaseResult, RunError> {
     let st = &case.settings;
     let path = super::setup::build_path(st, model);
-    let base = Schedule::constant(
-        &Timeline::of(&path),
-        params.knots_per_segment,
-        1.0,
-        st.scaling.alpha_min,
-    );
-    let reference_run = run_driver(model, case, reference, None)?;
+    let clock = st.clock_model(&path);
+    let (reference_run, recorded) = run_recording(model, case, reference)?;
+    let reference_time = reference_run.metrics["cycle_time"];
     let budget = params
         .budget
-        .unwrap_or(reference_run.metrics["cycle_time"] * (1.0 + params.budget_pct / 100.0));
-    let (shortest, longest) = base.cycle_time_range();
-    if !(budget >= shortest && budget <= longest) {
+        .unwrap_or(reference_time * (1.0 + params.budget_pct / 100.0));
+    let mut base = Schedule::around(&clock, params.knots_per_segment, Arc::new(recorded));
+    // the budget on the continuous clock: the reference's own, moved by what is asked beyond its cycle time
+    let offset = reference_time - base.cycle_time_of(&clock, &base.delta, 0.0);
+    let target = budget - offset;
+    let (shortest, longest) = Schedule::cycle_time_range(&clock);
+    if !(target >= shortest && target <= longest) {
         return Err(RunError::Setup {
             key: "baselines.oracle.budget",
             message: format!(
-                "{budget} s: allowed: a cycle time a schedule can reach, [{shortest}, {longest}] s \
-                 (nominal … all at α_min)"
+                "{budget} s: allowed: a cycle time a schedule can reach, [{:.4}, {:.4}] s (nominal … all at α_min)",
+                shortest + offset,
+                longest + offset,
             ),
         });
     }
-    let realized: Vec<(f64, f64)> = reference_run
-        .samples
-        .iter()
-        .map(|s| (s.clock, s.alpha))
-        .collect();
-    let start = base.project(&realized).u;
-    let objective = |raw: &[f64]| match base.equal_time(raw, budget) {
-        Some(u) => evaluate(model, case, base.with_values(&u), params.objective),
-        None => f64::MAX,
-    };
-    let top = 1.0 / st.scaling.alpha_min;
     let search_start = std::time::Instant::now();
-    let k = params.knots_per_segment;
-    let blocks = match params.search {
-        // one segment is one block: a restart would only throw its simplex away
-        OracleSearch::Segments if start.len() > k => Blocks {
-            ranges: (0..start.len() / k).map(|b| b * k..(b + 1) * k).collect(),
-            evaluations_per_visit: params.block_evaluations,
-        },
-        OracleSearch::Segments | OracleSearch::Whole => Blocks {
-            ranges: std::iter::once(0..start.len()).collect(),
-            evaluations_per_visit: params.max_evaluations,
-        },
-    };
-    let found = minimise_in_blocks(
-        &objective,
-        &start,
-        &blocks,
-        params.initial_step,
-        top,
-        params.max_evaluations,
-    );
-    let schedule = base
-        .equal_time(&found.best, budget)
-        .map(|u| base.with_values(&u))
+    let mut history = Vec::new();
+    let mut levels = Vec::new();
+    let mut best = base.delta.clone();
+    let mut start_value = f64::NAN;
+    let mut best_value = f64::NAN;
+    for level in 0..=params.refinements {
+        if level > 0 {
+            base = base.with(&best, 0.0).refined();
+            best = base.delta.clone();
+        }
+        let objective = |raw: &[f64]| match base.equal_time(&clock, raw, target) {
+            Some(c) => evaluate(model, case, base.with(raw, c), params.objective),
+            None => f64::MAX,
+        };
+        let k = base.knots_per_segment();
+        let blocks = match params.search {
+            // one segment is one block: a restart would only throw its simplex away
+            OracleSearch::Segments if best.len() > k => Blocks {
+                ranges: (0..best.len() / k).map(|b| b * k..(b + 1) * k).collect(),
+                evaluations_per_visit: params.block_evaluations,
+            },
+            OracleSearch::Segments | OracleSearch::Whole => Blocks {
+                ranges: std::iter::once(0..best.len()).collect(),
+                evaluations_per_visit: params.max_evaluations,
+            },
+        };
+        let found = minimise_in_blocks(
+            &objective,
+            &best,
+            &blocks,
+            params.initial_step,
+            f64::INFINITY,
+            params.max_evaluations,
+        );
+        if level == 0 {
+            start_value = found.start_value;
+        }
+        let gained = best_value - found.best_value;
+        best_value = found.best_value;
+        best = found.best;
+        history.extend(&found.history);
+        levels.push(OracleLevel {
+            knots_per_segment: k,
+            evaluations: found.history.len(),
+            best_value,
+        });
+        // a finer level that moved the best by less than `refine_tol` of the gain so far ends the refinement
+        let progressed = gained > params.refine_tol * (start_value - best_value);
+        if level > 0 && !progressed {
+            break;
+        }
+    }
+    let shift = base
+        .equal_time(&clock, &best, target)
         .ok_or_else(|| RunError::Setup {
             key: "baselines.oracle",
             message: "no schedule meets the budget".into(),
         })?;
+    let schedule = base.with(&best, shift);
     let search_seconds = search_start.elapsed().as_secs_f64();
-    let knots = schedule.u.clone();
     let mut result = run_driver(model, case, &Driver::Schedule(Arc::new(schedule)), None)?;
     let m = &mut result.metrics;
-    m.insert("oracle_evaluations".into(), found.history.len() as f64);
-    m.insert("oracle_objective_start".into(), found.start_value);
-    m.insert("oracle_objective_best".into(), found.best_value);
+    m.insert("oracle_evaluations".into(), history.len() as f64);
+    m.insert("oracle_objective_start".into(), start_value);
+    m.insert("oracle_objective_best".into(), best_value);
     m.insert("oracle_budget".into(), budget);
+    m.insert(
+        "oracle_knots_per_segment".into(),
+        base.knots_per_segment() as f64,
+    );
     m.insert(
         "oracle_reference_objective".into(),
         reference_run.metric(params.objective.metric()),
     );
     result.oracle = Some(OracleRecord {
-        knots_u: knots,
+        knots_delta: best,
+        shift,
         knot_times: base.knot_times(),
-        history: found.history,
+        history,
+        levels,
         search_seconds,
     });
     Ok(result)
 }
 
-/// What an oracle case found besides its metrics: the best knots and the search's convergence.
+/// One refinement level of an oracle search.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct OracleLevel {
+    /// knots a segment at this level
+    pub knots_per_segment: usize,
+    /// evaluations this level spent
+    pub evaluations: usize,
+    /// best objective at the end of this level
+    pub best_value: f64,
+}
+
+/// What an oracle case found besides its metrics: the best correction and the search's convergence.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct OracleRecord {
-    /// u = 1/α at the knots of the best schedule
-    pub knots_u: Vec<f64>,
-    /// their clock times \[s\]
+    /// δ at the knots of the best schedule (finest level) [-]
+    pub knots_delta: Vec<f64>,
+    /// its equal-time shift c [-]
+    pub shift: f64,
+    /// the knots' clock times \[s\]
     pub knot_times: Vec<f64>,
-    /// best objective after each evaluation
+    /// best objective after each evaluation, every level in order
     pub history: Vec<f64>,
+    /// per refinement level: knots, evaluations, best objective
+    pub levels: Vec<OracleLevel>,
     /// wall-clock time of the search on this machine \[s\] (machine dependent: `timings.json` only)
     pub search_seconds: f64,
 }

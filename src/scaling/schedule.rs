@@ -1,256 +1,402 @@
-//! An open-loop time-scaling schedule over the nominal timeline: what the offline oracle optimises.
+//! An open-loop time-scaling schedule: what the offline oracle optimises.
 //!
-//! The clock τ runs at dτ/dt = α. A schedule gives α as a function of τ: during each segment's nominal moving
-//! time, u = 1/α is piecewise linear between `knots_per_segment` equally spaced knots (both ends included);
-//! during rests α = 1. With u piecewise linear the cycle time is linear in the knot values,
-//! T = Σ rests + Σ_segments ∫ u dτ (trapezoids, exact), so the equal-time map needs no simulation: a shift c of
-//! every knot, u_j ← clip(u_j + c, 1, 1/α_min), found by bisection, puts a schedule on T = T_budget.
+//! A schedule is an α *command* over the clock τ, and it reaches the clock exactly as a law's command does:
+//! through the same critically damped α filter, clipped to [α_min, 1], with the same rule in rests
+//! (`scaling.in_rests`). The command is
+//!
+//!   a(τ) = clip(a_ref(τ) + δ(τ) + c, α_min, 1),
+//!
+//! where a_ref is the reference method's own command, recorded at each of its control steps (τ_k, a_k) and
+//! linear between them; δ is piecewise linear between `knots_per_segment` knots over each segment's nominal
+//! moving time (both ends included, δ = 0 in rests); c is one shift, set by the equal-time map so that the
+//! cycle time meets a budget. At δ = 0, c = 0 every control step of a replay sees the clock the reference saw and
+//! commands the reference's a_k bit for bit (a law's command already lies in [α_min, 1]), so the reference's own schedule is a member of the family (the
+//! oracle that starts there reproduces the reference exactly and can only improve on it).
+//!
+//! The clock and the filter do not depend on the robot, so the cycle time of a command is found by stepping the
+//! clock alone ([`ClockModel::cycle_time`], interpolated between control steps so that it is continuous in c).
 
-/// Knot times and values of one schedule.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Schedule {
-    /// per segment: (clock at the start of its motion [s], its nominal moving duration [s])
-    segments: Vec<(f64, f64)>,
-    /// rest before each segment [s]
-    rests: Vec<f64>,
-    knots_per_segment: usize,
-    /// u = 1/α at the knots, segment after segment (knots_per_segment each), each in [1, 1/α_min]
-    pub u: Vec<f64>,
-    /// α_min
-    alpha_min: f64,
-}
+use crate::control::path::RestClock;
 
-/// The moving and resting parts of a path's nominal timeline.
+/// What drives the clock apart from the command: the control period, the α filter, α_min and the rests.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Timeline {
-    /// per segment: (rest before it \[s\], moving duration \[s\])
+pub struct ClockModel {
+    /// control period Δt \[s\]
+    pub dt: f64,
+    /// time constant of the α filter \[s\]
+    pub filter_time_constant: f64,
+    /// α_min [-]
+    pub alpha_min: f64,
+    /// the clock rule in rests
+    pub in_rests: RestClock,
+    /// per segment: (rest before it \[s\], moving duration \[s\]), nominal clock time
     pub segments: Vec<(f64, f64)>,
 }
 
-impl Timeline {
-    /// The timeline of a path.
-    pub fn of(path: &crate::control::path::Path) -> Self {
+impl ClockModel {
+    /// The clock model of `path` with the control period `dt` \[s\], the α filter's time constant \[s\], α_min and
+    /// the rest rule.
+    pub fn of(
+        path: &crate::control::path::Path,
+        dt: f64,
+        filter_time_constant: f64,
+        alpha_min: f64,
+        in_rests: RestClock,
+    ) -> Self {
         Self {
+            dt,
+            filter_time_constant,
+            alpha_min,
+            in_rests,
             segments: path.segments.iter().map(|s| (s.rest, s.duration)).collect(),
+        }
+    }
+
+    /// Nominal duration of the timeline \[s\].
+    pub fn nominal(&self) -> f64 {
+        self.segments.iter().map(|(r, d)| r + d).sum()
+    }
+
+    /// Whether clock τ lies in a rest (as `Path::locate` decides it).
+    fn resting(&self, tau: f64) -> bool {
+        let mut t0 = 0.0;
+        for &(rest, duration) in &self.segments {
+            if tau < t0 + rest {
+                return true;
+            }
+            t0 += rest + duration;
+            if tau < t0 {
+                return false;
+            }
+        }
+        false
+    }
+
+    /// Cycle time \[s\] of the clock driven by `command(τ)` through the α filter: the time at which τ reaches the
+    /// nominal end, interpolated linearly within the control step that crosses it (the simulated cycle time is
+    /// the end of that step). `f64::INFINITY` if the clock does not get there within 1/α_min of nominal.
+    pub fn cycle_time(&self, command: impl Fn(f64) -> f64) -> f64 {
+        let end = self.nominal();
+        let mut filter = super::AlphaFilter::new(self.filter_time_constant);
+        let (mut clock, mut t) = (0.0_f64, 0.0_f64);
+        let max_steps = (end / (self.alpha_min * self.dt)).ceil() as usize + 2;
+        for _ in 0..max_steps {
+            if clock >= end {
+                return t;
+            }
+            let (filtered, _) = filter.step(command(clock), self.dt, self.alpha_min, 1.0);
+            let alpha = if self.in_rests == RestClock::Nominal && self.resting(clock) {
+                1.0
+            } else {
+                filtered
+            };
+            let next = clock + alpha * self.dt;
+            if next >= end {
+                return t + self.dt * (end - clock) / (next - clock);
+            }
+            clock = next;
+            t += self.dt;
+        }
+        f64::INFINITY
+    }
+}
+
+/// A reference command recorded per control step: clocks (non-decreasing) and commands.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordedCommand {
+    pub clock: Vec<f64>,
+    pub command: Vec<f64>,
+}
+
+impl RecordedCommand {
+    /// A command constant in τ.
+    pub fn constant(a: f64) -> Self {
+        Self {
+            clock: vec![0.0],
+            command: vec![a],
+        }
+    }
+
+    /// a_ref(τ): linear between the recorded steps, held before the first and after the last. At a recorded
+    /// clock it is that step's command exactly.
+    pub fn at(&self, tau: f64) -> f64 {
+        let k = self.clock.partition_point(|c| *c <= tau);
+        if k == 0 {
+            return self.command[0];
+        }
+        let j = k - 1;
+        if j + 1 >= self.clock.len() {
+            return self.command[j];
+        }
+        let span = self.clock[j + 1] - self.clock[j];
+        if span > 0.0 {
+            self.command[j]
+                + (self.command[j + 1] - self.command[j]) * ((tau - self.clock[j]) / span)
+        } else {
+            self.command[j]
         }
     }
 }
 
+/// One schedule of the family: the reference command, the correction knots δ and the shift c.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Schedule {
+    reference: std::sync::Arc<RecordedCommand>,
+    /// per segment: (clock at the start of its motion \[s\], its nominal moving duration \[s\])
+    motions: Vec<(f64, f64)>,
+    knots_per_segment: usize,
+    /// δ at the knots, segment after segment (`knots_per_segment` each) [-]
+    pub delta: Vec<f64>,
+    /// the equal-time shift c [-]
+    pub shift: f64,
+    /// α_min, the command's lower bound [-]
+    alpha_min: f64,
+}
+
 impl Schedule {
-    /// The schedule of constant knots `u` (one value for every knot) on `timeline`.
-    pub fn constant(timeline: &Timeline, knots_per_segment: usize, u: f64, alpha_min: f64) -> Self {
-        let mut clock = 0.0;
-        let mut segments = Vec::new();
-        let mut rests = Vec::new();
-        for &(rest, duration) in &timeline.segments {
-            clock += rest;
-            segments.push((clock, duration));
-            rests.push(rest);
-            clock += duration;
+    /// The reference's own schedule (δ = 0, c = 0) with `knots_per_segment` knots a segment on `clock`'s timeline.
+    pub fn around(
+        clock: &ClockModel,
+        knots_per_segment: usize,
+        reference: std::sync::Arc<RecordedCommand>,
+    ) -> Self {
+        let mut t = 0.0;
+        let mut motions = Vec::new();
+        for &(rest, duration) in &clock.segments {
+            t += rest;
+            motions.push((t, duration));
+            t += duration;
         }
         Self {
-            u: vec![u.clamp(1.0, 1.0 / alpha_min); segments.len() * knots_per_segment],
-            segments,
-            rests,
-            knots_per_segment,
-            alpha_min,
+            reference,
+            delta: vec![0.0; motions.len() * knots_per_segment],
+            motions,
+            knots_per_segment: knots_per_segment.max(2),
+            shift: 0.0,
+            alpha_min: clock.alpha_min,
         }
     }
 
     /// Number of knots (the optimiser's dimension).
     pub fn len(&self) -> usize {
-        self.u.len()
+        self.delta.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.u.is_empty()
+        self.delta.is_empty()
     }
 
-    /// Clock of knot j of segment k [s].
+    pub fn knots_per_segment(&self) -> usize {
+        self.knots_per_segment
+    }
+
+    /// Clock of knot j of segment k \[s\].
     fn knot_time(&self, k: usize, j: usize) -> f64 {
-        let (start, duration) = self.segments[k];
+        let (start, duration) = self.motions[k];
         start + duration * j as f64 / (self.knots_per_segment - 1) as f64
     }
 
-    /// The knots' clock times, in the order of `u`.
+    /// The knots' clock times, in the order of `delta`.
     pub fn knot_times(&self) -> Vec<f64> {
-        (0..self.segments.len())
+        (0..self.motions.len())
             .flat_map(|k| (0..self.knots_per_segment).map(move |j| (k, j)))
             .map(|(k, j)| self.knot_time(k, j))
             .collect()
     }
 
-    /// Cycle time of knot values `u` (clipped or not) in closed form: Σ rests + Σ trapezoids of u over τ \[s\].
-    pub fn cycle_time_of(&self, u: &[f64]) -> f64 {
+    /// δ(τ) of knot values `delta`: linear between the knots of the segment moving at τ, 0 in rests.
+    fn correction(&self, delta: &[f64], tau: f64) -> f64 {
         let m = self.knots_per_segment;
-        let mut t: f64 = self.rests.iter().sum();
-        for (k, &(_, duration)) in self.segments.iter().enumerate() {
-            let h = duration / (m - 1) as f64;
-            for j in 0..m - 1 {
-                t += 0.5 * h * (u[k * m + j] + u[k * m + j + 1]);
+        for (k, &(start, duration)) in self.motions.iter().enumerate() {
+            if tau >= start && tau < start + duration {
+                let h = duration / (m - 1) as f64;
+                let j = (((tau - start) / h) as usize).min(m - 2);
+                let (d0, d1) = (delta[k * m + j], delta[k * m + j + 1]);
+                return d0 + (d1 - d0) * ((tau - start - h * j as f64) / h);
             }
         }
-        t
+        0.0
     }
 
-    /// The cycle time of this schedule \[s\].
-    pub fn cycle_time(&self) -> f64 {
-        self.cycle_time_of(&self.u)
+    /// The α command clip(a_ref(τ) + δ(τ) + c, α_min, 1) of knots `delta` and shift `shift` (clipped as the
+    /// laws clip theirs).
+    fn command_of(&self, delta: &[f64], shift: f64, tau: f64) -> f64 {
+        (self.reference.at(tau) + self.correction(delta, tau) + shift).clamp(self.alpha_min, 1.0)
     }
 
-    /// Shortest and longest cycle time a schedule can have (all knots at 1, all at 1/α_min) \[s\].
-    pub fn cycle_time_range(&self) -> (f64, f64) {
-        let n = self.u.len();
+    /// This schedule's α command at clock τ (before the α filter).
+    pub fn command(&self, tau: f64) -> f64 {
+        self.command_of(&self.delta, self.shift, tau)
+    }
+
+    /// Cycle time of knots `delta` with shift `shift` \[s\] (see [`ClockModel::cycle_time`]).
+    pub fn cycle_time_of(&self, clock: &ClockModel, delta: &[f64], shift: f64) -> f64 {
+        clock.cycle_time(|tau| self.command_of(delta, shift, tau))
+    }
+
+    /// Shortest and longest cycle time of the family (every command at 1, every command at α_min) \[s\].
+    pub fn cycle_time_range(clock: &ClockModel) -> (f64, f64) {
         (
-            self.cycle_time_of(&vec![1.0; n]),
-            self.cycle_time_of(&vec![1.0 / self.alpha_min; n]),
+            clock.cycle_time(|_| 1.0),
+            clock.cycle_time(|_| clock.alpha_min),
         )
     }
 
-    /// The equal-time map: knots clip(raw_j + c, 1, 1/α_min) with the shift c that gives cycle time `budget`
-    /// (bisection to 1e-12 s; None if the budget is outside [`Schedule::cycle_time_range`]).
-    pub fn equal_time(&self, raw: &[f64], budget: f64) -> Option<Vec<f64>> {
-        let (lo_t, hi_t) = self.cycle_time_range();
-        if !(budget >= lo_t && budget <= hi_t) || raw.len() != self.u.len() {
+    /// The equal-time map: the shift c that gives knots `delta` the cycle time `budget` (bisection on c to
+    /// 1e-13; the cycle time is met to within a fraction of a control step, see below; c = 0 when that already meets it exactly, so the reference's own
+    /// schedule keeps c = 0). None if `delta` is not finite or the budget is outside [`Schedule::cycle_time_range`].
+    pub fn equal_time(&self, clock: &ClockModel, delta: &[f64], budget: f64) -> Option<f64> {
+        if delta.len() != self.delta.len() || !delta.iter().all(|d| d.is_finite()) {
             return None;
         }
-        let top = 1.0 / self.alpha_min;
-        let shifted =
-            |c: f64| -> Vec<f64> { raw.iter().map(|r| (r + c).clamp(1.0, top)).collect() };
-        let finite = raw.iter().all(|r| r.is_finite());
-        if !finite {
+        if self.cycle_time_of(clock, delta, 0.0) == budget {
+            return Some(0.0);
+        }
+        let (shortest, longest) = Self::cycle_time_range(clock);
+        if !(budget >= shortest && budget <= longest) {
             return None;
         }
-        let (min, max) = raw
+        // at c = a every command clips to α_min, at c = b to 1
+        let spread = self
+            .reference
+            .command
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &r| {
-                (a.min(r), b.max(r))
-            });
-        // at c = 1 − max every knot clips to 1, at c = top − min every knot clips to 1/α_min
-        let (mut a, mut b) = (1.0 - max, top - min);
+            .chain(delta)
+            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        let (mut a, mut b) = (-2.0 - 2.0 * spread, 2.0 + 2.0 * spread);
         for _ in 0..200 {
             let c = 0.5 * (a + b);
-            if self.cycle_time_of(&shifted(c)) < budget {
+            if self.cycle_time_of(clock, delta, c) > budget {
                 a = c;
             } else {
                 b = c;
             }
-            if (b - a).abs() < 1e-13 {
+            if b - a < 1e-13 {
                 break;
             }
         }
-        Some(shifted(b))
+        // the clock samples the command once a control step, so where a step's clock crosses a jump of the
+        // command (a segment's end) the cycle time jumps by a fraction of a step: take the closer side
+        let (ta, tb) = (
+            self.cycle_time_of(clock, delta, a),
+            self.cycle_time_of(clock, delta, b),
+        );
+        Some(if (ta - budget).abs() < (tb - budget).abs() {
+            a
+        } else {
+            b
+        })
     }
 
-    /// A copy with knot values `u` (each clipped to [1, 1/α_min]).
-    pub fn with_values(&self, u: &[f64]) -> Self {
-        let top = 1.0 / self.alpha_min;
+    /// A copy with knots `delta` and shift `shift`.
+    pub fn with(&self, delta: &[f64], shift: f64) -> Self {
         Self {
-            u: u.iter().map(|x| x.clamp(1.0, top)).collect(),
+            delta: delta.to_vec(),
+            shift,
             ..self.clone()
         }
     }
 
-    /// (α, α̇) at clock τ: 1/u with u linear between knots while a segment moves, (1, 0) at rest and after the
-    /// end. α̇ = dα/dτ · dτ/dt = −u′/u³ with u′ = du/dτ.
-    pub fn alpha_at(&self, tau: f64) -> (f64, f64) {
+    /// The same correction on 2m − 1 knots a segment (every old knot kept, a new one halfway between each
+    /// pair): the command, hence every run, is the same up to rounding, so a finer search starts where the
+    /// coarser one ended.
+    pub fn refined(&self) -> Self {
         let m = self.knots_per_segment;
-        for (k, &(start, duration)) in self.segments.iter().enumerate() {
-            if tau >= start && tau < start + duration {
-                let h = duration / (m - 1) as f64;
-                let j = (((tau - start) / h) as usize).min(m - 2);
-                let (u0, u1) = (self.u[k * m + j], self.u[k * m + j + 1]);
-                let f = (tau - start - h * j as f64) / h;
-                let u = u0 + (u1 - u0) * f;
-                let slope = (u1 - u0) / h;
-                return (1.0 / u, -slope / (u * u * u));
-            }
-        }
-        (1.0, 0.0)
-    }
-
-    /// The knots of a realized α(τ): at each knot the mean of 1/α over the samples whose clock lies within half
-    /// a knot spacing of it (`samples` as (clock, α) in clock order), clipped to [1, 1/α_min].
-    pub fn project(&self, samples: &[(f64, f64)]) -> Self {
-        let m = self.knots_per_segment;
-        let mut u = Vec::with_capacity(self.u.len());
-        for (k, &(_, duration)) in self.segments.iter().enumerate() {
-            let half = 0.5 * duration / (m - 1) as f64;
+        let mut delta = Vec::with_capacity(self.motions.len() * (2 * m - 1));
+        for k in 0..self.motions.len() {
+            let d = &self.delta[k * m..(k + 1) * m];
             for j in 0..m {
-                let at = self.knot_time(k, j);
-                let (sum, n) = samples
-                    .iter()
-                    .filter(|(c, _)| (c - at).abs() <= half)
-                    .fold((0.0, 0usize), |(s, n), (_, a)| (s + 1.0 / a, n + 1));
-                u.push(if n > 0 { sum / n as f64 } else { 1.0 });
+                delta.push(d[j]);
+                if j + 1 < m {
+                    delta.push(0.5 * (d[j] + d[j + 1]));
+                }
             }
         }
-        self.with_values(&u)
+        Self {
+            delta,
+            knots_per_segment: 2 * m - 1,
+            ..self.clone()
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::sync::Arc;
 
-    fn timeline() -> Timeline {
-        Timeline {
+    fn clock(in_rests: RestClock) -> ClockModel {
+        ClockModel {
+            dt: 1e-3,
+            filter_time_constant: 0.02,
+            alpha_min: 0.3,
+            in_rests,
             segments: vec![(0.3, 0.8), (0.3, 1.7), (0.0, 0.9)],
         }
     }
 
     #[test]
-    fn the_cycle_time_integrates_u_and_the_equal_time_map_meets_the_budget() {
-        let s = Schedule::constant(&timeline(), 5, 1.0, 0.3);
-        assert!((s.cycle_time() - (0.6 + 3.4)).abs() < 1e-12);
-        let two = s.with_values(&vec![2.0; s.len()]);
-        assert!((two.cycle_time() - (0.6 + 6.8)).abs() < 1e-12);
-        // random knots land on the budget; the shift keeps their order
+    fn the_cycle_time_is_nominal_at_one_and_the_equal_time_map_meets_the_budget() {
+        let c = clock(RestClock::Scale);
+        let (short, long) = Schedule::cycle_time_range(&c);
+        assert!((short - 4.0).abs() < 1e-9, "{short}");
+        // at α_min the clock runs at 0.3 after the filter's first few time constants
+        assert!(long > 4.0 / 0.3 - 0.1 && long < 4.0 / 0.3, "{long}");
+        let s = Schedule::around(&c, 5, Arc::new(RecordedCommand::constant(0.8)));
         let mut x = 0.37_f64;
-        for budget in [4.5, 6.0, 9.0, 11.0] {
-            let raw: Vec<f64> = (0..s.len())
+        for budget in [4.5, 6.0, 9.0, 12.0] {
+            let delta: Vec<f64> = (0..s.len())
                 .map(|_| {
                     x = (x * 7.13 + 0.29).fract();
-                    0.5 + 4.0 * x
+                    0.6 * x - 0.3
                 })
                 .collect();
-            let u = s.equal_time(&raw, budget).unwrap();
-            assert!((s.cycle_time_of(&u) - budget).abs() < 1e-9, "{budget}");
-            assert!(u.iter().all(|v| (1.0..=1.0 / 0.3).contains(v)));
+            let shift = s.equal_time(&c, &delta, budget).unwrap();
+            let t = s.cycle_time_of(&c, &delta, shift);
+            assert!((t - budget).abs() < 0.5 * c.dt, "{budget}: {t}");
         }
-        assert!(
-            s.equal_time(&vec![1.0; s.len()], 3.0).is_none(),
-            "faster than nominal"
-        );
-        assert!(
-            s.equal_time(&vec![1.0; s.len()], 20.0).is_none(),
-            "slower than α_min"
-        );
+        assert!(s.equal_time(&c, &vec![0.0; s.len()], 3.0).is_none());
+        assert!(s.equal_time(&c, &vec![0.0; s.len()], 20.0).is_none());
+        // the budget the schedule already meets keeps c = 0 exactly
+        let own = s.cycle_time_of(&c, &s.delta, 0.0);
+        assert_eq!(s.equal_time(&c, &s.delta, own), Some(0.0));
     }
 
     #[test]
-    fn alpha_follows_one_over_the_linear_u_and_its_derivative() {
-        let s = Schedule::constant(&timeline(), 3, 1.0, 0.3)
-            .with_values(&[1.0, 2.0, 1.5, 1.0, 3.0, 1.0, 1.2, 1.2, 1.2]);
-        assert_eq!(s.alpha_at(0.1), (1.0, 0.0), "rest");
-        // segment 1 moves over [0.3, 1.1]: knots at 0.3, 0.7, 1.1
-        let (a, _) = s.alpha_at(0.5);
-        assert!((a - 1.0 / 1.5).abs() < 1e-12);
-        let h = 1e-6;
-        let tau = 0.9;
-        let (a0, ad) = s.alpha_at(tau);
-        let (ap, _) = s.alpha_at(tau + h);
-        let (am, _) = s.alpha_at(tau - h);
-        // α̇ = dα/dτ · α
-        assert!(((ap - am) / (2.0 * h) * a0 - ad).abs() < 1e-6);
-        assert_eq!(s.alpha_at(100.0), (1.0, 0.0));
+    fn nominal_rests_take_their_nominal_time_whatever_the_command() {
+        let scaled = clock(RestClock::Scale);
+        let nominal = clock(RestClock::Nominal);
+        let slow = |_: f64| 0.5;
+        // every moving second at 0.5 costs two; the rests (0.6 s) cost 1.2 s scaled, 0.6 s nominal
+        let (ts, tn) = (scaled.cycle_time(slow), nominal.cycle_time(slow));
+        assert!((ts - tn - 0.6).abs() < 0.05, "{ts} vs {tn}");
     }
 
     #[test]
-    fn projecting_a_constant_realization_gives_its_knots() {
-        let s = Schedule::constant(&timeline(), 4, 1.0, 0.3);
-        let samples: Vec<(f64, f64)> = (0..4000).map(|i| (i as f64 * 0.001, 0.5)).collect();
-        let p = s.project(&samples);
-        assert!(p.u.iter().all(|u| (u - 2.0).abs() < 1e-12));
+    fn a_recorded_command_is_exact_at_its_steps_and_linear_between() {
+        let r = RecordedCommand {
+            clock: vec![0.0, 0.001, 0.0019, 0.0031],
+            command: vec![1.0, 0.9, 0.7, 0.4],
+        };
+        for (c, a) in r.clock.iter().zip(&r.command) {
+            assert_eq!(r.at(*c).to_bits(), a.to_bits());
+        }
+        assert!((r.at(0.0005) - 0.95).abs() < 1e-12);
+        assert_eq!(r.at(1.0), 0.4);
+        assert_eq!(r.at(-1.0), 1.0);
+    }
+
+    #[test]
+    fn refining_keeps_the_command() {
+        let c = clock(RestClock::Scale);
+        let s = Schedule::around(&c, 4, Arc::new(RecordedCommand::constant(0.8)));
+        let delta: Vec<f64> = (0..s.len()).map(|i| 0.05 * (i % 3) as f64 - 0.05).collect();
+        let s = s.with(&delta, 0.01);
+        let f = s.refined();
+        assert_eq!(f.knots_per_segment(), 7);
+        for i in 0..4000 {
+            let tau = i as f64 * 1e-3;
+            assert!((s.command(tau) - f.command(tau)).abs() < 1e-12, "{tau}");
+        }
     }
 }

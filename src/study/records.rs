@@ -17,7 +17,7 @@ use std::path::Path;
 pub const FIELDS: usize = 22;
 
 /// The layout of the samples file; a record of another layout reads as missing.
-const LAYOUT: u32 = 2;
+const LAYOUT: u32 = 3;
 
 /// The optional fields of a sample, in the order of their mask bits.
 fn optional(s: &Sample) -> [Option<f64>; 5] {
@@ -110,9 +110,14 @@ struct Header {
 /// [`crate::run::oracle::OracleRecord`] as bit patterns.
 #[derive(Serialize, Deserialize)]
 struct OracleBits {
-    knots_u: Vec<u64>,
+    #[serde(default)]
+    knots_delta: Vec<u64>,
+    #[serde(default)]
+    shift: u64,
     knot_times: Vec<u64>,
     history: Vec<u64>,
+    #[serde(default)]
+    levels: Vec<(usize, usize, u64)>,
     #[serde(default)]
     search_seconds: f64,
 }
@@ -172,7 +177,13 @@ pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
         step_cost_us: r.step_cost_us,
         samples: r.samples.len(),
         oracle: r.oracle.as_ref().map(|o| OracleBits {
-            knots_u: bits(&o.knots_u),
+            knots_delta: bits(&o.knots_delta),
+            shift: o.shift.to_bits(),
+            levels: o
+                .levels
+                .iter()
+                .map(|l| (l.knots_per_segment, l.evaluations, l.best_value.to_bits()))
+                .collect(),
             knot_times: bits(&o.knot_times),
             history: bits(&o.history),
             search_seconds: o.search_seconds,
@@ -236,7 +247,17 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
         step_cost_us: h.step_cost_us,
         energy: None,
         oracle: h.oracle.map(|o| crate::run::oracle::OracleRecord {
-            knots_u: unbits(&o.knots_u),
+            knots_delta: unbits(&o.knots_delta),
+            shift: f64::from_bits(o.shift),
+            levels: o
+                .levels
+                .iter()
+                .map(|&(k, e, b)| crate::run::oracle::OracleLevel {
+                    knots_per_segment: k,
+                    evaluations: e,
+                    best_value: f64::from_bits(b),
+                })
+                .collect(),
             knot_times: unbits(&o.knot_times),
             history: unbits(&o.history),
             search_seconds: o.search_seconds,
