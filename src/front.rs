@@ -125,6 +125,17 @@ impl Experiment {
         table: &MethodTable,
     ) -> Result<Self, Error> {
         let label = Path::new("<toml string>");
+        if text.len() as u64 > study::MAX_FILE_BYTES {
+            return Err(crate::error::ExperimentError::Read {
+                path: label.to_path_buf(),
+                message: format!(
+                    "{} bytes: allowed: at most {} bytes, as for an experiment file",
+                    text.len(),
+                    study::MAX_FILE_BYTES
+                ),
+            }
+            .into());
+        }
         let l = study::load_experiment_text(label, text, None, table, overrides)?;
         Ok(Self {
             loaded: vec![l],
@@ -173,11 +184,15 @@ impl Experiment {
         if let Some(c) = &write.command {
             record.command = c.clone();
         }
-        check_overwrite(dir.as_ref(), &record, write.force)
+        check_overwrite(dir.as_ref(), &record, write.force)?;
+        let dir = dir.as_ref();
+        crate::report::write::claim_output(dir).map_err(|e| Error::io(dir, e))?;
+        check_run_options(options)
     }
 
     /// Run the cases (in parallel over cases; the results do not depend on the thread count).
     pub fn run(&self, options: &RunOptions) -> Result<Study, Error> {
+        check_run_options(options)?;
         let mut loaded = self.loaded.clone();
         study::select(&mut loaded, &options.only, options.shard)?;
         study::check_study_size(&loaded, options.allow_large)?;
@@ -188,7 +203,7 @@ impl Experiment {
                 options.progress,
                 options.cache.as_deref(),
                 whole,
-                options.cancel.as_deref(),
+                options.cancel.as_ref(),
             )
         };
         let results = match options.threads {
@@ -216,6 +231,50 @@ impl Experiment {
             manifest,
         })
     }
+}
+
+/// Most worker threads a run takes: 8 per core of this machine (more only adds threads that wait).
+pub fn max_threads() -> usize {
+    8 * std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// The settings of a run that can be checked before anything is simulated: the thread count and the cache.
+fn check_run_options(options: &RunOptions) -> Result<(), Error> {
+    if let Some(n) = options.threads {
+        let max = max_threads();
+        if n == 0 || n > max {
+            return Err(Error::Selection {
+                option: "--threads",
+                value: n.to_string(),
+                message: format!("allowed: 1 … {max} (8 per core of this machine)"),
+            });
+        }
+    }
+    if let Some(cache) = &options.cache {
+        let refuse = |message: String| Error::Selection {
+            option: "--cache",
+            value: cache.display().to_string(),
+            message,
+        };
+        if std::fs::symlink_metadata(cache).is_ok() && std::fs::metadata(cache).is_err() {
+            return Err(refuse(
+                "cannot be resolved (a symbolic link loop?): allowed: a directory or a path that does not exist"
+                    .into(),
+            ));
+        }
+        if cache.exists() && !cache.is_dir() {
+            return Err(refuse(
+                "exists and is not a directory: allowed: a directory or a path that does not exist"
+                    .into(),
+            ));
+        }
+        std::fs::create_dir_all(cache).map_err(|e| refuse(format!("cannot be created: {e}")))?;
+        let probe = cache.join(format!(".tsbench-probe-{}", std::process::id()));
+        std::fs::create_dir(&probe)
+            .and_then(|_| std::fs::remove_dir(&probe))
+            .map_err(|e| refuse(format!("is not writable: {e}")))?;
+    }
+    Ok(())
 }
 
 impl Study {

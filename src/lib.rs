@@ -4,6 +4,7 @@
 
 pub mod control;
 pub mod error;
+pub mod files;
 mod front;
 pub mod methods;
 pub mod report;
@@ -14,5 +15,5 @@ pub mod sim;
 pub mod study;
 
 pub use error::Error;
-pub use front::{Experiment, RunOptions, Study, WriteOptions};
+pub use front::{max_threads, Experiment, RunOptions, Study, WriteOptions};
 pub use robot::{Data, Model};

@@ -6,6 +6,37 @@ use std::process::ExitCode;
 use tsbench::methods::table::MethodTable;
 use tsbench::{robot::urdf, study, Experiment, RunOptions, WriteOptions};
 
+/// `println!` that ends the program quietly when stdout is closed (`tsbench list | head`), instead of panicking.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let result = writeln!(std::io::stdout().lock(), $($arg)*);
+        closed_stdout_ends(result);
+    }};
+}
+
+/// `print!` with the same rule as [`say!`].
+macro_rules! say_raw {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let result = write!(std::io::stdout().lock(), $($arg)*);
+        closed_stdout_ends(result);
+    }};
+}
+
+/// A reader that closed its end of the pipe wants no more output: exit quietly (status 0); any other write error
+/// is reported once and exits 2.
+fn closed_stdout_ends(result: std::io::Result<()>) {
+    match result {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(0),
+        Err(e) => {
+            eprintln!("error: cannot write to standard output: {e}");
+            std::process::exit(2);
+        }
+    }
+}
+
 #[derive(Parser)]
 #[command(
     name = "tsbench",
@@ -71,10 +102,10 @@ fn cases(a: &CasesArgs) -> Result<(), Failure> {
     let mut loaded = study::load_with(&a.experiments, &Default::default(), &a.set)?;
     study::select(&mut loaded, &a.only, a.shard)?;
     if a.json {
-        println!("{}", study::cases_json(&loaded));
+        say!("{}", study::cases_json(&loaded));
     } else {
         for c in loaded.iter().flat_map(|l| l.cases.iter()) {
-            println!("{}", c.id());
+            say!("{}", c.id());
         }
     }
     Ok(())
@@ -242,7 +273,7 @@ fn check(a: &CheckArgs) -> Result<(), Failure> {
     let violations = study::compare(&golden, cases, tolerance);
     let n_metrics: usize = cases.iter().map(|c| c.metrics.len()).sum();
     if violations.is_empty() {
-        println!(
+        say!(
             "check: {} cases, {} metrics within tolerance of {}",
             cases.len(),
             n_metrics,
@@ -250,7 +281,7 @@ fn check(a: &CheckArgs) -> Result<(), Failure> {
         );
         Ok(())
     } else {
-        print!("{}", study::violation_table(&violations));
+        say_raw!("{}", study::violation_table(&violations));
         Err(Failure::Regression(format!(
             "{} of {} metrics outside tolerance (or missing) against {}",
             violations.len(),
@@ -261,23 +292,23 @@ fn check(a: &CheckArgs) -> Result<(), Failure> {
 }
 
 fn list() -> Result<(), Failure> {
-    println!("robots (built in; any other is a path to a URDF file):");
+    say!("robots (built in; any other is a path to a URDF file):");
     for name in urdf::known_robots() {
         match urdf::load_robot(&name) {
-            Ok(m) => println!(
+            Ok(m) => say!(
                 "  {name:<12} {} joints, {:.2} kg moving, gravity {:?} m/s²",
                 m.nv,
                 m.total_mass(),
                 m.gravity.as_slice()
             ),
-            Err(e) => println!("  {name:<12} (as it is: {e})"),
+            Err(e) => say!("  {name:<12} (as it is: {e})"),
         }
     }
-    println!("criteria:");
+    say!("criteria:");
     for c in tsbench::control::criteria::names() {
-        println!("  {c}");
+        say!("  {c}");
     }
-    println!("methods (family; parameter table and its defaults):");
+    say!("methods (family; parameter table and its defaults):");
     let table = tsbench::methods::table::builtin();
     for m in table.entries() {
         let runs = match m.runs {
@@ -285,25 +316,25 @@ fn list() -> Result<(), Failure> {
             tsbench::methods::table::Runs::SingleTaskOnly(_) => " (single auxiliary task only)",
             tsbench::methods::table::Runs::HierarchyOnly(_) => " (hierarchy only)",
         };
-        println!("  {:<26} {}{runs}: {}", m.name, m.family.describe(), m.doc);
+        say!("  {:<26} {}{runs}: {}", m.name, m.family.describe(), m.doc);
         if let Some(key) = m.params_key {
-            println!("  {:<26} [{key}] {}", "", (m.defaults)());
+            say!("  {:<26} [{key}] {}", "", (m.defaults)());
         }
     }
     let Ok(files) = study::experiment_files(Path::new("experiments")) else {
-        println!("experiments: none in ./experiments");
+        say!("experiments: none in ./experiments");
         return Ok(());
     };
-    println!("experiments (experiments/*.toml):");
+    say!("experiments (experiments/*.toml):");
     for f in files {
         match study::load_experiment(&f) {
-            Ok(l) => println!(
+            Ok(l) => say!(
                 "  {:<22} {} cases  ({})",
                 l.base.name,
                 l.cases.len(),
                 f.display()
             ),
-            Err(e) => println!("  {} (invalid: {e})", f.display()),
+            Err(e) => say!("  {} (invalid: {e})", f.display()),
         }
     }
     Ok(())
@@ -339,19 +370,23 @@ struct ModelArgs {
 
 /// `--lock joint=value` pairs.
 fn parse_locks(pairs: &[String]) -> Result<urdf::Locked, String> {
-    pairs
-        .iter()
-        .map(|p| {
-            let (k, v) = p
-                .split_once('=')
-                .ok_or_else(|| format!("--lock {p}: allowed: JOINT=VALUE"))?;
-            let v: f64 = v
-                .trim()
-                .parse()
-                .map_err(|_| format!("--lock {p}: `{v}` is not a number"))?;
-            Ok((k.trim().to_string(), v))
-        })
-        .collect()
+    let mut locked = urdf::Locked::new();
+    for p in pairs {
+        let (k, v) = p
+            .split_once('=')
+            .ok_or_else(|| format!("--lock {p}: allowed: JOINT=VALUE"))?;
+        let v: f64 = v
+            .trim()
+            .parse()
+            .map_err(|_| format!("--lock {p}: `{v}` is not a number"))?;
+        if locked.insert(k.trim().to_string(), v).is_some() {
+            return Err(format!(
+                "--lock {p}: joint `{}` is locked twice: allowed: one --lock per joint",
+                k.trim()
+            ));
+        }
+    }
+    Ok(locked)
 }
 
 fn parse_vec(key: &str, text: &str, expected: Option<usize>) -> Result<Vec<f64>, String> {
@@ -419,12 +454,12 @@ fn run_model(a: &ModelArgs) -> Result<(), String> {
         ));
     }
     if a.json {
-        println!(
+        say!(
             "{}",
             serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
         );
     } else {
-        print!("{}", tsbench::robot::inspect::render_text(&report));
+        say_raw!("{}", tsbench::robot::inspect::render_text(&report));
     }
     Ok(())
 }

@@ -147,11 +147,12 @@ fn resolve_python_law(r: &ResolveInput) -> Result<Resolved, String> {
 /// Register `func(inputs, params) -> α` as the time-scaling law `name` (parameters `[scaling.laws.<name>]`,
 /// defaults `params`); it runs by name in experiments, sweeps and scenario studies like a built-in law.
 #[pyfunction]
-#[pyo3(signature = (name, func, params = None))]
+#[pyo3(signature = (name, func, params = None, replace = false))]
 fn register_law(
     name: String,
     func: Py<PyAny>,
     params: Option<BTreeMap<String, f64>>,
+    replace: bool,
 ) -> PyResult<()> {
     let ok = !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
     if !ok || tsbench::methods::table::builtin().get(&name).is_some() {
@@ -172,6 +173,11 @@ fn register_law(
         defaults: || "k_h, k_hdot and the law's own parameters".into(),
     };
     let mut laws = LAWS.lock().unwrap_or_else(|e| e.into_inner());
+    if laws.contains_key(&name) && !replace {
+        return Err(PyValueError::new_err(format!(
+            "register_law: `{name}` is already registered: allowed: a new name, or replace=True"
+        )));
+    }
     laws.insert(
         name,
         Registered {
@@ -183,33 +189,82 @@ fn register_law(
     Ok(())
 }
 
+/// Most worker pools kept at once: a run with another thread count than these builds a new pool and drops the
+/// oldest (its threads end once the runs using it are done), so the threads a process holds stay bounded.
+const KEPT_POOLS: usize = 3;
+
+thread_local! {
+    /// This worker's Python thread state, registered when it started (released when it ends).
+    static THREAD_STATE: std::cell::Cell<Option<(pyo3::ffi::PyGILState_STATE, *mut pyo3::ffi::PyThreadState)>> =
+        const { std::cell::Cell::new(None) };
+}
+
 /// Worker pools whose threads each keep one Python thread state for their whole life, so that a Python law's
 /// call takes the GIL without creating and destroying a thread state every control step (`PyGILState_Ensure`
-/// on a thread without one allocates it, and its release frees it again). The pools live until the process
-/// exits, like the threads of any extension's pool; an idle worker holds no GIL.
-fn attached_pool(threads: Option<usize>) -> PyResult<Arc<rayon::ThreadPool>> {
-    static POOLS: Mutex<BTreeMap<usize, Arc<rayon::ThreadPool>>> = Mutex::new(BTreeMap::new());
-    let n = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+/// on a thread without one allocates it, and its release frees it again). At most [`KEPT_POOLS`] pools are
+/// kept (by thread count, the least recently used dropped first); an idle worker holds no GIL.
+fn attached_pool(threads: usize) -> PyResult<Arc<rayon::ThreadPool>> {
+    static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
     let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(p) = pools.get(&n) {
-        return Ok(p.clone());
+    if let Some(i) = pools.iter().position(|(n, _)| *n == threads) {
+        let entry = pools.remove(i);
+        let pool = entry.1.clone();
+        pools.push(entry);
+        return Ok(pool);
     }
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .thread_name(|i| format!("tsbench-worker-{i}"))
+        .num_threads(threads)
+        .thread_name(|i| format!("{WORKER_PREFIX}{i}"))
         .start_handler(|_| {
             // SAFETY: the interpreter is initialised (this module is loaded); the state is created with the
             // GIL and the GIL is given back at once; the thread state stays registered for this thread
-            unsafe {
-                pyo3::ffi::PyGILState_Ensure();
-                pyo3::ffi::PyEval_SaveThread();
+            let state = unsafe {
+                let gil = pyo3::ffi::PyGILState_Ensure();
+                (gil, pyo3::ffi::PyEval_SaveThread())
+            };
+            THREAD_STATE.with(|c| c.set(Some(state)));
+        })
+        .exit_handler(|_| {
+            if let Some((gil, state)) = THREAD_STATE.with(|c| c.take()) {
+                // SAFETY: the pair registered by the start handler on this very thread, released once
+                unsafe {
+                    pyo3::ffi::PyEval_RestoreThread(state);
+                    pyo3::ffi::PyGILState_Release(gil);
+                }
             }
         })
         .build()
-        .map_err(|e| PyValueError::new_err(format!("threads = {n}: {e}")))?;
+        .map_err(|e| PyValueError::new_err(format!("threads = {threads}: {e}")))?;
     let pool = Arc::new(pool);
-    pools.insert(n, pool.clone());
+    pools.push((threads, pool.clone()));
+    if pools.len() > KEPT_POOLS {
+        pools.remove(0);
+    }
     Ok(pool)
+}
+
+/// The names of the workers' threads start with this (a study started from one of them would wait for itself).
+const WORKER_PREFIX: &str = "tsbench-worker-";
+
+/// The thread count of a run: `threads` (an int in 1 … [`tsbench::max_threads`]) or one per core.
+fn thread_count(threads: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
+    let max = tsbench::max_threads();
+    let Some(t) = threads.filter(|t| !t.is_none()) else {
+        return Ok(std::thread::available_parallelism().map_or(1, |n| n.get()));
+    };
+    let allowed = || {
+        PyValueError::new_err(format!(
+            "threads = {}: allowed: an int in 1 … {max} (8 per core of this machine) or None",
+            t.repr().map(|r| r.to_string()).unwrap_or_default()
+        ))
+    };
+    if t.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(allowed());
+    }
+    match t.extract::<i64>() {
+        Ok(n) if n >= 1 && n as u64 <= max as u64 => Ok(n as usize),
+        _ => Err(allowed()),
+    }
 }
 
 /// `key=value` overrides, parsed as the CLI parses `--set`.
@@ -261,9 +316,24 @@ impl Experiment {
         &self,
         py: Python<'_>,
         only: Option<Vec<String>>,
-        threads: Option<usize>,
+        threads: Option<Bound<'_, PyAny>>,
         progress: bool,
     ) -> PyResult<Study> {
+        if std::thread::current()
+            .name()
+            .is_some_and(|n| n.starts_with(WORKER_PREFIX))
+        {
+            return Err(pyo3::exceptions::PyRuntimeError::new_err(
+                "Experiment.run: called from inside a running study (a law or callback started a study): \
+                 allowed: start studies from the program, not from a law",
+            ));
+        }
+        if only.as_ref().is_some_and(|o| o.is_empty()) {
+            return Err(PyValueError::new_err(
+                "only = []: selects no case: allowed: None (every case) or a non-empty list of case ids or globs",
+            ));
+        }
+        let threads = thread_count(threads.as_ref())?;
         let cancel = Arc::new(std::sync::atomic::AtomicBool::new(false));
         let pool = attached_pool(threads)?;
         let options = tsbench::RunOptions {
@@ -274,7 +344,8 @@ impl Experiment {
             ..Default::default()
         };
         // the study runs on its own thread and reports its end over a channel; this one checks for Ctrl-C (and
-        // other signals) every 20 ms meanwhile and stops the study at the next case when one arrives
+        // other signals) every 20 ms meanwhile and stops the study when one arrives: cases not started are
+        // skipped, and running ones end at their next control step
         let (result, interrupt) = py.allow_threads(|| {
             std::thread::scope(|s| {
                 let (done, finished) = std::sync::mpsc::channel::<()>();
@@ -442,6 +513,12 @@ impl Model {
         name_or_path: &str,
         locked: Option<std::collections::BTreeMap<String, f64>>,
     ) -> PyResult<Self> {
+        if name_or_path.contains("<robot") || name_or_path.contains('\n') {
+            return Err(PyValueError::new_err(
+                "name_or_path: looks like URDF text: allowed: a built-in robot name or the path of a URDF file \
+                 (write the text to a file first)",
+            ));
+        }
         let model =
             tsbench::robot::urdf::load_robot_from(name_or_path, None, &locked.unwrap_or_default())
                 .map_err(|e| PyValueError::new_err(e.to_string()))?;
@@ -507,6 +584,12 @@ impl Model {
     }
 }
 
+/// Most worker threads a run takes on this machine.
+#[pyfunction]
+fn max_threads() -> usize {
+    tsbench::max_threads()
+}
+
 #[pymodule]
 fn _tsbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Experiment>()?;
@@ -514,6 +597,7 @@ fn _tsbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add_function(wrap_pyfunction!(methods, m)?)?;
     m.add_function(wrap_pyfunction!(register_law, m)?)?;
+    m.add_function(wrap_pyfunction!(max_threads, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -5,6 +5,7 @@ import os
 import pathlib
 import subprocess
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -54,7 +55,7 @@ def test_bad_input_raises_with_the_cli_message():
     assert str(err.value) == done.stderr.strip().removeprefix("error: ")
     with pytest.raises(TypeError, match="allowed: bool, int, float, str, list, dict"):
         tsbench.Experiment.from_file(FILE, overrides={"dt": object()})
-    with pytest.raises(ValueError, match="allowed: an int >= 1"):
+    with pytest.raises(ValueError, match="allowed: an int in 1"):
         tsbench.Experiment.from_file(FILE, overrides=OVERRIDES).run(threads=0)
     with pytest.raises(ValueError, match="unknown robot `nosuchbot`"):
         tsbench.Model("nosuchbot")
@@ -208,3 +209,114 @@ def test_ctrl_c_stops_a_study_with_keyboard_interrupt():
     assert elapsed < 20.0, f"the interrupt took {elapsed:.1f} s to stop the study"
     # the interpreter is usable afterwards, and a new run completes
     assert tsbench.Experiment.from_file(FILE, overrides=OVERRIDES).run().metrics()
+
+
+def _in_thread(fn, timeout: float):
+    """Run `fn` in a thread; return (finished, what it returned or raised)."""
+    out = {}
+
+    def body():
+        try:
+            out["value"] = fn()
+        except BaseException as e:  # noqa: BLE001 - the test inspects whatever it raised
+            out["value"] = e
+
+    t = threading.Thread(target=body, daemon=True)
+    t.start()
+    t.join(timeout)
+    return not t.is_alive(), out.get("value")
+
+
+def test_a_study_started_from_inside_a_law_fails_clearly_instead_of_waiting_for_itself():
+    seen = []
+
+    @tsbench.register_law("py_nested", params={"k_h": 1.0, "k_hdot": 0.0})
+    def nested(x, p):
+        if not seen:
+            try:
+                tsbench.Experiment.from_toml(_one_case_text(), overrides={"methods": ["ns"]}).run(threads=1)
+                seen.append("ran")
+            except RuntimeError as e:
+                seen.append(str(e))
+        return 1.0
+
+    e = tsbench.Experiment.from_toml(_one_case_text(), overrides={"methods": ["py_nested"]})
+    finished, value = _in_thread(lambda: e.run(threads=1), 120.0)
+    assert finished, "the nested run waited for itself"
+    assert not isinstance(value, BaseException), value
+    assert seen and "inside a running study" in seen[0], seen
+
+
+def test_ctrl_c_stops_a_slow_python_law_within_a_step():
+    import signal
+    import time
+
+    @tsbench.register_law("py_slow", params={"k_h": 1.0, "k_hdot": 0.0})
+    def slow(x, p):
+        time.sleep(0.005)
+        return 1.0
+
+    # one case of about 1000 control steps: 5 s of law calls at 5 ms each
+    e = tsbench.Experiment.from_toml(_one_case_text(), overrides={"methods": ["py_slow"]})
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    timer = threading.Timer(0.5, lambda: signal.raise_signal(signal.SIGINT))
+    started = time.perf_counter()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            e.run(threads=1)
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
+    elapsed = time.perf_counter() - started
+    assert elapsed < 2.0, f"the interrupt took {elapsed:.1f} s to stop a case of 5 ms steps"
+
+
+def _os_threads() -> int:
+    return len(os.listdir("/proc/self/task"))
+
+
+def test_worker_threads_stay_bounded_and_thread_counts_are_checked():
+    e = tsbench.Experiment.from_file(FILE, overrides={"methods": ["ns"], "sweeps": [], "variants": []})
+    top = tsbench._tsbench.max_threads()
+    before = _os_threads()
+    for k in range(1, top + 1):
+        e.run(threads=k)
+    time.sleep(0.5)  # dropped pools' threads end once idle
+    # at most three pools are kept, the largest being `top` threads each
+    assert _os_threads() - before <= 3 * top, (_os_threads(), before, top)
+    for bad in [0, -1, top + 1, 10**20, True, "2"]:
+        with pytest.raises(ValueError, match=r"threads = .*allowed: an int in 1"):
+            e.run(threads=bad)
+
+
+def test_inputs_that_were_accepted_silently_are_refused():
+    with pytest.raises(ValueError, match="dotted key"):
+        tsbench.Experiment.from_file(FILE, overrides={'methods=["ns"] #': "x"})
+    e = tsbench.Experiment.from_file(FILE, overrides={"methods": ["ns"], "sweeps": [], "variants": []})
+    with pytest.raises(ValueError, match="selects no case"):
+        e.run(only=[])
+    with pytest.raises(ValueError, match="at most 1048576 bytes"):
+        tsbench.Experiment.from_toml("# padding\n" * 200_000)
+    tsbench.register_law("py_once", lambda x, p: 1.0)
+    with pytest.raises(ValueError, match="already registered"):
+        tsbench.register_law("py_once", lambda x, p: 0.5)
+    tsbench.register_law("py_once", lambda x, p: 0.5, replace=True)
+    with pytest.raises(TypeError, match=r"params\['k_h'\] = 'fast': allowed: a finite number"):
+        tsbench.register_law("py_typed", lambda x, p: 1.0, params={"k_h": "fast"})
+
+
+def test_bad_arguments_name_the_argument_and_what_it_allows(tmp_path):
+    with pytest.raises(TypeError, match="from_file: path: NoneType: allowed"):
+        tsbench.Experiment.from_file(None)
+    study = tsbench.Experiment.from_file(FILE, overrides={"methods": ["ns"], "sweeps": [], "variants": []}).run()
+    with pytest.raises(TypeError, match="write_reports: directory: NoneType: allowed"):
+        study.write_reports(None)
+    urdf = (ROOT / "experiments" / "robots" / "planar4r.urdf").read_text()
+    with pytest.raises(ValueError, match="looks like URDF text"):
+        tsbench.Model(urdf)
+    m = tsbench.Model("planar4r")
+    with pytest.raises(TypeError, match="q: NoneType: allowed: a sequence of 4 numbers"):
+        m.mass_matrix(None)
+    with pytest.raises(ValueError, match="u: 2 values: allowed: a sequence of 3 numbers"):
+        m.reflected_mass([0.1, 0.2, 0.3, 0.4], [1.0, 0.0], "ee")

@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence
 
 from . import _tsbench
@@ -41,12 +42,40 @@ def _toml_value(value: Any, key: str) -> str:
     raise TypeError(f"overrides[{key!r}]: {type(value).__name__}: allowed: bool, int, float, str, list, dict")
 
 
+_DOTTED_KEY = re.compile(r"[A-Za-z0-9_-]+(\.[A-Za-z0-9_-]+)*")
+
+
 def _overrides(overrides: Optional[Mapping[str, Any]]) -> List[str]:
     if overrides is None:
         return []
     if not isinstance(overrides, Mapping):
         raise TypeError(f"overrides: {type(overrides).__name__}: allowed: a dict of dotted.key -> value")
+    for k in overrides:
+        if not isinstance(k, str) or not _DOTTED_KEY.fullmatch(k):
+            raise ValueError(f"overrides: key {k!r}: allowed: a dotted key of letters, digits, `_` and `-` "
+                             "joined by `.` (the value goes in the dict's value)")
     return [f"{k}={_toml_value(v, k)}" for k, v in overrides.items()]
+
+
+def _path(value: Any, name: str) -> str:
+    """`value` as a path string, or a TypeError naming the argument."""
+    if not isinstance(value, (str, os.PathLike)):
+        raise TypeError(f"{name}: {type(value).__name__}: allowed: a path (str or os.PathLike)")
+    return os.fspath(value)
+
+
+def _numbers(values: Any, name: str, count: Optional[int] = None) -> List[float]:
+    """`values` as a list of floats, or an error naming the argument and what it allows."""
+    allowed = f"a sequence of {count} numbers" if count is not None else "a sequence of numbers"
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__len__"):
+        raise TypeError(f"{name}: {type(values).__name__}: allowed: {allowed}")
+    try:
+        out = [float(x) for x in values]
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: {values!r}: allowed: {allowed}") from None
+    if count is not None and len(out) != count:
+        raise ValueError(f"{name}: {len(out)} values: allowed: {allowed}")
+    return out
 
 
 class Study:
@@ -73,7 +102,7 @@ class Study:
 
     def write_reports(self, directory: "os.PathLike[str] | str", force: bool = False) -> None:
         """Write every report into `directory`; a directory holding another study's results needs `force`."""
-        self._inner.write_reports(os.fspath(directory), force)
+        self._inner.write_reports(_path(directory, "write_reports: directory"), bool(force))
 
 
 class Experiment:
@@ -86,8 +115,14 @@ class Experiment:
     def from_file(path: "os.PathLike[str] | str | Sequence[os.PathLike[str] | str]",
                   overrides: Optional[Mapping[str, Any]] = None) -> "Experiment":
         """Load one file (or several); `overrides` maps dotted keys to values, like `--set`."""
-        paths = [path] if isinstance(path, (str, os.PathLike)) else list(path)
-        return Experiment(_tsbench.Experiment.from_files([os.fspath(p) for p in paths], _overrides(overrides)))
+        if isinstance(path, (str, os.PathLike)):
+            paths = [path]
+        elif isinstance(path, (list, tuple)) and path:
+            paths = list(path)
+        else:
+            raise TypeError(f"from_file: path: {type(path).__name__}: allowed: a path or a non-empty list of paths")
+        return Experiment(_tsbench.Experiment.from_files([_path(p, "from_file: path") for p in paths],
+                                                         _overrides(overrides)))
 
     @staticmethod
     def from_toml(text: str, overrides: Optional[Mapping[str, Any]] = None) -> "Experiment":
@@ -103,12 +138,13 @@ class Experiment:
     def run(self, only: Optional[Iterable[str]] = None, threads: Optional[int] = None,
             progress: bool = False) -> Study:
         """Run the cases (ids or globs in `only`) with the GIL released; results do not depend on `threads`."""
-        if threads is not None and (not isinstance(threads, int) or threads < 1):
-            raise ValueError(f"threads: {threads!r}: allowed: an int >= 1 or None")
-        return Study(self._inner.run(list(only) if only is not None else None, threads, progress))
+        if isinstance(only, str):
+            only = [only]
+        return Study(self._inner.run(list(only) if only is not None else None, threads, bool(progress)))
 
 
-def register_law(name: str, fn: "Any" = None, params: Optional[Mapping[str, float]] = None) -> "Any":
+def register_law(name: str, fn: "Any" = None, params: Optional[Mapping[str, float]] = None,
+                 replace: bool = False) -> "Any":
     """Register `fn(inputs, params) -> alpha` as the time-scaling law `name`.
 
     `inputs` has the same inputs as a Rust law: `h`, `h_d` (NaN when its search failed), `minimal_gradient_norm`
@@ -116,13 +152,25 @@ def register_law(name: str, fn: "Any" = None, params: Optional[Mapping[str, floa
     this level, `k_h`, `k_hdot`, `alpha_min`. `params` holds the law's parameters: `params` given here as
     defaults, overridden by the experiment's `[scaling.laws.<name>]` (`k_h` and `k_hdot` are required from one of
     them). The returned alpha is clipped to [alpha_min, 1] and filtered like every law's. An exception ends the case
-    with an error naming its id and the exception. Usable as a decorator: `@register_law("mine")`.
+    with an error naming its id and the exception. A name already registered needs `replace=True`. Usable as a
+    decorator: `@register_law("mine")`.
     """
     if fn is None:
-        return lambda f: register_law(name, f, params)
+        return lambda f: register_law(name, f, params, replace)
+    if not isinstance(name, str):
+        raise TypeError(f"register_law: name: {type(name).__name__}: allowed: str")
     if not callable(fn):
         raise TypeError(f"register_law: fn: {type(fn).__name__}: allowed: a callable fn(inputs, params) -> float")
-    _tsbench.register_law(name, fn, None if params is None else {k: float(v) for k, v in params.items()})
+    values = None
+    if params is not None:
+        if not isinstance(params, Mapping):
+            raise TypeError(f"register_law: params: {type(params).__name__}: allowed: a dict of name -> number")
+        values = {}
+        for k, v in params.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+                raise TypeError(f"register_law: params[{k!r}] = {v!r}: allowed: a finite number")
+            values[str(k)] = float(v)
+    _tsbench.register_law(name, fn, values, bool(replace))
     return fn
 
 
@@ -138,7 +186,8 @@ class Model:
     """A robot model (built-in name or URDF path) with its workspace, for analysis next to other libraries."""
 
     def __init__(self, name_or_path: "os.PathLike[str] | str", locked: Optional[Mapping[str, float]] = None) -> None:
-        self._inner = _tsbench.Model.load(os.fspath(name_or_path), dict(locked) if locked else None)
+        self._inner = _tsbench.Model.load(_path(name_or_path, "Model: name_or_path"),
+                                          dict(locked) if locked else None)
 
     @staticmethod
     def from_urdf(name_or_path: "os.PathLike[str] | str", locked: Optional[Mapping[str, float]] = None) -> "Model":
@@ -160,17 +209,17 @@ class Model:
         """M(q) [kg m^2] as an n x n NumPy array."""
         import numpy as np
 
-        return np.asarray(self._inner.mass_matrix([float(x) for x in q]))
+        return np.asarray(self._inner.mass_matrix(_numbers(q, "q", self.nv)))
 
     def jacobian(self, q: Sequence[float], frame: str) -> "Any":
         """The 6 x n Jacobian of `frame` (linear rows first, world-aligned axes at the frame origin)."""
         import numpy as np
 
-        return np.asarray(self._inner.jacobian([float(x) for x in q], frame))
+        return np.asarray(self._inner.jacobian(_numbers(q, "q", self.nv), frame))
 
     def reflected_mass(self, q: Sequence[float], u: Sequence[float], frame: str) -> "tuple[float, Any]":
         """The reflected mass m_u [kg] of `frame` along `u` and its gradient dm_u/dq as a NumPy array."""
         import numpy as np
 
-        m, grad = self._inner.reflected_mass([float(x) for x in q], [float(x) for x in u], frame)
+        m, grad = self._inner.reflected_mass(_numbers(q, "q", self.nv), _numbers(u, "u", 3), frame)
         return m, np.asarray(grad)

@@ -108,14 +108,25 @@ pub fn resolve(r: &ResolveInput) -> Result<Resolved, String> {
             p.knots_per_segment
         ));
     }
+    // what no schedule can reach is refused here; the exact range (the α filter's lag included) is checked
+    // as soon as the reference has run
+    let (shortest, longest) = (r.nominal_duration, r.nominal_duration / r.alpha_min);
     if let Some(b) = p.budget {
-        if !(b.is_finite() && b > 0.0) {
-            return Err(format!("budget = {b}: allowed: a cycle time > 0 [s]"));
+        if !(b.is_finite() && b >= shortest && b <= longest) {
+            return Err(format!(
+                "budget = {b}: allowed: a cycle time a schedule can reach, within [{shortest:.4}, {longest:.4}] s \
+                 (nominal … nominal/α_min)"
+            ));
         }
     }
-    if !(p.budget_pct.is_finite() && p.budget_pct > -100.0) {
+    let (low, high) = (
+        100.0 * (r.alpha_min - 1.0),
+        100.0 * (1.0 / r.alpha_min - 1.0),
+    );
+    if !(p.budget_pct.is_finite() && p.budget_pct >= low && p.budget_pct <= high) {
         return Err(format!(
-            "budget_pct = {}: allowed: a finite number > −100 [%]",
+            "budget_pct = {}: allowed: [{low:.1}, {high:.1}] % (the reference's cycle time lies between nominal \
+             and nominal/α_min, so no schedule reaches a budget outside α_min … 1/α_min times it)",
             p.budget_pct
         ));
     }

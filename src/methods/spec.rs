@@ -144,10 +144,17 @@ impl MethodInfo {
 pub fn parse<T: DeserializeOwned + Default>(table: Option<&toml::Value>) -> Result<T, String> {
     match table {
         None => Ok(T::default()),
-        Some(v) => v
-            .clone()
-            .try_into()
-            .map_err(|e: toml::de::Error| e.message().trim().to_string()),
+        Some(v) => serde_path_to_error::deserialize(v.clone()).map_err(
+            |e: serde_path_to_error::Error<toml::de::Error>| {
+                let key = e.path().to_string();
+                let message = e.into_inner().message().trim().to_string();
+                if key == "." {
+                    message
+                } else {
+                    format!("`{key}`: {message}")
+                }
+            },
+        ),
     }
 }
 

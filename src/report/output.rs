@@ -17,7 +17,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Error> {
     let mut manifest: Option<Manifest> = None;
     for d in dirs {
         let path = d.join("study.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| {
+        let text = crate::files::read_bounded(&path, 1 << 24, "study.json").map_err(|e| {
             Error::io(
                 &path,
                 format!("{e} (not the output of `tsbench run --only/--shard`)"),
@@ -107,22 +107,22 @@ pub struct RunRecord {
     pub shard: Option<String>,
 }
 
-/// The command recorded by `tsbench all`, which may always replace what it wrote itself (it regenerates `reports/`
-/// whatever the experiments are now).
+/// The command recorded by `tsbench all`; like any other, it may replace only what the same request wrote (the
+/// same experiments and overrides).
 pub const ALL_COMMAND: &str = "cargo run --release -- all";
 
-/// Refuse to write `record`'s results into `out` when `out` holds the metrics of a different request, unless
-/// `force` (or both are `tsbench all`).
+/// Refuse to write `record`'s results into `out` when `out` holds the metrics of a different request (another
+/// command, other experiments, other overrides or another selection), unless `force`.
 pub fn check_overwrite(out: &Path, record: &RunRecord, force: bool) -> Result<(), Error> {
     if force || !out.join("metrics.json").exists() {
         return Ok(());
     }
-    let previous: Option<RunRecord> = std::fs::read_to_string(out.join("run.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok());
+    let previous: Option<RunRecord> =
+        crate::files::read_bounded(&out.join("run.json"), 1 << 20, "run.json")
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok());
     match previous {
         Some(p) if p == *record => Ok(()),
-        Some(p) if p.command == ALL_COMMAND && record.command == ALL_COMMAND => Ok(()),
         Some(p) => Err(Error::io(
             out,
             format!(

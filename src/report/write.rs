@@ -5,7 +5,7 @@ use crate::run::CaseResult;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// `{case_id: {metric: value}}` with sorted keys and values in `{:.9e}`-free fixed formatting (shortest
 /// round-trip representation, NaN as null).
@@ -79,15 +79,97 @@ pub struct OutputLock {
     _file: std::fs::File,
 }
 
-/// Check that `out` can become the output directory and lock it: it is a directory or does not exist, its
-/// nearest existing ancestor is a writable directory, and no other tsbench run holds the lock. Nothing is left
-/// behind by the check.
+/// The directory a run writes into: `out` itself, or the directory a symbolic link `out` points to (the link is
+/// kept and its target written, never replaced by a directory of its own).
+pub fn resolve_output(out: &Path) -> Result<PathBuf, String> {
+    let shown = out.display();
+    match std::fs::symlink_metadata(out) {
+        Ok(m) if m.file_type().is_symlink() => {
+            let target = std::fs::canonicalize(out).map_err(|e| {
+                format!("--out {shown}: a symbolic link that does not resolve ({e}): allowed: a link to a directory")
+            })?;
+            if !target.is_dir() {
+                return Err(format!(
+                    "--out {shown}: a symbolic link to `{}`, which is not a directory: allowed: a link to a directory",
+                    target.display()
+                ));
+            }
+            Ok(target)
+        }
+        _ => Ok(out.to_path_buf()),
+    }
+}
+
+/// The first entry under `dir` (symbolic links not followed) that is neither a regular file, a directory nor a
+/// symbolic link: a FIFO, socket or device, which a run could not carry over without blocking or reading forever.
+fn special_entry(dir: &Path, depth: usize) -> std::io::Result<Option<(PathBuf, &'static str)>> {
+    for e in std::fs::read_dir(dir)? {
+        let e = e?;
+        let t = e.file_type()?;
+        if t.is_dir() && depth < 8 {
+            if let Some(found) = special_entry(&e.path(), depth + 1)? {
+                return Ok(Some(found));
+            }
+        } else if !(t.is_file() || t.is_dir() || t.is_symlink()) {
+            return Ok(Some((e.path(), crate::files::kind(&t))));
+        }
+    }
+    Ok(None)
+}
+
+/// Whether process `pid` is alive (Linux: `/proc/<pid>`; elsewhere every pid counts as alive).
+fn alive(pid: u32) -> bool {
+    !Path::new("/proc/self").exists() || Path::new(&format!("/proc/{pid}")).exists()
+}
+
+/// Remove the staging (`.tmp-<name>-<pid>`) and retired (`.old-<name>-<pid>`) directories of `out` that a run
+/// killed before it could clean up left behind (their process is gone).
+fn remove_abandoned_staging(parent: &Path, name: &str) {
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let file = e.file_name();
+        let Some(file) = file.to_str() else { continue };
+        let pid = [".tmp-", ".old-"]
+            .iter()
+            .filter_map(|p| file.strip_prefix(p))
+            .filter_map(|rest| rest.strip_prefix(name)?.strip_prefix('-'))
+            .find_map(|pid| pid.parse::<u32>().ok());
+        if let Some(pid) = pid {
+            if pid != std::process::id() && !alive(pid) {
+                let _ = std::fs::remove_dir_all(e.path());
+            }
+        }
+    }
+}
+
+/// Check that `out` can become the output directory and lock it: it is a directory (or a link to one) or does
+/// not exist, it holds no FIFO, socket or device, its nearest existing ancestor is a writable directory, and no
+/// other tsbench run holds the lock. Nothing is left behind by the check.
 pub fn claim_output(out: &Path) -> Result<OutputLock, String> {
     let shown = out.display();
+    let resolved = resolve_output(out)?;
+    let out = resolved.as_path();
     if out.exists() && !out.is_dir() {
         return Err(format!(
             "--out {shown}: exists and is not a directory: allowed: a directory or a path that does not exist"
         ));
+    }
+    if std::fs::symlink_metadata(out).is_ok() && std::fs::metadata(out).is_err() {
+        return Err(format!(
+            "--out {shown}: cannot be resolved (a symbolic link loop?): allowed: a directory or a path that does not exist"
+        ));
+    }
+    if out.is_dir() {
+        let found = special_entry(out, 0)
+            .map_err(|e| format!("--out {shown}: cannot read the directory: {e}"))?;
+        if let Some((path, kind)) = found {
+            return Err(format!(
+                "--out {shown}: holds `{}`, {kind}: allowed: regular files, directories and symbolic links only",
+                path.display()
+            ));
+        }
     }
     let mut ancestor = out;
     while !ancestor.exists() {
@@ -140,35 +222,70 @@ impl Drop for Staging<'_> {
     }
 }
 
+/// Copy `from` to `to` without following symbolic links (a link is copied as a link).
 fn copy_recursive(from: &Path, to: &Path) -> std::io::Result<()> {
-    if from.is_dir() {
+    let t = std::fs::symlink_metadata(from)?.file_type();
+    if t.is_symlink() {
+        copy_link(from, to)
+    } else if t.is_dir() {
         std::fs::create_dir_all(to)?;
         for e in std::fs::read_dir(from)? {
             let e = e?;
             copy_recursive(&e.path(), &to.join(e.file_name()))?;
         }
         Ok(())
-    } else {
+    } else if t.is_file() {
         std::fs::copy(from, to).map(|_| ())
+    } else {
+        Err(std::io::Error::other(format!(
+            "`{}` is {}: allowed: regular files, directories and symbolic links",
+            from.display(),
+            crate::files::kind(&t)
+        )))
     }
 }
 
+#[cfg(unix)]
+fn copy_link(from: &Path, to: &Path) -> std::io::Result<()> {
+    std::os::unix::fs::symlink(std::fs::read_link(from)?, to)
+}
+
+#[cfg(not(unix))]
+fn copy_link(from: &Path, to: &Path) -> std::io::Result<()> {
+    std::fs::copy(from, to).map(|_| ())
+}
+
+/// The list of the entries a run wrote into its output directory (one name a line), kept there so that the next
+/// run replaces exactly those and carries every other file over.
+pub const OWN_FILES: &str = ".tsbench-files";
+
+/// The entries of `dir` that a previous run wrote (its [`OWN_FILES`]), or None when it did not say.
+fn own_files(dir: &Path) -> Option<std::collections::BTreeSet<String>> {
+    let text = crate::files::read_bounded(&dir.join(OWN_FILES), 1 << 20, "the file list").ok()?;
+    Some(text.lines().map(str::to_owned).collect())
+}
+
 /// Write `metrics.json`, `traces/<case>.csv` and whatever `extra` puts into the directory it is given, into
-/// `out`. Everything is staged in a sibling directory (with the files of `out` this run does not produce copied
-/// over), and the staged directory replaces `out` in one rename; the previous `out` is kept until that rename
-/// succeeded and restored if it fails. A failure at any point leaves `out` complete and removes the staging.
+/// `out` (the directory a symbolic link `out` points to). Everything is staged in a sibling directory, together
+/// with the files of `out` that no earlier run wrote (a user's own files; what an earlier run wrote and this one
+/// does not is dropped, so the directory holds exactly one study's output), and the staged directory replaces
+/// `out` in one rename; the previous `out` is kept until that rename succeeded and restored if it fails. A
+/// failure at any point leaves `out` complete and removes the staging.
 pub fn write_run(
     out: &Path,
     cases: &[CaseResult],
     extra: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), String> {
+    let resolved = resolve_output(out)?;
     let io = |e: std::io::Error| format!("{}: {e}", out.display());
+    let out = resolved.as_path();
     let parent = out
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     std::fs::create_dir_all(parent).map_err(io)?;
     let name = out.file_name().and_then(|s| s.to_str()).unwrap_or("out");
+    remove_abandoned_staging(parent, name);
     let pid = std::process::id();
     let tmp = parent.join(format!(".tmp-{name}-{pid}"));
     if tmp.exists() {
@@ -196,11 +313,23 @@ pub fn write_run(
         .collect::<std::io::Result<()>>()
         .map_err(io)?;
     extra(&tmp)?;
+    let mut mine: Vec<String> = std::fs::read_dir(&tmp)
+        .map_err(io)?
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .collect();
+    mine.push(OWN_FILES.into());
+    mine.sort();
+    std::fs::write(tmp.join(OWN_FILES), mine.join("\n") + "\n").map_err(io)?;
     if out.is_dir() {
+        let earlier = own_files(out);
         for entry in std::fs::read_dir(out).map_err(io)? {
             let entry = entry.map_err(io)?;
-            let staged = tmp.join(entry.file_name());
-            if !staged.exists() {
+            let file = entry.file_name();
+            let theirs = earlier
+                .as_ref()
+                .is_some_and(|own| file.to_str().is_some_and(|f| own.contains(f)));
+            let staged = tmp.join(&file);
+            if !theirs && std::fs::symlink_metadata(&staged).is_err() {
                 copy_recursive(&entry.path(), &staged).map_err(io)?;
             }
         }

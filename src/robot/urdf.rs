@@ -79,6 +79,10 @@ pub const MAX_URDF_BYTES: u64 = 16 << 20;
 /// Deepest element nesting accepted (a URDF needs 4; the XML parser recurses per level).
 pub const MAX_XML_DEPTH: usize = 64;
 
+/// Most `<joint>` elements and most `<link>` elements in a URDF: far beyond any arm, and small enough that
+/// every n × n workspace of the dynamics stays in megabytes. Counted in the text before anything is parsed.
+pub const MAX_URDF_ELEMENTS: usize = 1024;
+
 /// Load a URDF file.
 pub fn load_urdf_file(path: &Path) -> Result<Model, ModelError> {
     load_urdf_str(&read_urdf(path)?, path)
@@ -86,23 +90,25 @@ pub fn load_urdf_file(path: &Path) -> Result<Model, ModelError> {
 
 /// The text of a URDF file of at most [`MAX_URDF_BYTES`].
 fn read_urdf(path: &Path) -> Result<String, ModelError> {
-    let read = |message: String| ModelError::Read {
-        path: path.to_path_buf(),
-        message,
-    };
-    let size = std::fs::metadata(path)
-        .map_err(|e| read(e.to_string()))?
-        .len();
-    if size > MAX_URDF_BYTES {
-        return Err(read(format!(
-            "{size} bytes: allowed: at most {MAX_URDF_BYTES} bytes"
-        )));
-    }
-    std::fs::read_to_string(path).map_err(|e| read(e.to_string()))
+    crate::files::read_bounded(path, MAX_URDF_BYTES, "a URDF file").map_err(|message| {
+        ModelError::Read {
+            path: path.to_path_buf(),
+            message,
+        }
+    })
 }
 
-/// Nesting depth of the XML elements (a cheap scan before the recursive parser sees the text).
-fn xml_depth(text: &str) -> usize {
+/// What a cheap scan of the XML finds before the parser sees the text: the nesting depth and the number of
+/// `<joint>` and `<link>` elements.
+#[derive(Default)]
+struct XmlShape {
+    depth: usize,
+    joints: usize,
+    links: usize,
+}
+
+fn xml_shape(text: &str) -> XmlShape {
+    let mut shape = XmlShape::default();
     let (mut depth, mut deepest) = (0usize, 0usize);
     let b = text.as_bytes();
     let mut i = 0;
@@ -112,16 +118,25 @@ fn xml_depth(text: &str) -> usize {
             let tag = &text[i + 1..close];
             if tag.starts_with('/') {
                 depth = depth.saturating_sub(1);
-            } else if !(tag.starts_with('?') || tag.starts_with('!') || tag.ends_with('/')) {
-                depth += 1;
-                deepest = deepest.max(depth);
+            } else if !(tag.starts_with('?') || tag.starts_with('!')) {
+                let name = tag.split(|c: char| c.is_whitespace() || c == '/').next();
+                match name {
+                    Some("joint") => shape.joints += 1,
+                    Some("link") => shape.links += 1,
+                    _ => {}
+                }
+                if !tag.ends_with('/') {
+                    depth += 1;
+                    deepest = deepest.max(depth);
+                }
             }
             i = close + 1;
         } else {
             i += 1;
         }
     }
-    deepest
+    shape.depth = deepest;
+    shape
 }
 
 fn pose(p: &urdf_rs::Pose) -> Se3 {
@@ -142,17 +157,37 @@ pub type Locked = std::collections::BTreeMap<String, f64>;
 
 /// [`load_urdf_str`] with the joints of `locked` held at their values.
 pub fn load_urdf_str_locked(text: &str, path: &Path, locked: &Locked) -> Result<Model, ModelError> {
-    let depth = xml_depth(text);
-    if depth > MAX_XML_DEPTH {
-        return Err(ModelError::Structure {
-            path: path.to_path_buf(),
-            message: format!("elements nested {depth} deep: allowed: at most {MAX_XML_DEPTH}"),
-        });
+    let shape = xml_shape(text);
+    let refuse = |message: String| ModelError::Structure {
+        path: path.to_path_buf(),
+        message,
+    };
+    if shape.depth > MAX_XML_DEPTH {
+        return Err(refuse(format!(
+            "elements nested {} deep: allowed: at most {MAX_XML_DEPTH}",
+            shape.depth
+        )));
+    }
+    for (what, n) in [("<joint>", shape.joints), ("<link>", shape.links)] {
+        if n > MAX_URDF_ELEMENTS {
+            return Err(refuse(format!(
+                "{n} {what} elements: allowed: at most {MAX_URDF_ELEMENTS}"
+            )));
+        }
     }
     let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Read {
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;
+    if let Some(name) = joints_without_limit(text).first() {
+        return Err(ModelError::Structure {
+            path: path.to_path_buf(),
+            message: format!(
+                "<joint name=\"{name}\">: a revolute or prismatic joint without <limit>: allowed: \
+                 <limit lower=\"…\" upper=\"…\" effort=\"…\" velocity=\"…\"/> (or type=\"continuous\")"
+            ),
+        });
+    }
     let gravity = parse_gravity(text, path)?;
     check_names_and_limits(&robot, path)?;
     check_locked_and_mimic(&robot, path, locked)?;
@@ -379,8 +414,21 @@ fn check_locked_and_mimic(
             )));
         }
     }
-    for joint in &robot.joints {
-        if let (Some(m), false) = (&joint.mimic, locked.contains_key(&joint.name)) {
+    for joint in robot.joints.iter().filter(|j| moving(j)) {
+        let Some(m) = &joint.mimic else { continue };
+        if m.joint == joint.name {
+            return Err(structure(format!(
+                "<joint name=\"{}\"> <mimic joint=\"{}\">: a joint cannot mimic itself",
+                joint.name, m.joint
+            )));
+        }
+        if !robot.joints.iter().any(|j| j.name == m.joint) {
+            return Err(structure(format!(
+                "<joint name=\"{}\"> <mimic joint=\"{}\">: no such joint: allowed: the name of another joint",
+                joint.name, m.joint
+            )));
+        }
+        if !locked.contains_key(&joint.name) {
             return Err(structure(format!(
                 "joint `{}` mimics `{}`: mimic joints are not followed; allowed: hold it with \
                  `locked_joints = {{ {} = <value> }}` in the experiment",
@@ -389,6 +437,63 @@ fn check_locked_and_mimic(
         }
     }
     Ok(())
+}
+
+/// The revolute and prismatic joints (children of `<robot>`) that have no `<limit>` element, which the URDF
+/// format requires of them (a parser's default of [0, 0] would hold them still without a word).
+fn joints_without_limit(text: &str) -> Vec<String> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(text);
+    let mut depth = 0usize;
+    let mut current: Option<(String, bool)> = None;
+    let mut missing = Vec::new();
+    let attr = |e: &quick_xml::events::BytesStart, key: &[u8]| -> Option<String> {
+        e.attributes()
+            .flatten()
+            .find(|a| a.key.as_ref() == key)
+            .and_then(|a| String::from_utf8(a.value.into_owned()).ok())
+    };
+    loop {
+        match reader.read_event() {
+            Ok(Event::Start(e)) => {
+                depth += 1;
+                if depth == 2 && e.name().as_ref() == b"joint" {
+                    let kind = attr(&e, b"type").unwrap_or_default();
+                    if kind == "revolute" || kind == "prismatic" {
+                        current = Some((attr(&e, b"name").unwrap_or_default(), false));
+                    }
+                } else if depth == 3 && e.name().as_ref() == b"limit" {
+                    if let Some(c) = current.as_mut() {
+                        c.1 = true;
+                    }
+                }
+            }
+            Ok(Event::Empty(e)) => {
+                if depth == 2 && e.name().as_ref() == b"limit" {
+                    if let Some(c) = current.as_mut() {
+                        c.1 = true;
+                    }
+                } else if depth == 1 && e.name().as_ref() == b"joint" {
+                    let kind = attr(&e, b"type").unwrap_or_default();
+                    if kind == "revolute" || kind == "prismatic" {
+                        missing.push(attr(&e, b"name").unwrap_or_default());
+                    }
+                }
+            }
+            Ok(Event::End(_)) => {
+                if depth == 2 {
+                    if let Some((name, false)) = current.take() {
+                        missing.push(name);
+                    }
+                    current = None;
+                }
+                depth = depth.saturating_sub(1);
+            }
+            Ok(Event::Eof) | Err(_) => break,
+            _ => {}
+        }
+    }
+    missing
 }
 
 /// Unique link and joint names, no joint that is its own parent, finite revolute and prismatic limits with

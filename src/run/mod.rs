@@ -4,6 +4,7 @@
 //! A single auxiliary task is the hierarchy with no auxiliary task levels ([`stack::Stack`]); every law and
 //! every baseline goes through this loop on every experiment the method table allows.
 
+pub mod cancel;
 pub mod case;
 pub mod energy;
 pub mod matched;
@@ -49,6 +50,9 @@ pub enum RunError {
     /// the time-scaling law could not compute its command at time t
     #[error("the time-scaling law failed at t = {t:.3} s: {message}")]
     Law { t: f64, message: String },
+    /// the study was asked to stop (see [`cancel`])
+    #[error("cancelled at t = {t:.3} s")]
+    Cancelled { t: f64 },
 }
 
 /// Largest number of samples reserved up front (a longer run grows its buffers).
@@ -518,6 +522,9 @@ impl<'a> Runner<'a> {
         let t = self.sim.state.t;
         if let Some(end) = self.finished_before(t) {
             return end;
+        }
+        if cancel::requested() {
+            return Err(RunError::Cancelled { t });
         }
         let st = &self.case.settings;
         let step_start = std::time::Instant::now();

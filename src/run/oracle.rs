@@ -233,7 +233,12 @@ fn visit(
         fresh.truncate(end.saturating_sub(l.history.len()));
         fresh
     };
-    let values: Vec<f64> = fresh.par_iter().map(|w| objective(w)).collect();
+    // the case's cancellation flag goes with the evaluations to the threads that run them
+    let flag = super::cancel::current();
+    let values: Vec<f64> = fresh
+        .par_iter()
+        .map(|w| super::cancel::with_flag(flag.clone(), || objective(w)))
+        .collect();
     let complete = {
         let mut l = log.lock().expect("log");
         for (w, j) in fresh.iter().zip(values) {

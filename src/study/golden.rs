@@ -16,7 +16,7 @@ pub struct Violation {
 
 /// Read a golden `metrics.json`; `null` values are NaN.
 pub fn read_golden(path: &Path) -> Result<BTreeMap<String, BTreeMap<String, f64>>, String> {
-    let text = std::fs::read_to_string(path)
+    let text = crate::files::read_bounded(path, 1 << 28, "a metrics file")
         .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     let raw: UniqueMap<UniqueMap<Option<f64>>> = serde_json::from_str(&text).map_err(|e| {
         format!(

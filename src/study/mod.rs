@@ -34,6 +34,8 @@ pub struct LoadedExperiment {
     pub settings: CaseSettings,
     pub cases: Vec<Case>,
     pub model: Model,
+    /// the methods the file was resolved with (refinement points and cached records are resolved with them too)
+    pub table: MethodTable,
 }
 
 /// `experiments/*.toml` in `dir`, sorted.
@@ -68,8 +70,15 @@ impl std::str::FromStr for Override {
             .split_once('=')
             .ok_or_else(|| bad("allowed: dotted.key=value".into()))?;
         let key = key.trim();
-        if key.is_empty() || key.split('.').any(|p| p.is_empty()) {
-            return Err(bad(format!("`{key}` is not a dotted key")));
+        let bare = |p: &str| {
+            !p.is_empty()
+                && p.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        };
+        if !key.split('.').all(bare) {
+            return Err(bad(format!(
+                "`{key}` is not a dotted key: allowed: parts of letters, digits, `_` and `-` joined by `.`"
+            )));
         }
         let parsed: toml::Table = toml::from_str(&format!("v = {}", value.trim()))
             .map_err(|e| bad(format!("the value is not TOML: {}", e.message().trim())))?;
@@ -100,19 +109,12 @@ pub fn apply_override(table: &mut toml::Table, o: &Override) -> Result<(), Error
 }
 
 fn read_text(path: &Path) -> Result<String, ExperimentError> {
-    let read = |message: String| ExperimentError::Read {
-        path: path.to_path_buf(),
-        message,
-    };
-    let size = std::fs::metadata(path)
-        .map_err(|e| read(e.to_string()))?
-        .len();
-    if size > MAX_FILE_BYTES {
-        return Err(read(format!(
-            "{size} bytes: allowed: at most {MAX_FILE_BYTES} bytes for an experiment file"
-        )));
-    }
-    std::fs::read_to_string(path).map_err(|e| read(e.to_string()))
+    crate::files::read_bounded(path, MAX_FILE_BYTES, "an experiment file").map_err(|message| {
+        ExperimentError::Read {
+            path: path.to_path_buf(),
+            message,
+        }
+    })
 }
 
 /// Load, validate and resolve one file with the built-in methods.
@@ -186,6 +188,7 @@ pub fn load_experiment_text(
         settings,
         cases,
         model,
+        table: table.clone(),
     })
 }
 
@@ -383,15 +386,16 @@ pub fn run_cases_cached(
 }
 
 /// [`run_cases_cached`] that another thread can stop by setting `cancel`: cases not started by then are not run,
-/// and the study ends with [`Error::Cancelled`] (cases already running finish first).
+/// cases running stop at their next control step, and the study ends with [`Error::Cancelled`].
 pub fn run_cases_cancellable(
     loaded: &[LoadedExperiment],
     progress: bool,
     cache: Option<&Path>,
     refine: bool,
-    cancel: Option<&std::sync::atomic::AtomicBool>,
+    cancel: Option<&std::sync::Arc<std::sync::atomic::AtomicBool>>,
 ) -> Result<Vec<CaseResult>, Error> {
-    let table = MethodTable::default();
+    // the first file's methods: a study's files are loaded with one table
+    let table = loaded.first().map(|l| l.table.clone()).unwrap_or_default();
     let jobs: Vec<(&LoadedExperiment, &Case)> = loaded
         .iter()
         .flat_map(|l| l.cases.iter().map(move |c| (l, c)))
@@ -551,7 +555,7 @@ fn run_round(
     cache: Option<&Path>,
     table: &MethodTable,
     bar: &indicatif::ProgressBar,
-    cancel: Option<&std::sync::atomic::AtomicBool>,
+    cancel: Option<&std::sync::Arc<std::sync::atomic::AtomicBool>>,
 ) -> Vec<(usize, Result<CaseResult, Error>)> {
     order
         .par_iter()
@@ -572,21 +576,33 @@ fn run_round(
                 (Some(dir), Some(k)) => records::read(dir, k, table).ok().flatten(),
                 _ => None,
             };
+            let flag = cancel.cloned();
+            let run = || {
+                crate::run::cancel::with_flag(flag, || {
+                    crate::run::run_given_reference(&l.model, case, reference_cycle_time)
+                })
+            };
             let r = match cached {
                 Some(r) => Ok(r),
-                None => crate::run::run_given_reference(&l.model, case, reference_cycle_time)
-                    .map_err(|e| e.to_string())
-                    .and_then(|r| {
-                        if let (Some(dir), Some(k)) = (cache, &key) {
-                            records::write(dir, k, &r)?;
-                        }
-                        Ok(r)
-                    })
-                    .map_err(|message| Error::Case {
-                        case: case.id(),
-                        file: l.path.clone(),
-                        message,
-                    }),
+                None => match run() {
+                    Err(crate::run::RunError::Cancelled { .. }) => {
+                        bar.inc(1);
+                        return (i, Err(Error::Cancelled));
+                    }
+                    other => other,
+                }
+                .map_err(|e| e.to_string())
+                .and_then(|r| {
+                    if let (Some(dir), Some(k)) = (cache, &key) {
+                        records::write(dir, k, &r)?;
+                    }
+                    Ok(r)
+                })
+                .map_err(|message| Error::Case {
+                    case: case.id(),
+                    file: l.path.clone(),
+                    message,
+                }),
             };
             bar.inc(1);
             (i, r)

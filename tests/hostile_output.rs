@@ -1,0 +1,168 @@
+//! The output directory holds exactly one study's files: `all` does not replace another request's results, a
+//! symbolic link stays a link (its target is written), a symbolic link inside is carried over as a link, what an
+//! earlier run wrote and this one does not is dropped, a user's own files are kept, and staging directories of
+//! killed runs are removed.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn tsbench(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_tsbench"))
+        .args(args)
+        .output()
+        .expect("run tsbench");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+fn tmp(name: &str) -> PathBuf {
+    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let d = std::env::temp_dir().join(format!("tsbench-output-{}-{name}-{k}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn r4() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("experiments/planar4r_hierarchy.toml")
+        .display()
+        .to_string()
+}
+
+/// A quick 4R study (two short cases) into `out` with `extra` overrides.
+fn quick(out: &Path, extra: &[&str]) -> (i32, String, String) {
+    let mut args = vec![
+        "run".to_string(),
+        r4(),
+        "--out".into(),
+        out.display().to_string(),
+        "--quiet".into(),
+        "--set".into(),
+        "sweeps=[]".into(),
+        "--set".into(),
+        "variants=[]".into(),
+        "--set".into(),
+        "settle_time=0.0".into(),
+    ];
+    for e in extra {
+        args.push(e.to_string());
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    tsbench(&args)
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn all_does_not_replace_the_results_of_another_request() {
+    let dir = tmp("all");
+    let out = dir.join("reports");
+    std::fs::create_dir_all(&out).unwrap();
+    // what `tsbench all` wrote over other experiments (or with other overrides)
+    let record = serde_json::json!({
+        "command": tsbench::report::output::ALL_COMMAND,
+        "experiments": ["lwr_pick_place", "planar4r_hierarchy"],
+        "overrides": [], "only": [], "shard": null
+    });
+    std::fs::write(out.join("run.json"), record.to_string()).unwrap();
+    std::fs::write(out.join("metrics.json"), "{}\n").unwrap();
+    let experiments = dir.join("experiments");
+    std::fs::create_dir_all(&experiments).unwrap();
+    std::fs::copy(r4(), experiments.join("planar4r_hierarchy.toml")).unwrap();
+    let (e, o) = (experiments.to_str().unwrap(), out.to_str().unwrap());
+    for extra in [&[][..], &["--set", "dt=0.002"][..]] {
+        let mut args = vec!["all", "--experiments", e, "--out", o, "--quiet"];
+        args.extend(extra);
+        let (code, _, err) = tsbench(&args);
+        assert_eq!(code, 2, "{extra:?}: {err}");
+        assert!(err.contains("this run would replace them"), "{err}");
+        assert!(err.contains("lwr_pick_place, planar4r_hierarchy"), "{err}");
+        assert_eq!(
+            std::fs::read_to_string(out.join("metrics.json")).unwrap(),
+            "{}\n"
+        );
+    }
+}
+
+#[test]
+fn a_symbolic_link_as_the_output_is_kept_and_its_target_written() {
+    let dir = tmp("link");
+    let target = dir.join("target");
+    std::fs::create_dir_all(&target).unwrap();
+    let link = dir.join("link");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    let (code, _, err) = quick(&link, &["--set", r#"methods=["ns"]"#]);
+    assert_eq!(code, 0, "{err}");
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(target.join("metrics.json").exists());
+    // the library's writer keeps the link too
+    tsbench::report::write::write_run(&link, &[], |_| Ok(())).unwrap();
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(target.join("metrics.json").exists());
+}
+
+#[test]
+fn one_study_per_directory_own_files_kept_links_kept_as_links_and_abandoned_staging_removed() {
+    let dir = tmp("stale");
+    let out = dir.join("out");
+    let (code, _, err) = quick(
+        &out,
+        &[
+            "--set",
+            r#"methods=["ts_hd","oracle"]"#,
+            "--set",
+            "baselines.oracle={max_evaluations=2}",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(out.join("oracle_planar4r_hierarchy.json").exists());
+    // the user's own file, and a link to a big directory elsewhere
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let elsewhere = dir.join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    std::fs::write(elsewhere.join("big.bin"), vec![0u8; 1 << 16]).unwrap();
+    std::os::unix::fs::symlink(&elsewhere, out.join("data")).unwrap();
+    // a run killed with SIGKILL left its staging and retired directories behind (a pid that is not alive)
+    let dead = 4_194_000u32;
+    assert!(!Path::new(&format!("/proc/{dead}")).exists());
+    std::fs::create_dir_all(dir.join(format!(".tmp-out-{dead}"))).unwrap();
+    std::fs::create_dir_all(dir.join(format!(".old-out-{dead}"))).unwrap();
+    let (code, _, err) = quick(&out, &["--set", r#"methods=["ts_hd"]"#, "--force"]);
+    assert_eq!(code, 0, "{err}");
+    let now = names(&out);
+    assert!(
+        !now.iter().any(|n| n.starts_with("oracle_")),
+        "the earlier study's oracle file is left: {now:?}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    let data = std::fs::symlink_metadata(out.join("data")).unwrap();
+    assert!(
+        data.file_type().is_symlink(),
+        "the link was replaced by a copy"
+    );
+    assert_eq!(
+        names(&dir),
+        vec!["elsewhere".to_string(), "out".to_string()]
+    );
+}
