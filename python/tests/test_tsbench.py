@@ -320,3 +320,15 @@ def test_bad_arguments_name_the_argument_and_what_it_allows(tmp_path):
         m.mass_matrix(None)
     with pytest.raises(ValueError, match="u: 2 values: allowed: a sequence of 3 numbers"):
         m.reflected_mass([0.1, 0.2, 0.3, 0.4], [1.0, 0.0], "ee")
+
+
+def test_a_refined_sweep_of_a_python_law_resolves_its_refinement_points():
+    sets = {
+        "methods": ["py_ts_hd"],
+        "scaling.laws.py_ts_hd": {"k_h": 10.0, "k_hdot": 5.0},
+        "sweeps": [{"method": "py_ts_hd", "axes": {"scaling.laws.py_ts_hd.k_h": [1.0, 1000.0]}, "refine": True}],
+        "refine": {"max_gap": 0.01, "rounds": 1},
+    }
+    e = tsbench.Experiment.from_toml(_one_case_text(), overrides=sets)
+    rows = e.run(threads=2).metrics()
+    assert len(rows) > len(e.cases()), [r["case"] for r in rows]
