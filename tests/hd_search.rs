@@ -389,10 +389,14 @@ fn level_searches_do_not_stall_on_a_kept_curvature() {
     // the constrained minimum of the same manifolds for every method, so it must agree with `ns`'s.
     let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("experiments/planar4r_scenarios.toml");
-    let overrides: Vec<tsbench::study::Override> = [r#"methods=["nominal","ns"]"#, "sweeps=[]"]
-        .iter()
-        .map(|s| s.parse().unwrap())
-        .collect();
+    let overrides: Vec<tsbench::study::Override> = [
+        r#"methods=["nominal","ns"]"#,
+        "sweeps=[]",
+        "scenarios.count=6",
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect();
     let mut loaded = tsbench::study::load_with(&[file], &Default::default(), &overrides).unwrap();
     tsbench::study::select(&mut loaded, &["*/scenario=5".to_string()], None).unwrap();
     let l = &loaded[0];

@@ -278,6 +278,7 @@ mod tests {
             q_start: Vec::new(),
             q_end: Vec::new(),
             step_cost_us: [0.0; 2],
+            wall_seconds: 0.0,
             energy: None,
             oracle: None,
         }

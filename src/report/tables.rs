@@ -168,6 +168,7 @@ pub fn timings_json(cases: &[CaseResult]) -> String {
             let mut t = BTreeMap::from([
                 ("step_p50_us", c.step_cost_us[0]),
                 ("step_p99_us", c.step_cost_us[1]),
+                ("case_s", c.wall_seconds),
             ]);
             if let Some(o) = &c.oracle {
                 t.insert("oracle_search_s", o.search_seconds);

@@ -709,6 +709,7 @@ impl<'a> Runner<'a> {
             q_start: self.q_start,
             q_end: self.sim.state.q.iter().copied().collect(),
             step_cost_us: result::percentiles(self.durations),
+            wall_seconds: 0.0,
             energy: Some(self.energy),
             oracle: None,
         })

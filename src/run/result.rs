@@ -66,6 +66,9 @@ pub struct CaseResult {
     /// per-step controller cost (everything but the plant integration), p50 and p99 \[µs\]; machine dependent,
     /// never part of `metrics`
     pub step_cost_us: [f64; 2],
+    /// wall-clock time of the whole case on this machine \[s\] (every run a matched constant or an oracle
+    /// spent included; 0 until the study has timed it; machine dependent, `timings.json` only)
+    pub wall_seconds: f64,
     /// the energy bookkeeping of the run (`run::energy`); None for a result read back from a record
     pub energy: Option<super::energy::EnergyMonitor>,
     /// an oracle case's best knots and convergence (None otherwise and for a result read back from a record)

@@ -578,8 +578,13 @@ fn run_round(
             };
             let flag = cancel.cloned();
             let run = || {
+                let started = std::time::Instant::now();
                 crate::run::cancel::with_flag(flag, || {
                     crate::run::run_given_reference(&l.model, case, reference_cycle_time)
+                })
+                .map(|mut r| {
+                    r.wall_seconds = started.elapsed().as_secs_f64();
+                    r
                 })
             };
             let r = match cached {

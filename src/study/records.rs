@@ -101,6 +101,8 @@ struct Header {
     q_start: Vec<u64>,
     q_end: Vec<u64>,
     step_cost_us: [f64; 2],
+    #[serde(default)]
+    wall_seconds: f64,
     samples: usize,
     /// an oracle case's knots and convergence (bit patterns), absent for every other method
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -175,6 +177,7 @@ pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
         q_start: bits(&r.q_start),
         q_end: bits(&r.q_end),
         step_cost_us: r.step_cost_us,
+        wall_seconds: r.wall_seconds,
         samples: r.samples.len(),
         oracle: r.oracle.as_ref().map(|o| OracleBits {
             knots_delta: bits(&o.knots_delta),
@@ -245,6 +248,7 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
         q_start: unbits(&h.q_start),
         q_end: unbits(&h.q_end),
         step_cost_us: h.step_cost_us,
+        wall_seconds: h.wall_seconds,
         energy: None,
         oracle: h.oracle.map(|o| crate::run::oracle::OracleRecord {
             knots_delta: unbits(&o.knots_delta),
