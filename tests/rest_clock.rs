@@ -67,3 +67,43 @@ fn nominal_rests_last_their_nominal_time_and_scaled_rests_do_not() {
         );
     }
 }
+
+#[test]
+fn the_constant_while_moving_matches_its_reference_with_nominal_rests() {
+    // the reference scales its rests (the file's rule); the constant while moving keeps them nominal
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/lwr_pick_place.toml");
+    let overrides: Vec<Override> = [
+        r#"methods=["ts_g","constant_matched","constant_matched_moving"]"#,
+        "sweeps=[]",
+        "variants=[]",
+        r#"baselines.constant_matched={reference="ts_g"}"#,
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect();
+    let l2 = tsbench::study::load_with(&[file], &Default::default(), &overrides)
+        .unwrap()
+        .remove(0);
+    let results =
+        tsbench::study::run_cases_cached(std::slice::from_ref(&l2), false, None, true).unwrap();
+    let by = |m: &str| results.iter().find(|r| r.key.method == m).unwrap();
+    let (g, scaled, moving) = (
+        by("ts_g"),
+        by("constant_matched"),
+        by("constant_matched_moving"),
+    );
+    let t = g.metrics["cycle_time"];
+    for r in [scaled, moving] {
+        assert!((r.metrics["cycle_time"] - t).abs() <= 1e-3, "{}", r.id);
+    }
+    let dt = l2.settings.dt;
+    let rest = l2.settings.path.rest;
+    let segments = l2.settings.path.points.len() - 1;
+    let (d, off) = rest_durations(moving, segments, dt);
+    assert_eq!(off, 0.0);
+    assert!(d.iter().all(|d| (d - rest).abs() <= 1.5 * dt), "{d:?}");
+    let (d, _) = rest_durations(scaled, segments, dt);
+    assert!(d.iter().all(|d| *d > rest + 0.01), "scaled rests {d:?}");
+    // the same cycle time from a slower motion: its constant is the smaller one
+    assert!(moving.metrics["matched_c"] < scaled.metrics["matched_c"]);
+}

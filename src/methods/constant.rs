@@ -1,5 +1,7 @@
-//! `constant` / `constant_matched`: α ≡ c (clock). `constant_matched` finds its c over whole runs
-//! (`crate::run::matched`) so that its cycle time equals that of a reference method.
+//! `constant` / `constant_matched` / `constant_matched_moving`: α ≡ c (clock). The matched ones find their c over
+//! whole runs (`crate::run::matched`) so that the cycle time equals that of a reference method;
+//! `constant_matched_moving` applies c only while the path moves (rests at their nominal time, whatever
+//! `scaling.in_rests` says), so none of its extra time is spent standing still.
 
 use super::spec::{parse, to_json, Driver, Family, ResolveInput, Resolved};
 use super::{BaselineMethod, Context, Input};
@@ -70,12 +72,27 @@ pub fn resolve(r: &ResolveInput) -> Result<Resolved, String> {
 }
 
 pub fn resolve_matched(r: &ResolveInput) -> Result<Resolved, String> {
+    matched(r, None)
+}
+
+/// `constant_matched_moving`: the matched constant applied only while the path moves (rests nominal).
+pub fn resolve_matched_moving(r: &ResolveInput) -> Result<Resolved, String> {
+    matched(r, Some(crate::control::path::RestClock::Nominal))
+}
+
+fn matched(
+    r: &ResolveInput,
+    in_rests: Option<crate::control::path::RestClock>,
+) -> Result<Resolved, String> {
     let p: MatchedParams = parse(r.table)?;
     if !(p.tol.is_finite() && p.tol > 0.0) {
         return Err(format!("tol = {}: allowed: a finite number > 0 [s]", p.tol));
     }
-    if p.reference == "constant_matched" {
-        return Err("reference = `constant_matched`: a method cannot match itself".into());
+    if p.reference.starts_with("constant_matched") {
+        return Err(format!(
+            "reference = `{}`: a matched constant cannot match a matched constant",
+            p.reference
+        ));
     }
     let (info, reference) = (r.other)(&p.reference).map_err(|e| format!("reference: {e}"))?;
     if !matches!(info.family, Family::Clock | Family::Reference) {
@@ -90,6 +107,7 @@ pub fn resolve_matched(r: &ResolveInput) -> Result<Resolved, String> {
             reference: Box::new(reference),
             reference_name: p.reference.clone(),
             tol: p.tol,
+            in_rests,
         },
         params: to_json(&p),
     })

@@ -63,6 +63,8 @@ pub enum Driver {
         reference_name: String,
         /// cycle-time tolerance \[s\]
         tol: f64,
+        /// the clock rule in rests of the constant's runs (None: the experiment's `scaling.in_rests`)
+        in_rests: Option<crate::control::path::RestClock>,
     },
     /// α(τ) of an open-loop schedule over the nominal timeline (what the oracle evaluates)
     Schedule(Arc<crate::scaling::schedule::Schedule>),

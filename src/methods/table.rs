@@ -305,6 +305,17 @@ fn baselines() -> Vec<MethodInfo> {
                 defaults: constant::matched_defaults,
             },
             MethodInfo {
+                name: "constant_matched_moving",
+                family: Family::Clock,
+                label: "constant α while moving, matched",
+                colour: (170, 120, 60),
+                doc: "α ≡ c while the path moves, rests at their nominal time, with the cycle time of a reference method (none of its extra time is spent standing still)",
+                params_key: Some("baselines.constant_matched"),
+                runs: Runs::Everywhere,
+                resolve: constant::resolve_matched_moving,
+                defaults: constant::matched_defaults,
+            },
+            MethodInfo {
                 name: "oracle",
                 family: Family::Clock,
                 label: "offline optimum",

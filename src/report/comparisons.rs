@@ -470,6 +470,12 @@ mod tests {
             mean,
             ci95: [mean - 0.1, mean + 0.1],
             median: mean,
+            moving: crate::report::headroom::ShareSummary {
+                n: 0,
+                mean: f64::NAN,
+                ci95: [f64::NAN; 2],
+                median: f64::NAN,
+            },
         };
         let headroom: BTreeMap<String, Vec<HeadroomSummary>> = [(
             "a_scenarios".to_string(),

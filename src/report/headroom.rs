@@ -3,6 +3,8 @@
 //! (the mean of H over σ unless the oracle says otherwise), J_const the front of the constant slowdowns
 //! (`constant` and its sweep, `constant_matched`, and `ns` as c = 1) and J_oracle the oracle's front (its
 //! budget points, and `ns` at the nominal time, the only schedule that fast), both interpolated linearly in T.
+//! `headroom_captured_moving` is the same share against the constant applied only while moving
+//! (`constant_matched_moving` and `ns`), which spends none of its extra time standing still.
 //! 1 means the method is as good as the best schedule found, 0 no better than a constant slowdown; the oracle
 //! is an upper bound found by a local search, so values above 1 say that the search fell short there.
 
@@ -23,6 +25,10 @@ pub struct Headroom {
     pub oracle: f64,
     /// (J_const − J_m) / (J_const − J_oracle); NaN outside a front or without headroom
     pub headroom_captured: f64,
+    /// the front of the constant applied only while moving (`constant_matched_moving`, and `ns`) at its cycle
+    /// time, and the share against it; NaN without such cases
+    pub constant_moving: f64,
+    pub headroom_captured_moving: f64,
 }
 
 /// (cycle time, objective) of `cases`, sorted by cycle time, duplicates and non-finite points dropped.
@@ -88,6 +94,35 @@ pub struct HeadroomSummary {
     /// percentile bootstrap of the mean over the scenarios, 95 %
     pub ci95: [f64; 2],
     pub median: f64,
+    /// the same against the constant applied only while moving (n 0 and NaN without such cases)
+    pub moving: ShareSummary,
+}
+
+/// A share over scenarios: how many, the mean with its 95 % bootstrap interval, the median.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ShareSummary {
+    pub n: usize,
+    pub mean: f64,
+    pub ci95: [f64; 2],
+    pub median: f64,
+}
+
+/// Mean (bootstrap interval) and median of `v`.
+fn summarise(v: &[f64]) -> ShareSummary {
+    let mut stream = crate::study::scenarios::Stream::new(super::comparisons::BOOTSTRAP_SEED, 0);
+    let (mean, ci95) = if v.is_empty() {
+        (f64::NAN, [f64::NAN; 2])
+    } else {
+        super::comparisons::bootstrap_mean(v, &mut stream)
+    };
+    let mut sorted = v.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    ShareSummary {
+        n: v.len(),
+        mean,
+        ci95,
+        median: super::median_of_sorted(&sorted),
+    }
 }
 
 /// The headroom of every clock method per scenario of a study, summarised over the scenarios; empty without
@@ -100,7 +135,7 @@ pub fn evaluate_study(cases: &[&CaseResult]) -> Vec<HeadroomSummary> {
         .collect();
     scenarios.sort();
     scenarios.dedup();
-    let mut per: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
+    let mut per: std::collections::BTreeMap<String, (Vec<f64>, Vec<f64>)> = Default::default();
     for k in scenarios {
         let group: Vec<&CaseResult> = cases
             .iter()
@@ -108,30 +143,25 @@ pub fn evaluate_study(cases: &[&CaseResult]) -> Vec<HeadroomSummary> {
             .filter(|c| !c.is_variant() && c.key.scenario == Some(k))
             .collect();
         for h in of_geometry(&group) {
-            let v = per.entry(h.method).or_default();
+            let (v, w) = per.entry(h.method).or_default();
             if h.headroom_captured.is_finite() {
                 v.push(h.headroom_captured);
+            }
+            if h.headroom_captured_moving.is_finite() {
+                w.push(h.headroom_captured_moving);
             }
         }
     }
     per.into_iter()
-        .map(|(method, v)| {
-            let mut stream =
-                crate::study::scenarios::Stream::new(super::comparisons::BOOTSTRAP_SEED, 0);
-            let (mean, ci95) = if v.is_empty() {
-                (f64::NAN, [f64::NAN; 2])
-            } else {
-                super::comparisons::bootstrap_mean(&v, &mut stream)
-            };
-            let mut sorted = v.clone();
-            sorted.sort_by(f64::total_cmp);
-            let median = super::median_of_sorted(&sorted);
+        .map(|(method, (v, w))| {
+            let s = summarise(&v);
             HeadroomSummary {
                 method,
-                n: v.len(),
-                mean,
-                ci95,
-                median,
+                n: s.n,
+                mean: s.mean,
+                ci95: s.ci95,
+                median: s.median,
+                moving: summarise(&w),
             }
         })
         .collect()
@@ -170,11 +200,34 @@ fn of_geometry(own: &[&CaseResult]) -> Vec<Headroom> {
         &metric,
     );
     let constant_front = front(&constant, &metric);
+    let moving_front = front(
+        &own.iter()
+            .copied()
+            .filter(|c| c.key.method == "constant_matched_moving" || c.key.method == "ns")
+            .collect::<Vec<_>>(),
+        &metric,
+    );
+    let has_moving = own
+        .iter()
+        .any(|c| c.key.method == "constant_matched_moving");
+    let share = |jc: f64, jm: f64, jo: f64| {
+        if jc - jo > 0.0 {
+            (jc - jm) / (jc - jo)
+        } else {
+            f64::NAN
+        }
+    };
     own.iter()
         .filter(|c| {
             c.key.sweep.is_empty()
                 && c.method.family == Family::Clock
-                && !["constant", "constant_matched", "oracle"].contains(&c.key.method.as_str())
+                && ![
+                    "constant",
+                    "constant_matched",
+                    "constant_matched_moving",
+                    "oracle",
+                ]
+                .contains(&c.key.method.as_str())
         })
         .map(|c| {
             let t = c.metric("cycle_time");
@@ -183,18 +236,20 @@ fn of_geometry(own: &[&CaseResult]) -> Vec<Headroom> {
                 at(&constant_front, t),
                 at(&oracle_front, t),
             );
-            let room = jc - jo;
+            let jmove = if has_moving {
+                at(&moving_front, t)
+            } else {
+                f64::NAN
+            };
             Headroom {
                 method: c.key.method.clone(),
                 cycle_time: t,
                 objective: jm,
                 constant: jc,
                 oracle: jo,
-                headroom_captured: if room > 0.0 {
-                    (jc - jm) / room
-                } else {
-                    f64::NAN
-                },
+                headroom_captured: share(jc, jm, jo),
+                constant_moving: jmove,
+                headroom_captured_moving: share(jmove, jm, jo),
             }
         })
         .collect()
@@ -203,24 +258,37 @@ fn of_geometry(own: &[&CaseResult]) -> Vec<Headroom> {
 /// The markdown table of one experiment's headroom.
 pub fn markdown(rows: &[Headroom]) -> String {
     let mut s = String::from(
-        "| method | cycle time [s] | J [objective units] | constant front at that time | oracle front at that time | headroom captured |\n|---|---|---|---|---|---|\n",
+        "| method | cycle time [s] | J [objective units] | constant front at that time | oracle front at that time | headroom captured | constant while moving | headroom captured against it |\n|---|---|---|---|---|---|---|---|\n",
     );
+    let share = |h: f64, jc: f64, jo: f64| {
+        if h.is_finite() {
+            format!("{:.0} %", 100.0 * h)
+        } else if jc.is_finite() && jo.is_finite() {
+            "no headroom at this time".into()
+        } else {
+            "outside the fronts".into()
+        }
+    };
     for r in rows {
         let _ = writeln!(
             s,
-            "| `{}` | {:.2} | {:.4} | {:.4} | {:.4} | {} |",
+            "| `{}` | {:.2} | {:.4} | {:.4} | {:.4} | {} | {} | {} |",
             r.method,
             r.cycle_time,
             r.objective,
             r.constant,
             r.oracle,
-            if r.headroom_captured.is_finite() {
-                format!("{:.0} %", 100.0 * r.headroom_captured)
-            } else if r.constant.is_finite() && r.oracle.is_finite() {
-                "no headroom at this time".into()
+            share(r.headroom_captured, r.constant, r.oracle),
+            if r.constant_moving.is_finite() {
+                format!("{:.4}", r.constant_moving)
             } else {
-                "outside the fronts".into()
-            }
+                "–".into()
+            },
+            if r.constant_moving.is_finite() {
+                share(r.headroom_captured_moving, r.constant_moving, r.oracle)
+            } else {
+                "–".into()
+            },
         );
     }
     s
@@ -229,12 +297,25 @@ pub fn markdown(rows: &[Headroom]) -> String {
 /// The markdown table of a study's headroom.
 pub fn study_markdown(rows: &[HeadroomSummary]) -> String {
     let mut s = String::from(
-        "| method | scenarios | mean headroom captured (95 % interval) | median |\n|---|---|---|---|\n",
+        "| method | scenarios | mean headroom captured (95 % interval) | median | against the constant while moving: mean (95 % interval), median, n |\n|---|---|---|---|---|\n",
     );
     for r in rows {
+        let m = &r.moving;
+        let moving = if m.n > 0 {
+            format!(
+                "{:.0} % [{:.0}, {:.0} %], {:.0} %, {}",
+                100.0 * m.mean,
+                100.0 * m.ci95[0],
+                100.0 * m.ci95[1],
+                100.0 * m.median,
+                m.n
+            )
+        } else {
+            "–".into()
+        };
         let _ = writeln!(
             s,
-            "| `{}` | {} | {:.0} % [{:.0}, {:.0} %] | {:.0} % |",
+            "| `{}` | {} | {:.0} % [{:.0}, {:.0} %] | {:.0} % | {moving} |",
             r.method,
             r.n,
             100.0 * r.mean,
@@ -310,5 +391,30 @@ mod tests {
         // just past a front's end (one control period) still counts
         assert!((at(&[(6.0, 2.4), (8.0, 2.2)], 8.001) - 2.2).abs() < 1e-12);
         assert!(at(&[(6.0, 2.4), (8.0, 2.2)], 8.1).is_nan());
+        assert!(
+            hd.headroom_captured_moving.is_nan(),
+            "no constant while moving"
+        );
+    }
+
+    #[test]
+    fn the_constant_while_moving_is_a_second_baseline() {
+        // the constant while moving is lower than the scaled-rest one at 9 s: 2.05 against 2.1
+        let cases = [
+            case("ns", None, 6.0, 2.4),
+            case("constant_matched", None, 9.0, 2.1),
+            case("constant_matched_moving", None, 9.0, 2.05),
+            case("oracle", None, 9.0, 1.9),
+            case("ts_hd", None, 9.0, 2.0),
+        ];
+        let refs: Vec<&CaseResult> = cases.iter().collect();
+        let hd = evaluate(&refs)
+            .into_iter()
+            .find(|r| r.method == "ts_hd")
+            .unwrap();
+        assert!((hd.headroom_captured - 0.5).abs() < 1e-12);
+        assert!((hd.constant_moving - 2.05).abs() < 1e-12);
+        // (2.05 − 2.0) / (2.05 − 1.9) = 1/3
+        assert!((hd.headroom_captured_moving - 1.0 / 3.0).abs() < 1e-12);
     }
 }

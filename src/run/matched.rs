@@ -25,11 +25,23 @@ pub fn run_matched(
     case: &Case,
     reference: &Driver,
     tol: f64,
+    in_rests: Option<crate::control::path::RestClock>,
     reference_cycle_time: Option<f64>,
 ) -> Result<CaseResult, RunError> {
     let target = match reference_cycle_time {
         Some(t) => t,
         None => run_driver(model, case, reference, None)?.metrics["cycle_time"],
+    };
+    // the constant's own runs may keep another clock rule in rests than the reference
+    let own;
+    let case = match in_rests {
+        Some(rule) if rule != case.settings.scaling.in_rests => {
+            let mut c = case.clone();
+            c.settings.scaling.in_rests = rule;
+            own = c;
+            &own
+        }
+        _ => case,
     };
     let mut runs = 0;
     let eval = |c: f64, runs: &mut usize| -> Result<Trial, RunError> {

@@ -71,9 +71,19 @@ pub fn run_given_reference(
     reference_cycle_time: Option<f64>,
 ) -> Result<CaseResult, RunError> {
     match &case.driver {
-        Driver::Matched { reference, tol, .. } => {
-            matched::run_matched(model, case, reference, *tol, reference_cycle_time)
-        }
+        Driver::Matched {
+            reference,
+            tol,
+            in_rests,
+            ..
+        } => matched::run_matched(
+            model,
+            case,
+            reference,
+            *tol,
+            *in_rests,
+            reference_cycle_time,
+        ),
         Driver::Oracle {
             reference, params, ..
         } => oracle::run_oracle(model, case, reference, params),
