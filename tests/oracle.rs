@@ -268,3 +268,39 @@ fn a_refined_level_starts_where_the_coarser_one_ended() {
     assert!(o.levels[1].best_value <= o.levels[0].best_value);
     assert_eq!(r.metrics["oracle_knots_per_segment"], 15.0);
 }
+
+#[test]
+fn random_starts_check_the_search_and_report_their_spread() {
+    let l = load(
+        "planar4r_hierarchy.toml",
+        &["baselines.oracle={max_evaluations=8,random_starts=2,start_spread=0.3}"],
+    );
+    let c = case(&l, "oracle");
+    let in_pool = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run(&l.model, c).unwrap())
+    };
+    let (r, again) = (in_pool(2), in_pool(1));
+    let o = r.oracle.clone().unwrap();
+    assert_eq!(o.start_bests.len(), 3);
+    assert_eq!(o.history.len(), 24, "every start spends its own budget");
+    let best = r.metrics["oracle_objective_best"];
+    let lo = o.start_bests.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = o
+        .start_bests
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(best, lo, "the best of every start is kept");
+    assert_eq!(r.metrics["oracle_start_spread"], hi - lo);
+    assert!(hi > lo, "random starts land elsewhere: {:?}", o.start_bests);
+    // the reference's start is still the first evaluation
+    assert_eq!(
+        r.metrics["oracle_objective_start"],
+        r.metrics["oracle_reference_objective"]
+    );
+    assert_eq!(o.start_bests, again.oracle.unwrap().start_bests);
+}

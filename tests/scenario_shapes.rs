@@ -141,10 +141,19 @@ fn variants_are_cases_of_their_own_with_the_overrides_applied() {
         .filter(|c| c.key.variant.as_deref() == Some("paper_probe"))
         .map(|c| c.id())
         .collect();
+    // ts_gh itself and every point of the file's own ts_gh sweep
+    let points = lwr
+        .base
+        .sweeps
+        .iter()
+        .filter(|s| s.method == "ts_gh")
+        .map(|s| s.axes.values().map(Vec::len).product::<usize>())
+        .sum::<usize>();
+    assert!(points >= 2);
     assert_eq!(
         probe.len(),
-        8,
-        "ts_gh and its seven sweep points: {probe:?}"
+        1 + points,
+        "ts_gh and its {points} sweep points: {probe:?}"
     );
     assert!(probe
         .iter()

@@ -17,7 +17,9 @@
 //! Nelder–Mead over every knot (`whole`); each simplex starts as an axis simplex around the best point so far,
 //! its new vertices evaluated in parallel over rayon. With `refinements` > 0 the knots are then refined
 //! m → 2m − 1 (nested, the same command), each level warm-started from the coarser optimum with
-//! `max_evaluations` of its own, until a level gains less than `refine_tol` of the gain so far.
+//! `max_evaluations` of its own, until a level gains less than `refine_tol` of the gain so far. With
+//! `random_starts` > 0 the coarse level is also searched from seeded random corrections (a global check: the
+//! best of all is kept, and the spread of the searches' best values is `oracle_start_spread`).
 
 use super::spec::{parse, to_json, Driver, Family, ResolveInput, Resolved};
 use serde::{Deserialize, Serialize};
@@ -80,6 +82,13 @@ pub struct OracleParams {
     pub refinements: usize,
     /// a refinement that gains less than this fraction of the gain so far ends them (default 0.01)
     pub refine_tol: f64,
+    /// searches of the coarse level from seeded random corrections besides the one from the reference, each
+    /// with `max_evaluations` (default 0); the spread of their best values is `oracle_start_spread`
+    pub random_starts: usize,
+    /// the random corrections are uniform in [−start_spread, start_spread], units of α (default 0.2)
+    pub start_spread: f64,
+    /// seed of the random corrections (default 1)
+    pub start_seed: u64,
 }
 
 impl Default for OracleParams {
@@ -96,6 +105,9 @@ impl Default for OracleParams {
             block_evaluations: 25,
             refinements: 0,
             refine_tol: 0.01,
+            random_starts: 0,
+            start_spread: 0.2,
+            start_seed: 1,
         }
     }
 }
@@ -158,6 +170,18 @@ pub fn resolve(r: &ResolveInput) -> Result<Resolved, String> {
         return Err(format!(
             "refine_tol = {}: allowed: a fraction in [0, 1)",
             p.refine_tol
+        ));
+    }
+    if p.random_starts > 16 {
+        return Err(format!(
+            "random_starts = {}: allowed: 0 … 16 (each is a whole search)",
+            p.random_starts
+        ));
+    }
+    if !(p.start_spread.is_finite() && p.start_spread > 0.0 && p.start_spread <= 1.0) {
+        return Err(format!(
+            "start_spread = {}: allowed: a number in (0, 1], units of α",
+            p.start_spread
         ));
     }
     if p.reference == "oracle" {

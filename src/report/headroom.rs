@@ -29,6 +29,8 @@ pub struct Headroom {
     /// time, and the share against it; NaN without such cases
     pub constant_moving: f64,
     pub headroom_captured_moving: f64,
+    /// the largest spread of the oracle's best values over its starts (`oracle_start_spread`; 0 with one start)
+    pub oracle_spread: f64,
 }
 
 /// (cycle time, objective) of `cases`, sorted by cycle time, duplicates and non-finite points dropped.
@@ -210,6 +212,11 @@ fn of_geometry(own: &[&CaseResult]) -> Vec<Headroom> {
     let has_moving = own
         .iter()
         .any(|c| c.key.method == "constant_matched_moving");
+    let spread = oracle
+        .iter()
+        .map(|c| c.metric("oracle_start_spread"))
+        .filter(|s| s.is_finite())
+        .fold(0.0, f64::max);
     let share = |jc: f64, jm: f64, jo: f64| {
         if jc - jo > 0.0 {
             (jc - jm) / (jc - jo)
@@ -250,6 +257,7 @@ fn of_geometry(own: &[&CaseResult]) -> Vec<Headroom> {
                 headroom_captured: share(jc, jm, jo),
                 constant_moving: jmove,
                 headroom_captured_moving: share(jmove, jm, jo),
+                oracle_spread: spread,
             }
         })
         .collect()
@@ -270,9 +278,19 @@ pub fn markdown(rows: &[Headroom]) -> String {
         }
     };
     for r in rows {
+        // a global check that disagrees by more than 1 % of the headroom makes the share soft: say so
+        let room = r.constant - r.oracle;
+        let soft = if room > 0.0 && r.oracle_spread > 0.01 * room {
+            format!(
+                " (oracle starts spread {:.0} % of the headroom)",
+                100.0 * r.oracle_spread / room
+            )
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             s,
-            "| `{}` | {:.2} | {:.4} | {:.4} | {:.4} | {} | {} | {} |",
+            "| `{}` | {:.2} | {:.4} | {:.4} | {:.4} | {}{soft} | {} | {} |",
             r.method,
             r.cycle_time,
             r.objective,

@@ -240,6 +240,7 @@ fn write_oracles(
                         "knots_delta": o.knots_delta,
                         "shift": o.shift,
                         "levels": o.levels,
+                        "start_bests": o.start_bests,
                         "history": o.history,
                     })
                 })

@@ -71,6 +71,7 @@ pub const DEFINITIONS: &[MetricDef] = &[
     def("oracle_budget", "s", "oracle only: the cycle-time budget (the reference's cycle time or the file's `budget`)", false),
     def("oracle_evaluations", "–", "oracle only: whole closed-loop runs the search spent", false),
     def("oracle_objective_start", "objective units", "oracle only: the objective of the start, the reference's own α command through the α filter (δ = 0) on the budget: the reference's objective when the budget is its cycle time", false),
+    def("oracle_start_spread", "objective units", "oracle only: largest minus smallest best objective of the coarse level's searches (from the reference and from `random_starts` seeded random corrections; 0 with one start)", false),
     def("oracle_knots_per_segment", "–", "oracle only: knots of the correction δ per segment at the finest refinement level searched", false),
     def("oracle_objective_best", "objective units", "oracle only: the best objective the search found (≤ oracle_objective_start by construction); the case's metrics are those of its rerun", false),
     def("oracle_reference_objective", "objective units", "oracle only: the objective of the reference method's own run", false),

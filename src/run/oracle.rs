@@ -259,6 +259,25 @@ fn visit(
     }
 }
 
+/// Seeded random knots δ, uniform in [−spread, spread] (SplitMix64 of (seed, start)): deterministic for any
+/// thread count.
+fn random_correction(n: usize, spread: f64, seed: u64, start: usize) -> Vec<f64> {
+    let mut state = seed
+        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add(start as u64 + 1);
+    (0..n)
+        .map(|_| {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            let u = (z >> 11) as f64 / (1u64 << 53) as f64;
+            spread * (2.0 * u - 1.0)
+        })
+        .collect()
+}
+
 /// The reference's run with its α command at every step (what the oracle's family is built around).
 fn run_recording(
     model: &Model,
@@ -306,10 +325,11 @@ pub fn run_oracle(
     }
     let search_start = std::time::Instant::now();
     let mut history = Vec::new();
-    let mut levels = Vec::new();
+    let mut levels: Vec<OracleLevel> = Vec::new();
     let mut best = base.delta.clone();
     let mut start_value = f64::NAN;
     let mut best_value = f64::NAN;
+    let mut start_bests = Vec::new();
     for level in 0..=params.refinements {
         if level > 0 {
             base = base.with(&best, 0.0).refined();
@@ -331,24 +351,47 @@ pub fn run_oracle(
                 evaluations_per_visit: params.max_evaluations,
             },
         };
-        let found = minimise_in_blocks(
-            &objective,
-            &best,
-            &blocks,
-            params.initial_step,
-            f64::INFINITY,
-            params.max_evaluations,
-        );
+        // the coarse level also searches from seeded random corrections: a check that the search from the
+        // reference is not stuck in a local minimum (their spread is reported)
+        let mut points = vec![best.clone()];
         if level == 0 {
-            start_value = found.start_value;
+            points.extend(
+                (0..params.random_starts).map(|s| {
+                    random_correction(best.len(), params.start_spread, params.start_seed, s)
+                }),
+            );
         }
+        let mut found: Option<SearchOutcome> = None;
+        for from in &points {
+            let this = minimise_in_blocks(
+                &objective,
+                from,
+                &blocks,
+                params.initial_step,
+                f64::INFINITY,
+                params.max_evaluations,
+            );
+            history.extend(&this.history);
+            if level == 0 {
+                if start_bests.is_empty() {
+                    start_value = this.start_value;
+                }
+                start_bests.push(this.best_value);
+            }
+            if found
+                .as_ref()
+                .is_none_or(|f| this.best_value < f.best_value)
+            {
+                found = Some(this);
+            }
+        }
+        let found = found.expect("at least the reference's start");
         let gained = best_value - found.best_value;
         best_value = found.best_value;
         best = found.best;
-        history.extend(&found.history);
         levels.push(OracleLevel {
             knots_per_segment: k,
-            evaluations: found.history.len(),
+            evaluations: history.len() - levels.iter().map(|l| l.evaluations).sum::<usize>(),
             best_value,
         });
         // a finer level that moved the best by less than `refine_tol` of the gain so far ends the refinement
@@ -370,6 +413,12 @@ pub fn run_oracle(
     m.insert("oracle_evaluations".into(), history.len() as f64);
     m.insert("oracle_objective_start".into(), start_value);
     m.insert("oracle_objective_best".into(), best_value);
+    let (lo, hi) = start_bests
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    m.insert("oracle_start_spread".into(), hi - lo);
     m.insert("oracle_budget".into(), budget);
     m.insert(
         "oracle_knots_per_segment".into(),
@@ -380,6 +429,7 @@ pub fn run_oracle(
         reference_run.metric(params.objective.metric()),
     );
     result.oracle = Some(OracleRecord {
+        start_bests,
         knots_delta: best,
         shift,
         knot_times: base.knot_times(),
@@ -414,6 +464,9 @@ pub struct OracleRecord {
     pub history: Vec<f64>,
     /// per refinement level: knots, evaluations, best objective
     pub levels: Vec<OracleLevel>,
+    /// the best objective of the coarse level's search from each start: the reference's first, then the
+    /// seeded random corrections
+    pub start_bests: Vec<f64>,
     /// wall-clock time of the search on this machine \[s\] (machine dependent: `timings.json` only)
     pub search_seconds: f64,
 }

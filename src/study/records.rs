@@ -121,6 +121,8 @@ struct OracleBits {
     #[serde(default)]
     levels: Vec<(usize, usize, u64)>,
     #[serde(default)]
+    start_bests: Vec<u64>,
+    #[serde(default)]
     search_seconds: f64,
 }
 
@@ -182,6 +184,7 @@ pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
         oracle: r.oracle.as_ref().map(|o| OracleBits {
             knots_delta: bits(&o.knots_delta),
             shift: o.shift.to_bits(),
+            start_bests: bits(&o.start_bests),
             levels: o
                 .levels
                 .iter()
@@ -253,6 +256,7 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
         oracle: h.oracle.map(|o| crate::run::oracle::OracleRecord {
             knots_delta: unbits(&o.knots_delta),
             shift: f64::from_bits(o.shift),
+            start_bests: unbits(&o.start_bests),
             levels: o
                 .levels
                 .iter()
