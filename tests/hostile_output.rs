@@ -166,3 +166,30 @@ fn one_study_per_directory_own_files_kept_links_kept_as_links_and_abandoned_stag
         vec!["elsewhere".to_string(), "out".to_string()]
     );
 }
+
+#[test]
+fn the_wide_csv_has_one_row_per_case_and_the_values_of_metrics_json() {
+    let dir = tmp("wide");
+    let out = dir.join("out");
+    let (code, _, err) = quick(&out, &["--set", r#"methods=["ns","ts_hd"]"#]);
+    assert_eq!(code, 0, "{err}");
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let metrics = metrics.as_object().unwrap();
+    let text = std::fs::read_to_string(out.join("metrics_wide.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[0], "case");
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), metrics.len());
+    for row in &rows {
+        assert_eq!(row.len(), header.len());
+        let m = metrics[row[0]].as_object().unwrap();
+        for (k, cell) in header.iter().zip(row).skip(1) {
+            match m.get(*k).and_then(|v| v.as_f64()) {
+                Some(v) => assert_eq!(cell.parse::<f64>().unwrap(), v, "{} {k}", row[0]),
+                None => assert!(cell.is_empty(), "{} {k}: {cell}", row[0]),
+            }
+        }
+    }
+}

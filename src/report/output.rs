@@ -315,6 +315,11 @@ pub fn write_reports(
             "metrics.csv",
             crate::report::tables::metrics_csv(cases),
         )?;
+        write_file(
+            dir,
+            "metrics_wide.csv",
+            crate::report::tables::metrics_wide_csv(cases),
+        )?;
         write_file(dir, "run.json", pretty(record)?)?;
         if let Some(m) = manifest {
             write_file(dir, "study.json", pretty(m)?)?;

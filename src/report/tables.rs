@@ -160,6 +160,41 @@ pub fn metrics_csv(cases: &[CaseResult]) -> String {
     s
 }
 
+/// `metrics_wide.csv`: one row per case (sorted by id), one column per metric (sorted by key; empty where a case
+/// has no such metric or it is not finite), for tools that expect a table.
+pub fn metrics_wide_csv(cases: &[CaseResult]) -> String {
+    let keys: std::collections::BTreeSet<&str> = cases
+        .iter()
+        .flat_map(|c| c.metrics.keys().map(String::as_str))
+        .collect();
+    let mut sorted: Vec<&CaseResult> = cases.iter().collect();
+    sorted.sort_by(|a, b| a.id.cmp(&b.id));
+    let quote = |t: &str| {
+        if t.contains([',', '"', '\n']) {
+            format!("\"{}\"", t.replace('"', "\"\""))
+        } else {
+            t.to_string()
+        }
+    };
+    let mut s = String::from("case");
+    for k in &keys {
+        s.push(',');
+        s.push_str(&quote(k));
+    }
+    s.push('\n');
+    for c in sorted {
+        s.push_str(&quote(&c.id));
+        for k in &keys {
+            s.push(',');
+            if let Some(v) = c.metrics.get(*k).filter(|v| v.is_finite()) {
+                let _ = write!(s, "{v:?}");
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
 /// Per-step controller cost per case (machine dependent).
 pub fn timings_json(cases: &[CaseResult]) -> String {
     let map: BTreeMap<&str, BTreeMap<&str, f64>> = cases
