@@ -100,6 +100,7 @@ fn the_segment_blocks_beat_one_whole_search_at_equal_evaluations() {
     let blocks = Blocks {
         ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
         evaluations_per_visit: 25,
+        plateau: None,
     };
     let by_blocks = minimise_in_blocks(&coupled_quadratic, &start, &blocks, 0.3, 1.0 / 0.3, 1000);
     let whole = minimise(&coupled_quadratic, &start, 0.3, 1.0 / 0.3, 1000);
@@ -303,4 +304,39 @@ fn random_starts_check_the_search_and_report_their_spread() {
         r.metrics["oracle_reference_objective"]
     );
     assert_eq!(o.start_bests, again.oracle.unwrap().start_bests);
+}
+
+#[test]
+fn a_plateau_ends_the_search_before_its_budget() {
+    use tsbench::run::oracle::{minimise_in_blocks, Blocks};
+    let start = [1.0; 48];
+    let blocks = |plateau| Blocks {
+        ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
+        evaluations_per_visit: 25,
+        plateau,
+    };
+    let full = minimise_in_blocks(
+        &coupled_quadratic,
+        &start,
+        &blocks(None),
+        0.3,
+        1.0 / 0.3,
+        20_000,
+    );
+    let flat = minimise_in_blocks(
+        &coupled_quadratic,
+        &start,
+        &blocks(Some((500, 1e-3))),
+        0.3,
+        1.0 / 0.3,
+        20_000,
+    );
+    assert_eq!(full.history.len(), 20_000);
+    assert!(flat.history.len() < 20_000, "{}", flat.history.len());
+    let h = &flat.history;
+    let (first, now) = (h[0], h[h.len() - 1]);
+    let then = h[h.len() - 1 - 500];
+    assert!(then - now <= 1e-3 * (first - now));
+    // the plateau only cuts the search short: the same evaluations in the same order up to where it stopped
+    assert_eq!(flat.history[..], full.history[..flat.history.len()]);
 }

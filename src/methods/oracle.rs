@@ -82,6 +82,9 @@ pub struct OracleParams {
     pub refinements: usize,
     /// a refinement that gains less than this fraction of the gain so far ends them (default 0.01)
     pub refine_tol: f64,
+    /// a search (a level, a start) also ends when its best moved by at most `refine_tol` of its gain over the
+    /// last `plateau_evaluations` evaluations, checked after each block visit (default 0: off)
+    pub plateau_evaluations: usize,
     /// searches of the coarse level from seeded random corrections besides the one from the reference, each
     /// with `max_evaluations` (default 0); the spread of their best values is `oracle_start_spread`
     pub random_starts: usize,
@@ -105,6 +108,7 @@ impl Default for OracleParams {
             block_evaluations: 25,
             refinements: 0,
             refine_tol: 0.01,
+            plateau_evaluations: 0,
             random_starts: 0,
             start_spread: 0.2,
             start_seed: 1,

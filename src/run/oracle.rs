@@ -132,6 +132,9 @@ pub struct Blocks {
     pub ranges: Vec<Range<usize>>,
     /// evaluations one visit of a block may spend
     pub evaluations_per_visit: usize,
+    /// (window, fraction): end the search after a visit when the best moved by at most `fraction` of its gain
+    /// since the start over the last `window` evaluations (a plateau); None: only the budget ends it
+    pub plateau: Option<(usize, f64)>,
 }
 
 /// Minimise `objective` from `start` with at most `max_evaluations` evaluations: Nelder–Mead (`argmin`) over
@@ -149,6 +152,7 @@ pub fn minimise(
     let blocks = Blocks {
         ranges: std::iter::once(0..start.len()).collect(),
         evaluations_per_visit: max_evaluations,
+        plateau: None,
     };
     minimise_in_blocks(objective, start, &blocks, step, upper, max_evaluations)
 }
@@ -177,8 +181,18 @@ pub fn minimise_in_blocks(
             }
             let end = (spent + blocks.evaluations_per_visit).min(max_evaluations);
             visit(objective, &x, block.clone(), step, upper, end, &log);
-            if let Some((_, best)) = &log.lock().expect("log").best {
+            let l = log.lock().expect("log");
+            if let Some((_, best)) = &l.best {
                 x.clone_from(best);
+            }
+            if let Some((window, fraction)) = blocks.plateau {
+                let h = &l.history;
+                if window > 0 && h.len() > window {
+                    let (first, then, now) = (h[0], h[h.len() - 1 - window], h[h.len() - 1]);
+                    if then - now <= fraction * (first - now) {
+                        break 'rounds;
+                    }
+                }
             }
         }
         if log.lock().expect("log").history.len() == round_start {
@@ -340,15 +354,19 @@ pub fn run_oracle(
             None => f64::MAX,
         };
         let k = base.knots_per_segment();
+        let plateau = (params.plateau_evaluations > 0)
+            .then_some((params.plateau_evaluations, params.refine_tol));
         let blocks = match params.search {
             // one segment is one block: a restart would only throw its simplex away
             OracleSearch::Segments if best.len() > k => Blocks {
                 ranges: (0..best.len() / k).map(|b| b * k..(b + 1) * k).collect(),
                 evaluations_per_visit: params.block_evaluations,
+                plateau,
             },
             OracleSearch::Segments | OracleSearch::Whole => Blocks {
                 ranges: std::iter::once(0..best.len()).collect(),
                 evaluations_per_visit: params.max_evaluations,
+                plateau,
             },
         };
         // the coarse level also searches from seeded random corrections: a check that the search from the
