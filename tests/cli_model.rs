@@ -1,19 +1,9 @@
 //! `tsbench model`: JSON interface for the shipped robots and any URDF file, and clean failures.
 
 use serde_json::Value;
-use std::process::Command;
+mod common;
 
-fn tsbench(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tsbench"))
-        .args(args)
-        .output()
-        .expect("run tsbench");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+use common::cli::tsbench;
 
 fn rad(deg: &[f64]) -> String {
     deg.iter()

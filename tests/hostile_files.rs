@@ -2,6 +2,9 @@
 //! robots), a reader that closes the pipe, thread counts without bound, and settings that used to be checked
 //! only after the simulation. Every refusal is one line with exit code 2, within seconds, and nothing is written.
 
+mod common;
+
+use common::cli::r4;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -46,19 +49,7 @@ fn tsbench_within(args: &[&str], limit: Duration) -> (i32, String, String) {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let d = std::env::temp_dir().join(format!("tsbench-files-{}-{name}-{k}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn r4() -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("experiments/planar4r_hierarchy.toml")
-        .display()
-        .to_string()
+    common::cli::tmp("files", name)
 }
 
 fn mkfifo(path: &Path) {

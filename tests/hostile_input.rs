@@ -3,36 +3,13 @@
 //! with exit code 2 and nothing written. Experiments are the shipped 4R file with `--set` overrides (so no
 //! simulation runs before the refusal).
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn tsbench(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tsbench"))
-        .args(args)
-        .output()
-        .expect("run tsbench");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+use common::cli::{r4, tsbench};
+use std::path::{Path, PathBuf};
 
 fn tmp(name: &str) -> PathBuf {
-    // unique per call: the tests run in parallel
-    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let d = std::env::temp_dir().join(format!("tsbench-hostile-{}-{name}-{k}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn r4() -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("experiments/planar4r_hierarchy.toml")
-        .display()
-        .to_string()
+    common::cli::tmp("hostile", name)
 }
 
 /// `tsbench run <file> --set …` into a fresh output path: must be refused with exit 2, one line containing every

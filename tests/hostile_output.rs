@@ -3,35 +3,13 @@
 //! earlier run wrote and this one does not is dropped, a user's own files are kept, and staging directories of
 //! killed runs are removed.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn tsbench(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tsbench"))
-        .args(args)
-        .output()
-        .expect("run tsbench");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+use common::cli::{r4, tsbench};
+use std::path::Path;
 
-fn tmp(name: &str) -> PathBuf {
-    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let d = std::env::temp_dir().join(format!("tsbench-output-{}-{name}-{k}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn r4() -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("experiments/planar4r_hierarchy.toml")
-        .display()
-        .to_string()
+fn tmp(name: &str) -> std::path::PathBuf {
+    common::cli::tmp("output", name)
 }
 
 /// A quick 4R study (two short cases) into `out` with `extra` overrides.

@@ -28,6 +28,19 @@ fn case<'a>(l: &'a LoadedExperiment, method: &str) -> &'a tsbench::run::Case {
     l.cases.iter().find(|c| c.key.method == method).unwrap()
 }
 
+/// Run `c` in a pool of `threads` worker threads.
+fn in_pool(
+    threads: usize,
+    l: &LoadedExperiment,
+    c: &tsbench::run::Case,
+) -> tsbench::run::CaseResult {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| run(&l.model, c).unwrap())
+}
+
 #[test]
 fn the_equal_time_map_meets_the_budget_in_closed_loop_within_one_step() {
     let l = load("planar4r_hierarchy.toml", &[]);
@@ -231,14 +244,7 @@ fn thread_count_does_not_change_a_bit() {
         &["baselines.oracle={max_evaluations=20}"],
     );
     let c = case(&l, "oracle");
-    let in_pool = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| run(&l.model, c).unwrap())
-    };
-    let (a, b) = (in_pool(1), in_pool(2));
+    let (a, b) = (in_pool(1, &l, c), in_pool(2, &l, c));
     assert_eq!(a.metrics.len(), b.metrics.len());
     for (k, v) in &a.metrics {
         assert_eq!(v.to_bits(), b.metrics[k].to_bits(), "{k}");
@@ -277,14 +283,7 @@ fn random_starts_check_the_search_and_report_their_spread() {
         &["baselines.oracle={max_evaluations=8,random_starts=2,start_spread=0.3}"],
     );
     let c = case(&l, "oracle");
-    let in_pool = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| run(&l.model, c).unwrap())
-    };
-    let (r, again) = (in_pool(2), in_pool(1));
+    let (r, again) = (in_pool(2, &l, c), in_pool(1, &l, c));
     let o = r.oracle.clone().unwrap();
     assert_eq!(o.start_bests.len(), 3);
     assert_eq!(o.history.len(), 24, "every start spends its own budget");

@@ -1,6 +1,8 @@
 //! Shared helpers for the integration tests.
 #![allow(dead_code)]
 
+pub mod cli;
+
 use nalgebra::{DMatrix, DVector, Rotation3, Vector3};
 use tsbench::robot::algorithms::{self, frame_jacobian, frame_placement};
 use tsbench::{Data, Model};

@@ -1,0 +1,38 @@
+//! Helpers of the tests that run the `tsbench` binary.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// Run the binary: (exit code, stdout, stderr).
+pub fn tsbench(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_tsbench"))
+        .args(args)
+        .output()
+        .expect("run tsbench");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+/// A fresh, empty temporary directory, unique per call (the tests run in parallel).
+pub fn tmp(prefix: &str, name: &str) -> PathBuf {
+    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let d = std::env::temp_dir().join(format!(
+        "tsbench-{prefix}-{}-{name}-{k}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The shipped 4R hierarchy experiment, whose `--set` overrides make quick studies.
+pub fn r4() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("experiments/planar4r_hierarchy.toml")
+        .display()
+        .to_string()
+}
