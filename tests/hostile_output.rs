@@ -112,6 +112,9 @@ fn one_study_per_directory_own_files_kept_links_kept_as_links_and_abandoned_stag
     );
     assert_eq!(code, 0, "{err}");
     assert!(out.join("oracle_planar4r_hierarchy.json").exists());
+    let convergence =
+        std::fs::read_to_string(out.join("oracle_convergence_planar4r_hierarchy.svg")).unwrap();
+    assert!(convergence.contains("best objective after each evaluation"));
     // the user's own file, and a link to a big directory elsewhere
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
     let elsewhere = dir.join("elsewhere");

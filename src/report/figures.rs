@@ -15,9 +15,9 @@ pub fn method_style(c: &CaseResult) -> (RGBColor, &'static str) {
 }
 const GREEN: RGBColor = RGBColor(30, 160, 60);
 
-type Res = Result<(), Box<dyn std::error::Error>>;
+pub(crate) type Res = Result<(), Box<dyn std::error::Error>>;
 
-fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+pub(crate) fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
@@ -43,9 +43,9 @@ fn segment_window(c: &CaseResult, seg: usize) -> Vec<Sample> {
 }
 
 /// Width of every figure [px]; text sizes below are for this width (README width: ≥ 11 px).
-const WIDTH: u32 = 1600;
+pub(crate) const WIDTH: u32 = 1600;
 /// Width of the legend panel beside the data [px].
-const LEGEND_WIDTH: u32 = 330;
+pub(crate) const LEGEND_WIDTH: u32 = 330;
 const CAPTION: u32 = 22;
 const AXIS: u32 = 17;
 const TICKS: u32 = 15;
@@ -56,14 +56,14 @@ const PAPER_FIG3: [&str; 5] = ["nominal", "ns", "ts_g", "ts_gh", "ts_hd"];
 pub const PAPER_FIG4: [&str; 4] = ["nominal", "ns", "ts_hd", "ts_hd_weighted"];
 
 /// One legend line: a label with its colour, drawn as a line or a marker.
-struct Entry {
-    label: String,
-    colour: RGBColor,
-    marker: bool,
+pub(crate) struct Entry {
+    pub label: String,
+    pub colour: RGBColor,
+    pub marker: bool,
 }
 
 /// The legend panel outside the data: one entry per line.
-fn draw_legend<DB: DrawingBackend>(
+pub(crate) fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     entries: &[Entry],
 ) -> Res
@@ -108,7 +108,7 @@ fn method_entries(cases: &[&CaseResult], marker: bool) -> Vec<Entry> {
         .collect()
 }
 
-fn chart_on<'a, DB: DrawingBackend>(
+pub(crate) fn chart_on<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, plotters::coord::Shift>,
     caption: String,
     x: std::ops::Range<f64>,
@@ -132,7 +132,7 @@ where
         .build_cartesian_2d(x, y)?)
 }
 
-fn mesh<DB: DrawingBackend>(
+pub(crate) fn mesh<DB: DrawingBackend>(
     chart: &mut ChartContext<
         '_,
         DB,

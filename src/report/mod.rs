@@ -2,6 +2,7 @@
 
 pub mod claims;
 pub mod comparisons;
+pub mod convergence;
 pub mod fidelity;
 pub mod figures;
 pub mod headroom;

@@ -247,6 +247,22 @@ fn write_oracles(
             })
             .collect();
         if !found.is_empty() {
+            let mine: Vec<&CaseResult> = cases
+                .iter()
+                .filter(|c| c.key.experiment == l.base.name && c.oracle.is_some())
+                .collect();
+            let objective = mine
+                .first()
+                .and_then(|c| c.params.get("objective"))
+                .and_then(|v| v.as_str())
+                .unwrap_or("h_mean_sigma")
+                .to_string();
+            crate::report::convergence::oracle_convergence(
+                &dir.join(format!("oracle_convergence_{}.svg", l.base.name)),
+                &mine,
+                &objective,
+            )
+            .map_err(|e| format!("oracle convergence of {}: {e}", l.base.name))?;
             write_file(
                 dir,
                 &format!("oracle_{}.json", l.base.name),

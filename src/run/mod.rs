@@ -500,7 +500,7 @@ impl<'a> Runner<'a> {
         self
     }
 
-    /// Keep the α command of every step (before the α filter; see [`Runner::commands`]).
+    /// Keep the α command of every step (before the α filter; see [`Runner::take_commands`]).
     pub fn recording_commands(mut self) -> Self {
         self.commands = Some(Vec::with_capacity(self.samples.capacity()));
         self
