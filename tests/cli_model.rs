@@ -167,3 +167,43 @@ fn bad_input_gives_one_line_errors_and_nonzero_exit() {
         assert!(!err.contains("panicked"));
     }
 }
+
+#[test]
+fn the_built_in_panda_loads_with_its_fingers_held() {
+    // its second finger mimics the first, which tsbench does not follow: both are held unless locked otherwise
+    let (code, out, err) = tsbench(&["list"]);
+    assert_eq!(code, 0, "{err}");
+    let line = out
+        .lines()
+        .find(|l| l.trim_start().starts_with("panda"))
+        .unwrap();
+    assert!(line.contains("7 joints"), "{line}");
+    let (code, out, err) = tsbench(&[
+        "model",
+        "--robot",
+        "panda",
+        "--ee",
+        "panda_hand",
+        "--q",
+        "0,0,0,-1.5,0,1.5,0",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["q"].as_array().unwrap().len(), 7);
+    // a lock of one's own wins over the default
+    let (code, _, err) = tsbench(&[
+        "model",
+        "--robot",
+        "panda",
+        "--ee",
+        "panda_hand",
+        "--q",
+        "0,0,0,-1.5,0,1.5,0",
+        "--lock",
+        "panda_finger_joint1=0.04",
+        "--lock",
+        "panda_finger_joint2=0.04",
+    ]);
+    assert_eq!(code, 0, "{err}");
+}

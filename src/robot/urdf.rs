@@ -28,6 +28,13 @@ pub const BUILTIN_ROBOTS: &[(&str, &str)] = &[
     ("ur5", include_str!("../../experiments/robots/ur5.urdf")),
 ];
 
+/// Joints a built-in robot holds unless the caller locks them itself: the Panda's fingers (the second mimics
+/// the first, which tsbench does not follow), half open at 0.02 m, as `experiments/panda_scenarios.toml` holds them.
+pub const BUILTIN_LOCKS: &[(&str, &[(&str, f64)])] = &[(
+    "panda",
+    &[("panda_finger_joint1", 0.02), ("panda_finger_joint2", 0.02)],
+)];
+
 /// Names of the built-in robots, sorted.
 pub fn known_robots() -> Vec<String> {
     let mut names: Vec<String> = BUILTIN_ROBOTS.iter().map(|(n, _)| n.to_string()).collect();
@@ -59,7 +66,15 @@ pub fn load_robot_from(
     match BUILTIN_ROBOTS.iter().find(|(n, _)| *n == name_or_path) {
         Some((name, text)) => {
             let path = format!("experiments/robots/{name}.urdf");
-            load_urdf_str_locked(text, Path::new(&path), locked)
+            let mut all = locked.clone();
+            for (robot, defaults) in BUILTIN_LOCKS {
+                if robot == name {
+                    for (joint, value) in defaults.iter() {
+                        all.entry(joint.to_string()).or_insert(*value);
+                    }
+                }
+            }
+            load_urdf_str_locked(text, Path::new(&path), &all)
         }
         None => Err(ModelError::UnknownRobot {
             name: name_or_path.to_owned(),
