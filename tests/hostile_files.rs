@@ -258,15 +258,11 @@ fn outputs_and_caches_are_checked_before_the_first_simulation() {
     assert!(!out.exists());
 }
 
-/// The shipped 4R's URDF with `edit` applied, written into `dir/name`.
+/// The shipped 4R's URDF with `edit` applied, written into `dir/name` (its path as text).
 fn r4_urdf(dir: &Path, name: &str, edit: impl Fn(&str) -> String) -> String {
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/robots/planar4r.urdf"),
-    )
-    .unwrap();
-    let p = dir.join(name);
-    std::fs::write(&p, edit(&text)).unwrap();
-    p.display().to_string()
+    common::cli::r4_urdf_variant(dir, name, edit)
+        .display()
+        .to_string()
 }
 
 #[test]

@@ -160,16 +160,7 @@ fn values_that_were_accepted_silently_are_refused() {
     );
 }
 
-/// A URDF variant of the 4R: `edit` applied to its text.
-fn urdf_variant(dir: &Path, name: &str, edit: impl Fn(&str) -> String) -> PathBuf {
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/robots/planar4r.urdf"),
-    )
-    .unwrap();
-    let p = dir.join(name);
-    std::fs::write(&p, edit(&text)).unwrap();
-    p
-}
+use common::cli::r4_urdf_variant as urdf_variant;
 
 #[test]
 fn malformed_robot_structures_are_refused() {

@@ -29,6 +29,17 @@ pub fn tmp(prefix: &str, name: &str) -> PathBuf {
     d
 }
 
+/// The shipped 4R's URDF with `edit` applied to its text, written into `dir/name`; returns that path.
+pub fn r4_urdf_variant(dir: &Path, name: &str, edit: impl Fn(&str) -> String) -> PathBuf {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/robots/planar4r.urdf"),
+    )
+    .unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, edit(&text)).unwrap();
+    p
+}
+
 /// The shipped 4R hierarchy experiment, whose `--set` overrides make quick studies.
 pub fn r4() -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
