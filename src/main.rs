@@ -237,6 +237,19 @@ fn run_and_report(
         command: Some(command.into()),
     };
     experiment.check_output(out, &run, &write)?;
+    if !options.quiet {
+        for l in experiment.experiments() {
+            if !l.model.held.is_empty() {
+                say!(
+                    "{}: robot `{}` simulates {} joints and holds {} [rad or m]",
+                    l.base.name,
+                    l.model.name,
+                    l.model.nv,
+                    tsbench::robot::select::describe(&l.model.held)
+                );
+            }
+        }
+    }
     let started = std::time::Instant::now();
     let study = experiment.run(&run)?;
     study.write_reports(out, &write)?;
@@ -348,9 +361,13 @@ struct ModelArgs {
     /// end-effector frame (URDF link name)
     #[arg(long, default_value = "ee")]
     ee: String,
-    /// joint angles q1,…,qn [rad]
+    /// the joints to simulate, comma-separated (default: every movable joint between the root and --ee); the
+    /// others are held at 0 or their range's middle, as an experiment's `joints` does
+    #[arg(long, value_delimiter = ',')]
+    joints: Option<Vec<String>>,
+    /// joint positions q1,…,qn [rad] or [m] (default: 0, or the range's middle where 0 is outside)
     #[arg(long, allow_hyphen_values = true)]
-    q: String,
+    q: Option<String>,
     /// joint velocities [rad/s] (default zero)
     #[arg(long, allow_hyphen_values = true)]
     qd: Option<String>,
@@ -414,7 +431,12 @@ fn parse_vec(key: &str, text: &str, expected: Option<usize>) -> Result<Vec<f64>,
 
 fn run_model(a: &ModelArgs) -> Result<(), String> {
     let locked = parse_locks(&a.lock)?;
-    let mut model = urdf::load_robot_from(&a.robot, None, &locked).map_err(|e| e.to_string())?;
+    let selection = tsbench::robot::select::Selection {
+        ee: Some(a.ee.clone()),
+        joints: a.joints.clone(),
+    };
+    let mut model = urdf::load_robot_selected(&a.robot, None, &locked, &selection)
+        .map_err(|e| e.to_string())?;
     let n = model.nv;
     let frame = model.frame_id(&a.ee).ok_or_else(|| {
         tsbench::error::ModelError::UnknownFrame {
@@ -424,7 +446,19 @@ fn run_model(a: &ModelArgs) -> Result<(), String> {
         }
         .to_string()
     })?;
-    let q = parse_vec("q", &a.q, Some(n))?;
+    let q = match &a.q {
+        Some(s) => parse_vec("q", s, Some(n))?,
+        None => (0..n)
+            .map(|i| {
+                let (lo, hi) = (model.lower_limits[i], model.upper_limits[i]);
+                if lo <= 0.0 && 0.0 <= hi {
+                    0.0
+                } else {
+                    0.5 * (lo + hi)
+                }
+            })
+            .collect(),
+    };
     let qd = match &a.qd {
         Some(s) => parse_vec("qd", s, Some(n))?,
         None => vec![0.0; n],
@@ -459,6 +493,13 @@ fn run_model(a: &ModelArgs) -> Result<(), String> {
             serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
         );
     } else {
+        say!("joints [{}]", model.joint_names.join(", "));
+        if !model.held.is_empty() {
+            say!(
+                "held [rad or m]: {}",
+                tsbench::robot::select::describe(&model.held)
+            );
+        }
         say_raw!("{}", tsbench::robot::inspect::render_text(&report));
     }
     Ok(())

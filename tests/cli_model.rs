@@ -77,9 +77,9 @@ fn any_urdf_file_and_gravity_override() {
         "--robot",
         path,
         "--q",
-        "0.1,0.2,0.3,0.4,0.5",
+        "0.1,0.2,0.3,0.4",
         "--qd",
-        "1,0,0,0,0",
+        "1,0,0,0",
         "--gravity",
         "0,0,0",
         "--json",
@@ -92,10 +92,17 @@ fn any_urdf_file_and_gravity_override() {
         .unwrap()
         .iter()
         .all(|g| g.as_f64().unwrap() == 0.0));
-    // text output works too
-    let (code, out, _) = tsbench(&["model", "--robot", "lwr4", "--q", "0,0.5,0,-1,0,1,0"]);
+    // the tree's second branch is off the chain to `ee`: held, and said so
+    let (code, out, _) = tsbench(&["model", "--robot", path, "--q", "0.1,0.2,0.3,0.4"]);
     assert_eq!(code, 0);
-    assert!(out.contains("reflected mass [kg]"));
+    assert!(
+        out.contains("held [rad or m]: off the chain to ee: "),
+        "{out}"
+    );
+    // text output works too, with q defaulting to zero
+    let (code, out, _) = tsbench(&["model", "--robot", "lwr4"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("reflected mass [kg]") && out.contains("EE position [m]"));
 }
 
 #[test]
@@ -127,7 +134,7 @@ fn bad_input_gives_one_line_errors_and_nonzero_exit() {
                 "--q",
                 "0,0,0,0,0,0,0",
             ],
-            "robot `lwr4` has no frame `tool`",
+            "ee: the robot has no link `tool`; allowed: base, ee, link1",
         ),
         (
             &["model", "--robot", "/no/such.urdf", "--q", "0"],

@@ -227,12 +227,17 @@ fn bad_inputs_give_one_line_errors_and_leave_the_output_untouched() {
                     "initial_q_deg = [135.0, -90.0]",
                 )
             },
-            &["qlen.toml", "initial_q_deg", "2 entries", "4 joints"],
+            &[
+                "qlen.toml",
+                "initial_q_deg",
+                "2 entries",
+                "one per simulated joint (joint1, joint2, joint3, joint4)",
+            ],
         ),
         (
             "armature.toml",
             |t| t.replace("substeps = 1", "substeps = 1\narmature = [0.1, 0.1]"),
-            &["armature.toml", "armature", "4 finite values"],
+            &["armature.toml", "armature", "has 2 entries: allowed: 4"],
         ),
         (
             "urdf.toml",

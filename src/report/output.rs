@@ -160,6 +160,8 @@ fn report_context<'a>(
                 alpha_min: l.settings.scaling.alpha_min,
                 scenarios: l.base.scenarios.is_some(),
                 robot: l.base.robot.clone(),
+                joints: l.model.joint_names.clone(),
+                held: l.model.held.clone(),
                 variants: l
                     .base
                     .variants

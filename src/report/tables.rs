@@ -245,6 +245,10 @@ pub struct ExperimentInfo {
     pub robot: String,
     /// its declared variants (`[[variants]]`)
     pub variants: Vec<super::fidelity::VariantInfo>,
+    /// the joints it simulates, in order
+    pub joints: Vec<String>,
+    /// the movable URDF joints it holds still, with their values and why
+    pub held: Vec<crate::robot::select::HeldJoint>,
 }
 
 /// What `reports/README.md` needs besides the cases.
@@ -346,7 +350,23 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
     let _ = writeln!(s, "Experiments:");
     for e in &ctx.experiments {
         let n = cases.iter().filter(|c| c.key.experiment == e.name).count();
-        let _ = writeln!(s, "- `{}` ({}): {n} cases", e.name, e.file);
+        let _ = write!(
+            s,
+            "- `{}` ({}): {n} cases; robot `{}`, {} simulated joints",
+            e.name,
+            e.file,
+            e.robot,
+            e.joints.len()
+        );
+        if e.held.is_empty() {
+            s.push('\n');
+        } else {
+            let _ = writeln!(
+                s,
+                "; held [rad or m]: {}",
+                crate::robot::select::describe(&e.held)
+            );
+        }
     }
     let _ = writeln!(s, "\nFiles: `metrics.json` (deterministic metrics, gated by `tsbench check`), `metrics.csv` (the same, flat), `claims.json` (the verdicts below), `timings.json` (per-step controller cost, machine dependent, never gated), `traces/` (per-case CSV, not committed), figures below.\n");
     let comparisons = evaluate_comparisons(ctx, cases);

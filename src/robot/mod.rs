@@ -6,6 +6,7 @@ pub mod chains;
 pub mod data;
 pub mod inspect;
 pub mod model;
+pub mod select;
 pub mod spatial;
 pub mod urdf;
 

@@ -59,6 +59,8 @@ pub struct Model {
     pub frames: Vec<Frame>,
     /// `support[i]`: the joints from the root to `i` inclusive, ascending
     pub support: Vec<Vec<usize>>,
+    /// movable URDF joints held still (locked by the caller, by a built-in default or by the chain selection)
+    pub held: Vec<crate::robot::select::HeldJoint>,
 }
 
 impl Model {

@@ -8,6 +8,7 @@
 
 use crate::error::ModelError;
 use crate::robot::model::{Frame, JointKind, Model};
+use crate::robot::select::{self, Held, HeldJoint, Selection};
 use crate::robot::spatial::{Inertia, Se3};
 use nalgebra::{Matrix3, SymmetricEigen, Unit, Vector3};
 use std::collections::HashMap;
@@ -54,6 +55,17 @@ pub fn load_robot_from(
     base_dir: Option<&Path>,
     locked: &Locked,
 ) -> Result<Model, ModelError> {
+    load_robot_selected(name_or_path, base_dir, locked, &Selection::default())
+}
+
+/// [`load_robot_from`] simulating only the chain `selection` picks; the other movable joints are held (see
+/// [`crate::robot::select`]) and listed in [`Model::held`].
+pub fn load_robot_selected(
+    name_or_path: &str,
+    base_dir: Option<&Path>,
+    locked: &Locked,
+    selection: &Selection,
+) -> Result<Model, ModelError> {
     if is_path(name_or_path) {
         let p = Path::new(name_or_path);
         let path = match base_dir {
@@ -61,20 +73,20 @@ pub fn load_robot_from(
             _ => p.to_path_buf(),
         };
         let text = read_urdf(&path)?;
-        return load_urdf_str_locked(&text, &path, locked);
+        return load_urdf_str_held(&text, &path, locked, &Locked::new(), selection);
     }
     match BUILTIN_ROBOTS.iter().find(|(n, _)| *n == name_or_path) {
         Some((name, text)) => {
             let path = format!("experiments/robots/{name}.urdf");
-            let mut all = locked.clone();
-            for (robot, defaults) in BUILTIN_LOCKS {
+            let mut defaults = Locked::new();
+            for (robot, joints) in BUILTIN_LOCKS {
                 if robot == name {
-                    for (joint, value) in defaults.iter() {
-                        all.entry(joint.to_string()).or_insert(*value);
+                    for (joint, value) in joints.iter() {
+                        defaults.insert(joint.to_string(), *value);
                     }
                 }
             }
-            load_urdf_str_locked(text, Path::new(&path), &all)
+            load_urdf_str_held(text, Path::new(&path), locked, &defaults, selection)
         }
         None => Err(ModelError::UnknownRobot {
             name: name_or_path.to_owned(),
@@ -172,6 +184,18 @@ pub type Locked = std::collections::BTreeMap<String, f64>;
 
 /// [`load_urdf_str`] with the joints of `locked` held at their values.
 pub fn load_urdf_str_locked(text: &str, path: &Path, locked: &Locked) -> Result<Model, ModelError> {
+    load_urdf_str_held(text, path, locked, &Locked::new(), &Selection::default())
+}
+
+/// [`load_urdf_str`] holding the joints of `locked`, then those of `defaults` the caller did not lock, then
+/// every movable joint `selection` leaves out (at [`crate::robot::select::rest_value`]).
+pub fn load_urdf_str_held(
+    text: &str,
+    path: &Path,
+    locked: &Locked,
+    defaults: &Locked,
+    selection: &Selection,
+) -> Result<Model, ModelError> {
     let shape = xml_shape(text);
     let refuse = |message: String| ModelError::Structure {
         path: path.to_path_buf(),
@@ -205,6 +229,37 @@ pub fn load_urdf_str_locked(text: &str, path: &Path, locked: &Locked) -> Result<
     }
     let gravity = parse_gravity(text, path)?;
     check_names_and_limits(&robot, path)?;
+    let mut held: Vec<HeldJoint> = Vec::new();
+    for (name, &value) in locked {
+        held.push(HeldJoint {
+            name: name.clone(),
+            value,
+            why: Held::Caller,
+        });
+    }
+    for (name, &value) in defaults {
+        if !locked.contains_key(name) {
+            held.push(HeldJoint {
+                name: name.clone(),
+                value,
+                why: Held::Default,
+            });
+        }
+    }
+    let by_selection =
+        select::held_by_selection(&robot, selection).map_err(|message| ModelError::Structure {
+            path: path.to_path_buf(),
+            message,
+        })?;
+    for h in by_selection {
+        if !held.iter().any(|k| k.name == h.name) {
+            held.push(h);
+        }
+    }
+    let order = |name: &str| robot.joints.iter().position(|j| j.name == name);
+    held.sort_by_key(|h| order(&h.name).unwrap_or(usize::MAX));
+    let locked: Locked = held.iter().map(|h| (h.name.clone(), h.value)).collect();
+    let locked = &locked;
     check_locked_and_mimic(&robot, path, locked)?;
     let graph = LinkGraph::new(&robot, path)?;
     let mut model = Model {
@@ -224,6 +279,7 @@ pub fn load_urdf_str_locked(text: &str, path: &Path, locked: &Locked) -> Result<
         gravity,
         frames: vec![],
         support: vec![],
+        held,
     };
     add_subtree(&mut model, &robot, &graph, locked, path)?;
     if model.nv == 0 {

@@ -4,7 +4,9 @@
 use super::case::CaseSettings;
 use super::stack::Stack;
 use crate::control::criteria::Criterion;
-use crate::control::hd_search::{project_to_task, within_limits, HdStatus, PoseTarget};
+use crate::control::hd_search::{
+    project_to_task, within_limits, HdStatus, PoseTarget, LIMIT_MARGIN,
+};
 use crate::control::path::Path;
 use crate::control::TaskTerms;
 use crate::robot::model::Model;
@@ -40,6 +42,52 @@ pub fn solve_initial_q(
     (converged && within_limits(model, &q)).then_some(q)
 }
 
+/// Why the inverse kinematics of [`solve_initial_q`] failed, in numbers: where it ended (position residual, the
+/// target), and the joint nearest its limit there.
+pub fn ik_failure(
+    model: &Model,
+    frame: usize,
+    terms: &mut TaskTerms,
+    seed: &DVector<f64>,
+    target: &Se3,
+) -> String {
+    let mut q = seed.clone();
+    let converged = {
+        let mut pose = PoseTarget::new(terms, target);
+        project_to_task(model, &mut pose, &mut q, 200, 0.2)
+    };
+    let mut data = crate::robot::data::Data::new(model);
+    crate::robot::algorithms::forward_kinematics(model, &mut data, &q);
+    let reached = crate::robot::algorithms::frame_placement(model, &data, frame).translation;
+    let t = target.translation;
+    let residual = (reached - t).norm();
+    let fmt3 = |v: &nalgebra::Vector3<f64>| format!("({:.3}, {:.3}, {:.3})", v.x, v.y, v.z);
+    let nearest = (0..model.nv)
+        .map(|i| {
+            let margin = (q[i] - model.lower_limits[i]).min(model.upper_limits[i] - q[i]);
+            (margin, i)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    let limit = match nearest {
+        Some((margin, i)) => format!(
+            "; the joint nearest its limit there: `{}` at {:.3} in [{:.3}, {:.3}] (margin {:.3}, the searches keep {LIMIT_MARGIN})",
+            model.joint_names[i], q[i], model.lower_limits[i], model.upper_limits[i], margin
+        ),
+        None => String::new(),
+    };
+    let how = match converged {
+        Ok(true) => "converged onto the first point outside the joint limits".to_string(),
+        Ok(false) => "did not converge in 200 steps".to_string(),
+        Err(e) => format!("failed numerically ({e})"),
+    };
+    format!(
+        "inverse kinematics from the seed to the first point {how}: target {} m, reached {} m, position residual \
+         {residual:.4} m{limit}; allowed: a seed near the first point (check it with `tsbench model --q`)",
+        fmt3(&t),
+        fmt3(&reached)
+    )
+}
+
 /// Why a run could not start, with the experiment key to look at.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SetupError {
@@ -58,11 +106,17 @@ pub fn start_configuration(
     let mut terms = TaskTerms::new(model, settings.frame, settings.task);
     let start = Se3::new(path.rotation, path.segments[0].start);
     let q0 =
-        solve_initial_q(model, &mut terms, &settings.path.initial_q, &start).ok_or(SetupError {
-            key: "path.initial_q_deg",
-            message:
-                "inverse kinematics to the first point did not converge inside the joint limits"
-                    .into(),
+        solve_initial_q(model, &mut terms, &settings.path.initial_q, &start).ok_or_else(|| {
+            SetupError {
+                key: "path.initial_q_deg",
+                message: ik_failure(
+                    model,
+                    settings.frame,
+                    &mut terms,
+                    &settings.path.initial_q,
+                    &start,
+                ),
+            }
         })?;
     if !settings.path.start_at_minimum {
         return Ok(q0);

@@ -35,12 +35,17 @@ pub struct ExperimentFile {
     /// physics substeps per control period
     #[serde(default = "one")]
     pub substeps: usize,
-    /// reflected rotor inertia per joint [kg·m²]
+    /// reflected rotor inertia per simulated joint [kg·m²]: a list in joint order or a table by joint name
+    /// (joints it leaves out get 0)
     #[serde(default)]
-    pub armature: Option<Vec<f64>>,
+    pub armature: Option<PerJoint>,
     /// joints held at a value \[rad\] or \[m\], e.g. `{ panda_finger_joint1 = 0.02 }` (they become fixed)
     #[serde(default)]
     pub locked_joints: BTreeMap<String, f64>,
+    /// the joints to simulate, a subset of the movable joints between the root and `ee` (default: all of them);
+    /// every other movable joint of the URDF is held at 0 (or its range's middle when 0 is outside)
+    #[serde(default)]
+    pub joints: Option<Vec<String>>,
     /// primary task: "pose", "position" or "planar_xy"
     pub task: String,
     /// criterion name
@@ -117,16 +122,79 @@ pub struct VariantConfig {
 }
 
 /// Keys a variant may not set: they change the model, the case ids or the variant machinery itself.
-pub const VARIANT_FORBIDDEN_KEYS: [&str; 8] = [
+pub const VARIANT_FORBIDDEN_KEYS: [&str; 9] = [
     "name",
     "robot",
     "armature",
     "locked_joints",
+    "joints",
     "ee",
     "methods",
     "sweeps",
     "variants",
 ];
+
+/// A value per simulated joint: a list in the model's joint order, or a table by joint name.
+#[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
+#[serde(
+    untagged,
+    expecting = "a list of numbers or a table of joint name = number"
+)]
+pub enum PerJoint {
+    List(Vec<f64>),
+    ByName(BTreeMap<String, f64>),
+}
+
+impl PerJoint {
+    /// The values in `joint_names` order; a table's missing joints take `missing` (an error naming them when
+    /// `None`); `Err` is the message of the key.
+    pub fn resolve(
+        &self,
+        joint_names: &[String],
+        missing: Option<f64>,
+    ) -> Result<Vec<f64>, String> {
+        let n = joint_names.len();
+        match self {
+            PerJoint::List(v) if v.len() == n => Ok(v.clone()),
+            PerJoint::List(v) => Err(format!(
+                "has {} entries: allowed: {n}, one per simulated joint ({}), or a table by joint name",
+                v.len(),
+                joint_names.join(", ")
+            )),
+            PerJoint::ByName(t) => {
+                if let Some(k) = t.keys().find(|k| !joint_names.contains(k)) {
+                    return Err(format!(
+                        "`{k}` is not a simulated joint; allowed: {}",
+                        joint_names.join(", ")
+                    ));
+                }
+                let absent: Vec<&str> = joint_names
+                    .iter()
+                    .filter(|j| !t.contains_key(*j))
+                    .map(|j| j.as_str())
+                    .collect();
+                match missing {
+                    None if !absent.is_empty() => Err(format!(
+                        "no value for {}: allowed: a table naming every simulated joint",
+                        absent.join(", ")
+                    )),
+                    _ => Ok(joint_names
+                        .iter()
+                        .map(|j| t.get(j).copied().or(missing).unwrap_or(0.0))
+                        .collect()),
+                }
+            }
+        }
+    }
+
+    /// Every value, in no particular order (for finiteness checks).
+    pub fn values(&self) -> Vec<f64> {
+        match self {
+            PerJoint::List(v) => v.clone(),
+            PerJoint::ByName(t) => t.values().copied().collect(),
+        }
+    }
+}
 
 /// One sweep: a method and axes `"dotted.key" = [values]` (any numeric key of this file).
 #[derive(Debug, Clone, Deserialize)]
@@ -288,8 +356,9 @@ pub struct PathConfig {
     /// end-effector at `initial_q_deg`
     #[serde(default)]
     pub orientation_rpy: Option<Vec<f64>>,
-    /// seed of the inverse kinematics for the start configuration \[deg\]
-    pub initial_q_deg: Vec<f64>,
+    /// seed of the inverse kinematics for the start configuration, \[deg\] per revolute joint and \[m\] per
+    /// prismatic joint: a list in joint order or a table by joint name (every simulated joint named)
+    pub initial_q_deg: PerJoint,
     /// move the start configuration along the self-motion manifold to the local minimum of H before the run
     #[serde(default)]
     pub start_at_minimum: bool,

@@ -164,21 +164,37 @@ pub fn load_experiment_text(
     };
     let base = resolve::parse_file(path, &raw, located)?;
     resolve::check_file(path, &base, table)?;
-    let mut model = crate::robot::urdf::load_robot_from(&base.robot, base_dir, &base.locked_joints)
-        .map_err(|e| ExperimentError::Model {
-            path: path.to_path_buf(),
-            source: e,
-        })?;
+    let selection = crate::robot::select::Selection {
+        ee: Some(base.ee.clone()),
+        joints: base.joints.clone(),
+    };
+    let mut model = crate::robot::urdf::load_robot_selected(
+        &base.robot,
+        base_dir,
+        &base.locked_joints,
+        &selection,
+    )
+    .map_err(|e| ExperimentError::Model {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
     if let Some(arm) = &base.armature {
-        if arm.len() != model.nv || arm.iter().any(|x| !x.is_finite() || *x < 0.0) {
-            return Err(ExperimentError::Invalid {
-                path: path.to_path_buf(),
-                key: "armature".into(),
-                message: format!("{arm:?}: allowed: {} finite values ≥ 0 [kg·m²]", model.nv),
-            }
+        let bad_armature = |message: String| ExperimentError::Invalid {
+            path: path.to_path_buf(),
+            key: "armature".into(),
+            message,
+        };
+        let values = arm
+            .resolve(&model.joint_names, Some(0.0))
+            .map_err(bad_armature)?;
+        if values.iter().any(|x| !x.is_finite() || *x < 0.0) {
+            return Err(bad_armature(format!(
+                "{values:?}: allowed: finite values ≥ 0 [kg·m²], one per simulated joint ({})",
+                model.joint_names.join(", ")
+            ))
             .into());
         }
-        model.armature = arm.clone();
+        model.armature = values;
     }
     let settings = resolve::settings(path, &base, &model)?;
     let cases = resolve::cases(path, &raw, &base, &model, table)?;

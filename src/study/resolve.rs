@@ -10,7 +10,7 @@ use super::validate::{bad, task_space, validate_file};
 use crate::control::levels::LevelCriterion;
 use crate::control::ImpedanceGains;
 use crate::methods::table::{Driver, MethodInfo, MethodTable, ResolveInput};
-use crate::robot::model::Model;
+use crate::robot::model::{JointKind, Model};
 use crate::run::case::{
     Case, CaseKey, CaseSettings, HierarchySettings, LevelSettings, NullSpaceGains, PathSettings,
     ScalingSettings,
@@ -106,16 +106,11 @@ pub fn settings(
             ),
         ));
     }
-    if f.path.initial_q_deg.len() != n {
-        return Err(bad(
-            path,
-            "path.initial_q_deg",
-            format!(
-                "has {} entries: allowed: {n} (the robot has {n} joints)",
-                f.path.initial_q_deg.len()
-            ),
-        ));
-    }
+    let initial_q = f
+        .path
+        .initial_q_deg
+        .resolve(&model.joint_names, None)
+        .map_err(|m| bad(path, "path.initial_q_deg", m))?;
     let hierarchy = match &f.hierarchy {
         None => None,
         Some(h) => Some(hierarchy_settings(path, h, model, task)?),
@@ -151,7 +146,13 @@ pub fn settings(
                 .map(|r| *Rotation3::from_euler_angles(r[0], r[1], r[2]).matrix()),
             initial_q: DVector::from_iterator(
                 n,
-                f.path.initial_q_deg.iter().map(|d| d.to_radians()),
+                initial_q
+                    .iter()
+                    .zip(&model.kinds)
+                    .map(|(v, kind)| match kind {
+                        JointKind::Revolute => v.to_radians(),
+                        JointKind::Prismatic => *v,
+                    }),
             ),
             start_at_minimum: f.path.start_at_minimum,
             u_switch: f.path.u_switch,

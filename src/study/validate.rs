@@ -286,7 +286,7 @@ fn validate_path(path: &Path, f: &ExperimentFile) -> Result<(), ExperimentError>
     if let Some(rpy) = &p.orientation_rpy {
         vector3(path, "path.orientation_rpy", rpy)?;
     }
-    if p.initial_q_deg.iter().any(|x| !x.is_finite()) {
+    if p.initial_q_deg.values().iter().any(|x| !x.is_finite()) {
         return Err(bad(
             path,
             "path.initial_q_deg",
