@@ -104,6 +104,8 @@ pub enum Error {
         case: String,
         file: PathBuf,
         message: String,
+        /// the case's trace up to a numerical failure (the CSV of `traces/`, first line `# failed …`)
+        partial_trace: Option<String>,
     },
     /// The run was stopped (`RunOptions::cancel`) before every case ran; nothing was written.
     #[error("the run was cancelled before every case ran; nothing was written")]

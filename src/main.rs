@@ -251,7 +251,21 @@ fn run_and_report(
         }
     }
     let started = std::time::Instant::now();
-    let study = experiment.run(&run)?;
+    let study = match experiment.run(&run) {
+        Err(tsbench::Error::Case {
+            case,
+            file,
+            message,
+            partial_trace: Some(trace),
+        }) => {
+            let kept = keep_failed_trace(out, &case, &trace);
+            return Err(Failure::Input(format!(
+                "{case}: {}: {message}; {kept}",
+                file.display()
+            )));
+        }
+        other => other?,
+    };
     study.write_reports(out, &write)?;
     if !options.quiet {
         eprint!("{}", study.summary());
@@ -263,6 +277,17 @@ fn run_and_report(
         );
     }
     Ok(())
+}
+
+/// Keep a failed case's partial trace as `<out>/failed/<case>.csv` (nothing else of the output is touched);
+/// returns a sentence saying where it is, or why it could not be kept.
+fn keep_failed_trace(out: &Path, case: &str, trace: &str) -> String {
+    let dir = out.join(tsbench::report::write::FAILED_DIR);
+    let file = dir.join(format!("{}.csv", case.replace('/', "__")));
+    match std::fs::create_dir_all(&dir).and_then(|_| std::fs::write(&file, trace)) {
+        Ok(()) => format!("the trace up to the failure is in {}", file.display()),
+        Err(e) => format!("the trace up to the failure could not be kept ({e})"),
+    }
 }
 
 fn check(a: &CheckArgs) -> Result<(), Failure> {

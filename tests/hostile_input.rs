@@ -337,7 +337,9 @@ fn output_is_checked_locked_and_never_half_written() {
     );
     drop(lock);
     // a failure while staging leaves the previous output complete and removes the staging directory
-    let err = tsbench::report::write::write_run(&out, &[], |_| Err("injected".into())).unwrap_err();
+    let err =
+        tsbench::report::write::write_run(&out, &[], |_| Vec::new(), |_| Err("injected".into()))
+            .unwrap_err();
     assert_eq!(err, "injected");
     assert_eq!(
         std::fs::read_to_string(out.join("keep.txt")).unwrap(),
@@ -349,9 +351,12 @@ fn output_is_checked_locked_and_never_half_written() {
         .collect();
     assert_eq!(names, vec!["out".to_string()]);
     // a successful write replaces the directory as a whole and keeps what it does not produce
-    tsbench::report::write::write_run(&out, &[], |d| {
-        std::fs::write(d.join("new.txt"), "new").map_err(|e| e.to_string())
-    })
+    tsbench::report::write::write_run(
+        &out,
+        &[],
+        |_| Vec::new(),
+        |d| std::fs::write(d.join("new.txt"), "new").map_err(|e| e.to_string()),
+    )
     .unwrap();
     assert_eq!(
         std::fs::read_to_string(out.join("keep.txt")).unwrap(),

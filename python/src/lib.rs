@@ -416,7 +416,7 @@ impl Study {
         let s = &r.samples;
         let col = |f: &dyn Fn(&tsbench::run::Sample) -> f64| s.iter().map(f).collect::<Vec<f64>>();
         let opt = |v: Option<f64>| v.unwrap_or(f64::NAN);
-        d.set_item("t", col(&|x| x.t))?;
+        d.set_item("time", col(&|x| x.t))?;
         d.set_item("clock", col(&|x| x.clock))?;
         d.set_item("segment", col(&|x| (x.segment + 1) as f64))?;
         d.set_item("moving", col(&|x| f64::from(u8::from(x.moving))))?;
@@ -428,12 +428,38 @@ impl Study {
         d.set_item("path_dev", col(&|x| x.path_dev))?;
         d.set_item("orient_dev", col(&|x| x.orient_dev))?;
         d.set_item("track_err", col(&|x| x.track_err))?;
+        d.set_item("lag", col(&|x| x.lag))?;
         d.set_item("tau_frac", col(&|x| x.tau_frac))?;
         d.set_item("qmargin", col(&|x| x.qmargin))?;
+        d.set_item("ref_speed", col(&|x| x.ref_speed))?;
         d.set_item("h2", col(&|x| opt(x.h2)))?;
         d.set_item("hd2", col(&|x| opt(x.hd2)))?;
         d.set_item("curvature", col(&|x| opt(x.curvature)))?;
         d.set_item("tank", col(&|x| opt(x.tank)))?;
+        for (k, axis) in ["ee_x", "ee_y", "ee_z"].iter().enumerate() {
+            d.set_item(*axis, col(&|x| x.ee[k]))?;
+        }
+        // the joint columns of traces/<case>.csv: q_<joint>, qd_<joint>, tau_<joint>
+        let names = self
+            .inner
+            .experiments()
+            .iter()
+            .find(|l| l.base.name == r.key.experiment)
+            .map(|l| l.model.joint_names.clone())
+            .unwrap_or_default();
+        let n = names.len();
+        if n > 0 && r.joint_trace.len() == 3 * n * s.len() {
+            for (block, prefix) in ["q", "qd", "tau"].iter().enumerate() {
+                for (j, name) in names.iter().enumerate() {
+                    let values: Vec<f64> = r
+                        .joint_trace
+                        .chunks_exact(3 * n)
+                        .map(|row| f64::from(row[block * n + j]))
+                        .collect();
+                    d.set_item(format!("{prefix}_{name}"), values)?;
+                }
+            }
+        }
         Ok(d)
     }
 

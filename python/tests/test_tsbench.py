@@ -68,6 +68,12 @@ def test_traces_are_numpy_arrays_with_nan_where_a_column_does_not_apply():
     assert isinstance(trace["alpha"], np.ndarray) and trace["alpha"].size > 100
     assert np.isnan(trace["h2"]).all() and np.isfinite(trace["h"]).all()
     assert trace["alpha"].min() >= 0.3 - 1e-12
+    # one name per quantity: the CSV's columns, the law input `time`; joints by name
+    assert trace["time"][0] == 0.0 and np.all(np.diff(trace["time"]) > 0)
+    for j in ("joint1", "joint4"):
+        for prefix in ("q", "qd", "tau"):
+            assert trace[f"{prefix}_{j}"].size == trace["time"].size
+    assert np.isfinite(trace["ee_x"]).all()
     with pytest.raises(KeyError):
         study.trace("no/such/case")
 

@@ -368,6 +368,7 @@ mod tests {
             method: info,
             params: serde_json::json!({ "objective": "h_mean_sigma" }),
             samples: Vec::new(),
+            joint_trace: Vec::new(),
             metrics: [
                 ("cycle_time".to_string(), t),
                 ("h_mean_sigma".to_string(), j),

@@ -327,7 +327,14 @@ pub fn write_reports(
     let ctx = report_context(loaded, &record.command);
     let claims = crate::report::tables::evaluate_claims(&ctx, cases);
     let comparisons = crate::report::tables::evaluate_comparisons(&ctx, cases);
-    write::write_run(out, cases, |dir| {
+    let joint_names = |c: &CaseResult| {
+        loaded
+            .iter()
+            .find(|l| l.base.name == c.key.experiment)
+            .map(|l| l.model.joint_names.clone())
+            .unwrap_or_default()
+    };
+    write::write_run(out, cases, joint_names, |dir| {
         write_file(
             dir,
             "metrics.csv",

@@ -39,40 +39,6 @@ pub fn metrics_json(cases: &[CaseResult]) -> String {
     s
 }
 
-fn trace_csv(c: &CaseResult) -> String {
-    use std::fmt::Write as _;
-    let header =
-        "t,clock,segment,moving,sigma,alpha,h,hd,hdot,path_dev,orient_dev,track_err,h2,hd2,curvature,tank\n";
-    let mut s = String::with_capacity(header.len() + 160 * c.samples.len());
-    s.push_str(header);
-    // an empty cell: the column does not apply to this case or step
-    let opt = |v: Option<f64>| v.map(|x| format!("{x:.6e}")).unwrap_or_default();
-    for x in &c.samples {
-        // writing into a String cannot fail
-        let _ = writeln!(
-            s,
-            "{:.4},{:.6},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3e},{:.3e},{:.3e},{},{},{},{}",
-            x.t,
-            x.clock,
-            x.segment + 1,
-            x.moving as u8,
-            x.sigma,
-            x.alpha,
-            x.h,
-            x.hd,
-            x.hdot,
-            x.path_dev,
-            x.orient_dev,
-            x.track_err,
-            opt(x.h2),
-            opt(x.hd2),
-            opt(x.curvature),
-            opt(x.tank)
-        );
-    }
-    s
-}
-
 /// An advisory lock on an output directory (or, while it does not exist yet, on its nearest existing ancestor),
 /// held by a run from before its first simulation until its output is in place.
 pub struct OutputLock {
@@ -265,6 +231,10 @@ fn own_files(dir: &Path) -> Option<std::collections::BTreeSet<String>> {
     Some(text.lines().map(str::to_owned).collect())
 }
 
+/// The folder of an output directory where a failed run keeps the partial trace of the case that failed; the
+/// next successful run drops it.
+pub const FAILED_DIR: &str = "failed";
+
 /// Write `metrics.json`, `traces/<case>.csv` and whatever `extra` puts into the directory it is given, into
 /// `out` (the directory a symbolic link `out` points to). Everything is staged in a sibling directory, together
 /// with the files of `out` that no earlier run wrote (a user's own files; what an earlier run wrote and this one
@@ -274,6 +244,7 @@ fn own_files(dir: &Path) -> Option<std::collections::BTreeSet<String>> {
 pub fn write_run(
     out: &Path,
     cases: &[CaseResult],
+    joint_names: impl Fn(&CaseResult) -> Vec<String> + Sync,
     extra: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), String> {
     let resolved = resolve_output(out)?;
@@ -304,10 +275,20 @@ pub fn write_run(
         .par_iter()
         .map(|c| {
             let file = c.id.replace('/', "__");
-            std::fs::File::create(tmp.join("traces").join(format!("{file}.csv")))
-                .and_then(|mut f| f.write_all(trace_csv(c).as_bytes()))
+            std::fs::File::create(tmp.join("traces").join(format!("{file}.csv"))).and_then(
+                |mut f| {
+                    let csv =
+                        crate::run::trace::csv(&c.samples, &c.joint_trace, &joint_names(c), None);
+                    f.write_all(csv.as_bytes())
+                },
+            )
         })
         .collect();
+    std::fs::write(
+        tmp.join("traces/columns.csv"),
+        crate::run::trace::columns_csv(),
+    )
+    .map_err(io)?;
     written
         .into_iter()
         .collect::<std::io::Result<()>>()
@@ -325,9 +306,11 @@ pub fn write_run(
         for entry in std::fs::read_dir(out).map_err(io)? {
             let entry = entry.map_err(io)?;
             let file = entry.file_name();
-            let theirs = earlier
-                .as_ref()
-                .is_some_and(|own| file.to_str().is_some_and(|f| own.contains(f)));
+            // `failed/`: the partial traces of an earlier failed run, superseded by this one
+            let theirs = file == FAILED_DIR
+                || earlier
+                    .as_ref()
+                    .is_some_and(|own| file.to_str().is_some_and(|f| own.contains(f)));
             let staged = tmp.join(&file);
             if !theirs && std::fs::symlink_metadata(&staged).is_err() {
                 copy_recursive(&entry.path(), &staged).map_err(io)?;

@@ -6,6 +6,7 @@
 
 pub mod cancel;
 pub mod case;
+pub mod diagnose;
 pub mod energy;
 pub mod matched;
 pub mod metrics;
@@ -13,6 +14,7 @@ pub mod oracle;
 pub mod result;
 pub mod setup;
 pub mod stack;
+pub mod trace;
 
 pub use case::{Case, CaseKey};
 pub use result::{CaseResult, Sample};
@@ -43,7 +45,12 @@ pub enum RunError {
     Setup { key: &'static str, message: String },
     /// a numerical failure at time t
     #[error("`simulation`: t = {t:.3} s: {message}")]
-    Numeric { t: f64, message: String },
+    Numeric {
+        t: f64,
+        message: String,
+        /// the trace up to the failure, as the CSV a finished case writes (with a `failed` note)
+        partial_trace: Option<String>,
+    },
     /// the trajectory clock did not reach the end of the path
     #[error("`simulation`: the clock did not reach the end of the path within {steps} steps")]
     ClockStalled { steps: usize },
@@ -379,6 +386,7 @@ fn sample(
         curvature,
         ref_speed: r.velocity.norm(),
         tank: d.on_clock.then_some(tank),
+        ee: [pose.translation.x, pose.translation.y, pose.translation.z],
     }
 }
 
@@ -390,7 +398,13 @@ pub fn run_driver(
     constant: Option<f64>,
 ) -> Result<CaseResult, RunError> {
     let mut runner = Runner::new(model, case, driver)?;
-    while runner.step()? == StepStatus::Running {}
+    loop {
+        match runner.step() {
+            Ok(StepStatus::Running) => {}
+            Ok(StepStatus::Finished) => break,
+            Err(e) => return Err(runner.failed(e)),
+        }
+    }
     runner.finish(constant)
 }
 
@@ -423,6 +437,8 @@ pub struct Runner<'a> {
     steps: usize,
     max_steps: usize,
     samples: Vec<Sample>,
+    /// q, q̇, τ of every step, 3 n values each (see [`CaseResult::joint_trace`])
+    joint_trace: Vec<f32>,
     level_log: Vec<LevelRecord>,
     durations: Vec<f32>,
     last_segment: usize,
@@ -475,6 +491,7 @@ impl<'a> Runner<'a> {
             steps: 0,
             max_steps,
             samples: Vec::with_capacity(reserve),
+            joint_trace: Vec::with_capacity(reserve * 3 * n),
             level_log: Vec::new(),
             durations: Vec::with_capacity(reserve),
             last_segment: usize::MAX,
@@ -538,7 +555,11 @@ impl<'a> Runner<'a> {
         }
         let st = &self.case.settings;
         let step_start = std::time::Instant::now();
-        let numeric = |message: String| RunError::Numeric { t, message };
+        let numeric = |message: String| RunError::Numeric {
+            t,
+            message,
+            partial_trace: None,
+        };
         self.steps += 1;
         let (model, path, clock) = (self.model, &self.path, self.clock);
         let located = path.locate(clock);
@@ -620,6 +641,9 @@ impl<'a> Runner<'a> {
         };
         self.samples
             .push(sample(model, st.task, &self.stack, path, &outcome));
+        for v in [q.as_slice(), qd.as_slice(), self.tau.as_slice()] {
+            self.joint_trace.extend(v.iter().map(|&x| x as f32));
+        }
         self.log_levels(t);
         self.last_step_cost = step_start.elapsed();
         self.durations.push(self.last_step_cost.as_secs_f32() * 1e6);
@@ -657,6 +681,31 @@ impl<'a> Runner<'a> {
             let mut values = [f64::NAN; MAX_LEVELS];
             values[..=last].copy_from_slice(&s.levels.values);
             self.level_log.push((t, values, s.hd));
+        }
+    }
+
+    /// `e` with what a reader needs to diagnose it: a numerical failure gets the likely cause at the state where
+    /// it happened ([`diagnose::likely_cause`]) and the trace up to it.
+    pub fn failed(&self, e: RunError) -> RunError {
+        match e {
+            RunError::Numeric { t, message, .. } => {
+                let st = &self.case.settings;
+                let state = &self.sim.state;
+                let cause =
+                    diagnose::likely_cause(self.model, st.frame, st.task, &state.q, &state.qd);
+                let trace = trace::csv(
+                    &self.samples,
+                    &self.joint_trace,
+                    &self.model.joint_names,
+                    Some(&format!("failed at t = {t:.4} s: {message}")),
+                );
+                RunError::Numeric {
+                    t,
+                    message: format!("{message} (step {}; {cause})", self.steps),
+                    partial_trace: Some(trace),
+                }
+            }
+            other => other,
         }
     }
 
@@ -714,6 +763,7 @@ impl<'a> Runner<'a> {
             method: case.method,
             params: case.params.clone(),
             samples,
+            joint_trace: self.joint_trace,
             metrics,
             segment_labels: path.segments.iter().map(|s| s.label.clone()).collect(),
             q_start: self.q_start,

@@ -45,6 +45,8 @@ pub struct Sample {
     pub ref_speed: f64,
     /// energy tank E of the scaling's port after this step \[J\] (None off the path clock; see `run::energy`)
     pub tank: Option<f64>,
+    /// end-effector position in the base frame \[m\]
+    pub ee: [f64; 3],
 }
 
 /// Everything one case produced, with what identifies it (never parsed back out of the id string).
@@ -58,6 +60,9 @@ pub struct CaseResult {
     /// the method's resolved parameters
     pub params: serde_json::Value,
     pub samples: Vec<Sample>,
+    /// per sample, the joint positions q \[rad or m\], velocities q̇ \[rad/s or m/s\] and commanded torques τ
+    /// \[N·m or N\] at that step, 3 n values (f32: a trace for plots and replay, not for metrics)
+    pub joint_trace: Vec<f32>,
     pub metrics: BTreeMap<String, f64>,
     pub segment_labels: Vec<String>,
     /// configuration at the start and at the end of the run \[rad\]

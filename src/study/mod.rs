@@ -612,17 +612,26 @@ fn run_round(
                     }
                     other => other,
                 }
-                .map_err(|e| e.to_string())
+                .map_err(|e| {
+                    let partial = match &e {
+                        crate::run::RunError::Numeric { partial_trace, .. } => {
+                            partial_trace.clone()
+                        }
+                        _ => None,
+                    };
+                    (e.to_string(), partial)
+                })
                 .and_then(|r| {
                     if let (Some(dir), Some(k)) = (cache, &key) {
-                        records::write(dir, k, &r)?;
+                        records::write(dir, k, &r).map_err(|e| (e, None))?;
                     }
                     Ok(r)
                 })
-                .map_err(|message| Error::Case {
+                .map_err(|(message, partial_trace)| Error::Case {
                     case: case.id(),
                     file: l.path.clone(),
                     message,
+                    partial_trace,
                 }),
             };
             bar.inc(1);

@@ -1,7 +1,8 @@
 //! Lossless storage of finished cases, for `merge` (shard outputs keep `results/`) and for `--cache`.
 //!
 //! A record is two files: `<name>.json` (identity, parameters, metrics as f64 bit patterns, labels, start and end
-//! configuration) and `<name>.samples` (the samples as little-endian f64, [`FIELDS`] per step). Bit patterns
+//! configuration), `<name>.samples` (the samples as little-endian f64, [`FIELDS`] per step) and `<name>.joints`
+//! (the joint trace as little-endian f32, 3 n per step). Bit patterns
 //! keep NaN and ±∞ exact, so a merged or cached result writes byte-identical reports. Files are written to a
 //! temporary name and renamed, so a killed run leaves no half-written record and concurrent runs may share a
 //! cache.
@@ -14,10 +15,10 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// f64 fields of a sample: its values, then a bit mask of which optional ones are present.
-pub const FIELDS: usize = 22;
+pub const FIELDS: usize = 25;
 
 /// The layout of the samples file; a record of another layout reads as missing.
-const LAYOUT: u32 = 3;
+const LAYOUT: u32 = 4;
 
 /// The optional fields of a sample, in the order of their mask bits.
 fn optional(s: &Sample) -> [Option<f64>; 5] {
@@ -47,6 +48,9 @@ fn to_row(s: &Sample) -> [f64; FIELDS] {
         s.curvature.unwrap_or(0.0),
         s.ref_speed,
         s.tank.unwrap_or(0.0),
+        s.ee[0],
+        s.ee[1],
+        s.ee[2],
         optional(s)
             .iter()
             .enumerate()
@@ -56,7 +60,7 @@ fn to_row(s: &Sample) -> [f64; FIELDS] {
 }
 
 fn from_row(r: &[f64]) -> Sample {
-    let mask = r[21] as u32;
+    let mask = r[24] as u32;
     let present = |bit: u32, v: f64| (mask & (1 << bit) != 0).then_some(v);
     Sample {
         t: r[0],
@@ -80,6 +84,7 @@ fn from_row(r: &[f64]) -> Sample {
         curvature: present(3, r[18]),
         ref_speed: r[19],
         tank: present(4, r[20]),
+        ee: [r[21], r[22], r[23]],
     }
 }
 
@@ -155,6 +160,8 @@ pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
         }
     }
     atomic_write(&dir.join(format!("{name}.samples")), &raw).map_err(io)?;
+    let joints: Vec<u8> = r.joint_trace.iter().flat_map(|x| x.to_le_bytes()).collect();
+    atomic_write(&dir.join(format!("{name}.joints")), &joints).map_err(io)?;
     let header = Header {
         version: env!("CARGO_PKG_VERSION").into(),
         layout: LAYOUT,
@@ -223,6 +230,18 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
         .chunks_exact(8)
         .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
         .collect();
+    let joints = std::fs::read(dir.join(format!("{name}.joints")))
+        .map_err(|e| format!("{}: {e}", head.display()))?;
+    if joints.len() != h.samples * 3 * h.q_start.len() * 4 {
+        return Err(format!(
+            "{}: joints file has the wrong length",
+            head.display()
+        ));
+    }
+    let joint_trace: Vec<f32> = joints
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")))
+        .collect();
     let method = *table
         .get(&h.method)
         .ok_or_else(|| format!("{}: unknown method `{}`", head.display(), h.method))?;
@@ -242,6 +261,7 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
         method,
         params: h.params,
         samples: values.chunks_exact(FIELDS).map(from_row).collect(),
+        joint_trace,
         metrics: h
             .metrics
             .into_iter()

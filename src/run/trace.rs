@@ -1,0 +1,164 @@
+//! The per-case trace CSV (`traces/<case>.csv`, one row per control step) and its column dictionary
+//! (`traces/columns.csv`: column, unit, definition). The names are those of the law inputs and the Python API
+//! (`time`, `alpha`, `h`, …); the joint columns carry the joint names of the model.
+
+use crate::run::Sample;
+use std::fmt::Write as _;
+
+/// The columns of a trace, unit and definition; `<joint>` stands for each simulated joint's name.
+pub const COLUMNS: &[(&str, &str, &str)] = &[
+    (
+        "time",
+        "s",
+        "simulated time at the start of the control step",
+    ),
+    (
+        "clock",
+        "s",
+        "trajectory clock τ (advances by α Δt per step)",
+    ),
+    ("segment", "–", "path segment, 1-based"),
+    (
+        "moving",
+        "–",
+        "1 while the reference moves (not resting, σ < 1)",
+    ),
+    ("sigma", "–", "path parameter σ of the segment, 0 … 1"),
+    ("alpha", "–", "time-scaling factor α applied at the step"),
+    ("h", "kg", "criterion H (reflected mass m_u)"),
+    (
+        "hd",
+        "kg",
+        "H_d, the next constrained local minimum of H (empty cell: no search)",
+    ),
+    ("hdot", "kg/s", "Ḣ = ∇H q̇"),
+    (
+        "path_dev",
+        "m",
+        "distance of the end-effector from the geometric segment",
+    ),
+    ("orient_dev", "rad", "‖log(R_d Rᵀ)‖ (0 for position tasks)"),
+    (
+        "track_err",
+        "m",
+        "‖x_d(τ) − x‖ to the method's own reference",
+    ),
+    ("lag", "m", "along-path lag (σ_ref − σ_ee) L"),
+    (
+        "tau_frac",
+        "–",
+        "max_i |τ_i| / τ_max,i (above 1: an effort limit is exceeded)",
+    ),
+    (
+        "qmargin",
+        "rad or m",
+        "smallest distance of a joint to its position limit",
+    ),
+    ("ref_speed", "m/s", "reference speed |ẋ_d| = α |dx_p/dτ|"),
+    (
+        "h2",
+        "kg",
+        "H of the second priority level (hierarchies only)",
+    ),
+    (
+        "hd2",
+        "kg",
+        "H_d of the second priority level (hierarchies only)",
+    ),
+    (
+        "curvature",
+        "kg",
+        "h′_n of eq. 13 (laws that compute it only)",
+    ),
+    (
+        "tank",
+        "J",
+        "energy tank of the scaling's port (clock methods only)",
+    ),
+    ("ee_x", "m", "end-effector position, base frame x"),
+    ("ee_y", "m", "end-effector position, base frame y"),
+    ("ee_z", "m", "end-effector position, base frame z"),
+    (
+        "q_<joint>",
+        "rad or m",
+        "joint position (revolute: rad, prismatic: m)",
+    ),
+    ("qd_<joint>", "rad/s or m/s", "joint velocity"),
+    (
+        "tau_<joint>",
+        "N·m or N",
+        "commanded joint torque (force for a prismatic joint)",
+    ),
+];
+
+/// `traces/columns.csv`: the dictionary of [`COLUMNS`].
+pub fn columns_csv() -> String {
+    let mut s = String::from("column,unit,definition\n");
+    for (c, u, d) in COLUMNS {
+        let _ = writeln!(s, "{c},{u},\"{}\"", d.replace('"', "\"\""));
+    }
+    s
+}
+
+/// The trace of `samples` with the joint columns of `joint_trace` (3 n values per sample: q, q̇, τ); `failed`
+/// puts a first line `# failed …` (read with `pandas.read_csv(…, comment="#")`).
+pub fn csv(
+    samples: &[Sample],
+    joint_trace: &[f32],
+    joint_names: &[String],
+    failed: Option<&str>,
+) -> String {
+    let n = joint_names.len();
+    let mut s = String::with_capacity(256 + (200 + 36 * n) * samples.len());
+    if let Some(note) = failed {
+        let _ = writeln!(s, "# {}", note.replace('\n', " "));
+    }
+    s.push_str("time,clock,segment,moving,sigma,alpha,h,hd,hdot,path_dev,orient_dev,track_err,lag,tau_frac,qmargin,ref_speed,h2,hd2,curvature,tank,ee_x,ee_y,ee_z");
+    let has_joints = n > 0 && joint_trace.len() == 3 * n * samples.len();
+    if has_joints {
+        for prefix in ["q", "qd", "tau"] {
+            for j in joint_names {
+                let _ = write!(s, ",{prefix}_{j}");
+            }
+        }
+    }
+    s.push('\n');
+    // an empty cell: the column does not apply to this case or step
+    let opt = |v: Option<f64>| v.map(|x| format!("{x:.6e}")).unwrap_or_default();
+    for (k, x) in samples.iter().enumerate() {
+        let _ = write!(
+            s,
+            "{:.4},{:.6},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3e},{:.3e},{:.3e},{:.3e},{:.4},{:.4},{:.4},{},{},{},{},{:.6},{:.6},{:.6}",
+            x.t,
+            x.clock,
+            x.segment + 1,
+            x.moving as u8,
+            x.sigma,
+            x.alpha,
+            x.h,
+            x.hd,
+            x.hdot,
+            x.path_dev,
+            x.orient_dev,
+            x.track_err,
+            x.lag,
+            x.tau_frac,
+            x.qmargin,
+            x.ref_speed,
+            opt(x.h2),
+            opt(x.hd2),
+            opt(x.curvature),
+            opt(x.tank),
+            x.ee[0],
+            x.ee[1],
+            x.ee[2]
+        );
+        if has_joints {
+            for v in &joint_trace[3 * n * k..3 * n * (k + 1)] {
+                let _ = write!(s, ",{v:.6e}");
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
