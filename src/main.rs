@@ -268,8 +268,8 @@ fn run_and_report(
     };
     study.write_reports(out, &write)?;
     if !options.quiet {
-        eprint!("{}", study.summary());
-        eprintln!(
+        say_raw!("{}", study.summary());
+        say!(
             "{} cases in {:.1} s; report: {}",
             study.results().len(),
             started.elapsed().as_secs_f64(),

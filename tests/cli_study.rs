@@ -447,7 +447,7 @@ fn scenario_studies_are_pure_functions_of_seed_and_index_for_any_thread_count() 
     let e = exp.to_str().unwrap();
     let sets = [
         "--set",
-        "scenarios.count=3",
+        "scenarios.count=5",
         "--set",
         r#"methods=["ns","ts_hd"]"#,
     ];
@@ -471,7 +471,7 @@ fn scenario_studies_are_pure_functions_of_seed_and_index_for_any_thread_count() 
         .unwrap();
     assert_eq!(pairs.len(), 4, "one pair, four headline metrics");
     for p in pairs {
-        assert_eq!(p["n"], 3);
+        assert_eq!(p["n"], 5);
         let (lo, hi) = (
             p["ci95"][0].as_f64().unwrap(),
             p["ci95"][1].as_f64().unwrap(),
@@ -479,7 +479,7 @@ fn scenario_studies_are_pure_functions_of_seed_and_index_for_any_thread_count() 
         assert!(lo <= p["mean_diff"].as_f64().unwrap() && p["mean_diff"].as_f64().unwrap() <= hi);
     }
     // scenario k does not depend on how many scenarios are drawn: the first two of a 2-scenario study are the
-    // same tasks as in the 3-scenario one
+    // same tasks as in the 5-scenario one; with n = 2 < 5 pairs get a mean and no interval
     let metrics: serde_json::Value = serde_json::from_str(&m1).unwrap();
     let mut args = vec![
         "run",
@@ -496,6 +496,13 @@ fn scenario_studies_are_pure_functions_of_seed_and_index_for_any_thread_count() 
     ]);
     let (code, _, err) = tsbench(&args, None);
     assert_eq!(code, 0, "{err}");
+    let few: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("fewer/comparisons.json")).unwrap())
+            .unwrap();
+    for p in few["planar4r_scenarios"]["pairs"].as_array().unwrap() {
+        assert_eq!(p["n"], 2);
+        assert!(p["ci95"][0].is_null() && p["mean_diff"].is_f64(), "{p}");
+    }
     let fewer: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("fewer/metrics.json")).unwrap())
             .unwrap();

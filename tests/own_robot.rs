@@ -142,6 +142,23 @@ fn the_worked_example_runs_in_one_attempt_and_says_what_it_held() {
     assert!(metrics.contains("baxter_left_arm/ts_hd"));
     let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
     assert!(readme.contains("7 simulated joints; held [rad or m]: off the chain to ee"));
+    // a study of one path gets its paired table: differences, n = 1, no interval
+    let comparisons: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("comparisons.json")).unwrap())
+            .unwrap();
+    let pairs = comparisons["baxter_left_arm"]["pairs"].as_array().unwrap();
+    assert!(pairs.iter().any(|p| p["a"] == "ts_hd" || p["b"] == "ts_hd"));
+    assert!(pairs
+        .iter()
+        .all(|p| p["n"] == 1 && p["ci95"][0].is_null() && p["mean_diff"].is_f64()));
+    assert!(readme
+        .contains("| NS, TS_Hd | NS, w/o TS | mean reflected mass over σ [kg] (`h_mean_sigma`) |"));
+    // the summary on stdout: true counts, units, TS_Hd against each other method
+    assert!(stdout.contains("median mean H over σ [kg]"), "{stdout}");
+    assert!(
+        stdout.contains("TS_Hd − other, mean H over σ (n = 1): ns -"),
+        "{stdout}"
+    );
 }
 
 #[test]

@@ -2,13 +2,17 @@
 //! per-scenario differences d_k = a_k − b_k, their mean, a 95 % confidence interval of the mean by the paired
 //! percentile bootstrap (fixed seed, [`RESAMPLES`] resamples of the scenarios), the win rate (fraction of scenarios
 //! with d_k < 0: lower is better for every headline metric) and n. Only scenarios where both runs have a finite
-//! value count.
+//! value count. A study of one path pairs its single runs (n = 1); below [`MIN_INTERVAL_N`] pairs no interval is
+//! given (`ci95` is NaN, `null` in JSON): a bootstrap of so few differences says nothing.
 
 use super::headroom::HeadroomSummary;
 use crate::run::CaseResult;
 use crate::study::scenarios::Stream;
 use serde::Serialize;
 use std::collections::BTreeMap;
+
+/// Fewest paired differences for which an interval is computed.
+pub const MIN_INTERVAL_N: usize = 5;
 
 /// Bootstrap resamples per interval.
 pub const RESAMPLES: usize = 2000;
@@ -21,6 +25,36 @@ pub const HEADLINE: [&str; 4] = [
     "cycle_time",
     "path_dev_max",
 ];
+
+/// The plain name and unit of a compared metric, as tables and figures show it.
+pub fn plain_name(metric: &str) -> &'static str {
+    match metric {
+        "h_mean_sigma" => "mean reflected mass over σ [kg]",
+        "hd_gap_mean_sigma" => "mean gap to H_d over σ [kg]",
+        "cycle_time" => "cycle time [s]",
+        "path_dev_max" => "largest path deviation [m]",
+        _ => "",
+    }
+}
+
+/// The label a method has in the figures (`TS_Hd`, `NS`, …; `… at equal time` for an equal-time pair); the name
+/// itself for a method outside the built-in table.
+pub fn method_label(name: &str) -> String {
+    let (base, equal) = match name.strip_suffix("@equal_time") {
+        Some(b) => (b, true),
+        None => (name, false),
+    };
+    let table = crate::methods::table::builtin();
+    let label = table
+        .get(base)
+        .map(|m| m.label.to_string())
+        .unwrap_or_else(|| base.to_string());
+    if equal {
+        format!("{label} at equal time")
+    } else {
+        label
+    }
+}
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Pair {
@@ -36,7 +70,11 @@ pub struct Pair {
 impl Pair {
     /// The pair of the paired differences `d` = a − b (non-empty), bootstrapped on its own stream.
     fn of_differences(a: String, b: &str, metric: &str, d: &[f64], stream_id: u64) -> Self {
-        let (mean, ci) = bootstrap_mean(d, &mut Stream::new(BOOTSTRAP_SEED, stream_id));
+        let (mean, ci) = if d.len() >= MIN_INTERVAL_N {
+            bootstrap_mean(d, &mut Stream::new(BOOTSTRAP_SEED, stream_id))
+        } else {
+            (d.iter().sum::<f64>() / d.len() as f64, [f64::NAN; 2])
+        };
         Pair {
             a,
             b: b.to_string(),
@@ -66,12 +104,13 @@ pub fn bootstrap_mean(d: &[f64], stream: &mut Stream) -> (f64, [f64; 2]) {
     (mean, [at(0.025), at(0.975)])
 }
 
-/// Every pair of the methods of one scenario study (methods in run order; sweep points left out).
+/// Every pair of the methods of one study, paired by scenario (a study of one path: its single runs; methods in
+/// run order; sweep points left out).
 pub fn compare(cases: &[&CaseResult]) -> Vec<Pair> {
     let runs: Vec<&CaseResult> = cases
         .iter()
         .copied()
-        .filter(|c| c.key.scenario.is_some() && c.key.sweep.is_empty())
+        .filter(|c| c.key.sweep.is_empty())
         .collect();
     let mut methods: Vec<&str> = Vec::new();
     for c in &runs {
@@ -79,17 +118,12 @@ pub fn compare(cases: &[&CaseResult]) -> Vec<Pair> {
             methods.push(&c.key.method);
         }
     }
-    let by: BTreeMap<(&str, usize), &CaseResult> = runs
+    let by: BTreeMap<(&str, Option<usize>), &CaseResult> = runs
         .iter()
-        .map(|c| {
-            (
-                (c.key.method.as_str(), c.key.scenario.expect("filtered")),
-                *c,
-            )
-        })
+        .map(|c| ((c.key.method.as_str(), c.key.scenario), *c))
         .collect();
-    let scenarios: Vec<usize> = {
-        let mut v: Vec<usize> = runs.iter().filter_map(|c| c.key.scenario).collect();
+    let scenarios: Vec<Option<usize>> = {
+        let mut v: Vec<Option<usize>> = runs.iter().map(|c| c.key.scenario).collect();
         v.sort();
         v.dedup();
         v
@@ -143,11 +177,7 @@ fn on_front(front: &[(f64, f64)], t: f64) -> Option<f64> {
 /// d_k = F(T_b,k) − b_k; pairs are named `F@equal_time`. Scenarios where T_b,k lies outside F's front are left
 /// out (no extrapolation), so n says how many tasks the front covers.
 pub fn compare_equal_time(cases: &[&CaseResult]) -> Vec<Pair> {
-    let in_study: Vec<&CaseResult> = cases
-        .iter()
-        .copied()
-        .filter(|c| c.key.scenario.is_some())
-        .collect();
+    let in_study: Vec<&CaseResult> = cases.to_vec();
     let mut swept: Vec<&str> = Vec::new();
     let mut others: Vec<&str> = Vec::new();
     for c in &in_study {
@@ -159,8 +189,8 @@ pub fn compare_equal_time(cases: &[&CaseResult]) -> Vec<Pair> {
             others.push(m);
         }
     }
-    let scenarios: Vec<usize> = {
-        let mut v: Vec<usize> = in_study.iter().filter_map(|c| c.key.scenario).collect();
+    let scenarios: Vec<Option<usize>> = {
+        let mut v: Vec<Option<usize>> = in_study.iter().map(|c| c.key.scenario).collect();
         v.sort();
         v.dedup();
         v
@@ -176,15 +206,13 @@ pub fn compare_equal_time(cases: &[&CaseResult]) -> Vec<Pair> {
                     .filter_map(|k| {
                         let mut front: Vec<(f64, f64)> = in_study
                             .iter()
-                            .filter(|c| c.key.method == *f && c.key.scenario == Some(*k))
+                            .filter(|c| c.key.method == *f && c.key.scenario == *k)
                             .map(|c| (c.metric("cycle_time"), c.metric(metric)))
                             .filter(|p| p.0.is_finite() && p.1.is_finite())
                             .collect();
                         front.sort_by(|x, y| x.0.total_cmp(&y.0));
                         let other = in_study.iter().find(|c| {
-                            c.key.method == *b
-                                && c.key.scenario == Some(*k)
-                                && c.key.sweep.is_empty()
+                            c.key.method == *b && c.key.scenario == *k && c.key.sweep.is_empty()
                         })?;
                         let at = on_front(&front, other.metric("cycle_time"))?;
                         let diff = at - other.metric(metric);
@@ -334,7 +362,7 @@ pub fn across_markdown(
     let per_robot = robot_headroom(rows, headroom);
     let mut s = String::from("| robot (study) |");
     for m in ACROSS_ROBOTS {
-        s.push_str(&format!(" TS_Hd − `{m}` |"));
+        s.push_str(&format!(" TS_Hd − {} |", method_label(m)));
     }
     if !per_robot.is_empty() {
         s.push_str(" TS_Hd headroom captured |");
@@ -380,7 +408,7 @@ pub fn across_markdown(
 /// The README table of the pairs whose first method is `lead` (the main comparison).
 pub fn markdown(pairs: &[Pair], lead: &str) -> String {
     let mut s = String::from(
-        "| a | b | metric | mean a − b [95 % CI] | a better in | n |\n|---|---|---|---|---|---|\n",
+        "| a | b | metric | mean a − b [95 % CI] | share where a is lower | n |\n|---|---|---|---|---|---|\n",
     );
     for p in pairs.iter().filter(|p| p.a == lead || p.b == lead) {
         // always show the lead method as a
@@ -407,12 +435,18 @@ pub fn markdown(pairs: &[Pair], lead: &str) -> String {
                 format!("{x:+.4}")
             }
         };
+        let interval = if p.n >= MIN_INTERVAL_N {
+            format!(" [{}, {}]", f(lo), f(hi))
+        } else {
+            String::new()
+        };
         s.push_str(&format!(
-            "| `{a}` | `{b}` | `{}` | {} [{}, {}] | {:.0} % | {} |\n",
+            "| {} | {} | {} (`{}`) | {}{interval} | {:.0} % | {} |\n",
+            method_label(a),
+            method_label(b),
+            plain_name(&p.metric),
             p.metric,
             f(sign * p.mean_diff),
-            f(lo),
-            f(hi),
             100.0 * win,
             p.n
         ));

@@ -144,10 +144,18 @@ pub(crate) fn mesh<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
+    let xr = chart.plotting_area().get_x_range();
+    let yr = chart.plotting_area().get_y_range();
+    let (fx, fy) = (
+        super::ticks::tick_format(xr.start, xr.end),
+        super::ticks::tick_format(yr.start, yr.end),
+    );
     chart
         .configure_mesh()
         .x_desc(x)
         .y_desc(y)
+        .x_label_formatter(&|v: &f64| fx(*v))
+        .y_label_formatter(&|v: &f64| fy(*v))
         .axis_desc_style(("sans-serif", AXIS))
         .label_style(("sans-serif", TICKS))
         .draw()?;

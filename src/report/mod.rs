@@ -8,6 +8,7 @@ pub mod figures;
 pub mod headroom;
 pub mod output;
 pub mod tables;
+pub mod ticks;
 pub mod write;
 
 /// The median of `values` sorted ascending (NaN for none).

@@ -360,7 +360,10 @@ pub fn write_reports(
             "comparisons.json",
             crate::report::comparisons::json(&comparisons, &across, &headroom),
         )?;
-        for (name, pairs) in &comparisons {
+        for (name, pairs) in comparisons
+            .iter()
+            .filter(|(_, p)| crate::report::tables::has_intervals(p))
+        {
             crate::report::figures::forest(&dir.join(format!("forest_{name}.svg")), pairs, "ts_hd")
                 .map_err(|e| format!("forest plot of {name}: {e}"))?;
         }

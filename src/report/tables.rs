@@ -78,7 +78,53 @@ pub fn table(cases: &[&CaseResult], columns: &[(String, String)]) -> String {
         }
         s.push('\n');
     }
+    let keys: Vec<String> = columns
+        .iter()
+        .map(|(key, title)| format!("{title}: `{key}`"))
+        .collect();
+    let _ = writeln!(
+        s,
+        "\nColumns and their metric keys (defined under Metrics): {}.",
+        keys.join("; ")
+    );
+    let legend = flag_legend(cases);
+    if !legend.is_empty() {
+        let _ = writeln!(s, "\n{legend}");
+    }
     s
+}
+
+/// The legend of the flags [`limit_flags`] put on the cases shown (empty when none is flagged).
+pub fn flag_legend(cases: &[&CaseResult]) -> String {
+    let count = |f: &dyn Fn(&CaseResult) -> bool| cases.iter().filter(|c| f(c)).count();
+    let mut lines = Vec::new();
+    let tau = count(&|c| c.metric("tau_limit_ratio_max") > 1.0);
+    if tau > 0 {
+        lines.push(format!(
+            "**(τ > τ_max)**: {tau} of {} runs commanded more than a joint's URDF effort limit somewhere \
+             (`tau_limit_ratio_max` > 1; nothing clips torques, so the result is not achievable on the real robot \
+             as simulated: slow the path down or lower the gains)",
+            cases.len()
+        ));
+    }
+    let q = count(&|c| c.metric("joint_limit_margin_min") < 0.0);
+    if q > 0 {
+        lines.push(format!(
+            "**(q beyond a limit)**: {q} of {} runs moved a joint past its URDF position limit \
+             (`joint_limit_margin_min` < 0; no controller avoids joint limits)",
+            cases.len()
+        ));
+    }
+    let fixed = count(&|c| c.metric("null_space_mobility") < crate::run::setup::IMMOBILE_CRITERION);
+    if fixed > 0 {
+        lines.push(format!(
+            "**(criterion fixed in the null space)**: {fixed} of {} runs start where self-motion cannot change \
+             the criterion (`null_space_mobility` below {:e})",
+            cases.len(),
+            crate::run::setup::IMMOBILE_CRITERION
+        ));
+    }
+    lines.join("\n\n")
 }
 
 /// A run whose torque exceeded an effort limit, or whose joints left their position limits, somewhere (nothing
@@ -106,15 +152,15 @@ pub fn columns_for(first: &CaseResult, hierarchy: bool) -> Vec<(String, String)>
             c("cycle_time", "cycle [s]"),
             c("extra_time_pct", "extra [%]"),
             c("h2_mean_sigma", "H2 mean σ [m²]"),
-            c("h2_gap_mean_sigma", "H2 − H2d mean σ"),
+            c("h2_gap_mean_sigma", "H2 gap to H2,d mean σ [m²]"),
             c("h3_mean_sigma", "m_u mean σ [kg]"),
-            c("h3_gap_mean_sigma", "m_u − m_u,d mean σ"),
+            c("h3_gap_mean_sigma", "m_u gap to m_u,d mean σ [kg]"),
             c("h2_converge_time", "H2 conv. [s]"),
             c("h3_converge_time", "m_u conv. [s]"),
-            c("h2_final", "H2 final"),
-            c("h3_final", "m_u final"),
+            c("h2_final", "H2 final [m²]"),
+            c("h3_final", "m_u final [kg]"),
             c("path_dev_max", "path dev. [m]"),
-            c("alpha_observed_min", "α min"),
+            c("alpha_observed_min", "α min [–]"),
         ];
     }
     let mut cols = vec![
@@ -125,17 +171,23 @@ pub fn columns_for(first: &CaseResult, hierarchy: bool) -> Vec<(String, String)>
     ];
     for label in ["1→2", "1→3", "3→4"] {
         if let Some(k) = first.segment_labels.iter().position(|l| l == label) {
-            cols.push((format!("h_mean_sigma@seg{}", k + 1), format!("m_u {label}")));
+            cols.push((
+                format!("h_mean_sigma@seg{}", k + 1),
+                format!("m_u {label} [kg]"),
+            ));
         }
     }
     cols.extend([
-        c("hdot_pos_frac", "Ḣ>0 frac"),
+        c("hdot_pos_frac", "share of steps with Ḣ > 0 [–]"),
         c("path_dev_max", "path dev. [m]"),
         c("orient_dev_max", "orient. dev. [rad]"),
         c("track_err_max", "track err. [m]"),
-        c("alpha_observed_min", "α min"),
+        c("alpha_observed_min", "α min [–]"),
         c("time_at_alpha_min", "t at α_min [s]"),
-        c("hd_not_converged_count", "H_d budget hit"),
+        c(
+            "hd_not_converged_count",
+            "H_d searches out of iterations [–]",
+        ),
     ]);
     cols
 }
@@ -259,14 +311,13 @@ pub struct ReportContext<'a> {
     pub experiments: Vec<ExperimentInfo>,
 }
 
-/// The paired comparisons of every scenario study, by experiment name.
+/// The paired comparisons of every study (over its scenarios, or its one path), by experiment name.
 pub fn evaluate_comparisons(
     ctx: &ReportContext,
     cases: &[CaseResult],
 ) -> std::collections::BTreeMap<String, Vec<super::comparisons::Pair>> {
     ctx.experiments
         .iter()
-        .filter(|e| e.scenarios)
         .map(|e| {
             let mine: Vec<&CaseResult> = cases
                 .iter()
@@ -276,7 +327,15 @@ pub fn evaluate_comparisons(
             pairs.extend(super::comparisons::compare_equal_time(&mine));
             (e.name.clone(), pairs)
         })
+        .filter(|(_, pairs)| !pairs.is_empty())
         .collect()
+}
+
+/// Whether any pair of a study has an interval (its forest plot is drawn).
+pub fn has_intervals(pairs: &[super::comparisons::Pair]) -> bool {
+    pairs
+        .iter()
+        .any(|p| p.n >= super::comparisons::MIN_INTERVAL_N)
 }
 
 /// The headroom summary of every scenario study that has oracle cases, by experiment name.
@@ -303,7 +362,16 @@ pub fn across_robots(
     ctx: &ReportContext,
     comparisons: &std::collections::BTreeMap<String, Vec<super::comparisons::Pair>>,
 ) -> Vec<super::comparisons::RobotRow> {
-    super::comparisons::across_robots(comparisons, |name| {
+    let studies: std::collections::BTreeMap<String, Vec<super::comparisons::Pair>> = comparisons
+        .iter()
+        .filter(|(name, _)| {
+            ctx.experiments
+                .iter()
+                .any(|e| &e.name == *name && e.scenarios)
+        })
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
+    super::comparisons::across_robots(&studies, |name| {
         ctx.experiments
             .iter()
             .find(|e| e.name == name)
@@ -347,7 +415,28 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
         "Generated by `{}` (tsbench {}). Do not edit: rerun the command.\n",
         ctx.command, ctx.version
     );
-    let _ = writeln!(s, "Experiments:");
+    let _ = writeln!(
+        s,
+        "## Summary\n\nPer study, TS_Hd − each other method on the mean reflected mass over σ [kg] and the cycle \
+         time [s], paired over its runs at the file's own parameters (n: scenarios, or 1 for one path; the \
+         tables below have the intervals where n ≥ {}). Lower is better.\n",
+        super::comparisons::MIN_INTERVAL_N
+    );
+    for e in &ctx.experiments {
+        let runs: Vec<&CaseResult> = cases
+            .iter()
+            .filter(|c| c.key.experiment == e.name && !c.is_variant() && c.key.sweep.is_empty())
+            .collect();
+        if let Some(line) = against_ts_hd(&runs, "kg") {
+            let _ = writeln!(s, "- `{}` {line}", e.name);
+        }
+    }
+    let everything: Vec<&CaseResult> = cases.iter().collect();
+    let legend = flag_legend(&everything);
+    if !legend.is_empty() {
+        let _ = writeln!(s, "\n{legend}");
+    }
+    let _ = writeln!(s, "\nExperiments:");
     for e in &ctx.experiments {
         let n = cases.iter().filter(|c| c.key.experiment == e.name).count();
         let _ = write!(
@@ -368,20 +457,21 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
             );
         }
     }
-    let _ = writeln!(s, "\nFiles: `metrics.json` (deterministic metrics, gated by `tsbench check`), `metrics.csv` (the same, flat), `claims.json` (the verdicts below), `timings.json` (per-step controller cost, machine dependent, never gated), `traces/` (per-case CSV, not committed), figures below.\n");
+    let _ = writeln!(s, "\nFiles: `metrics.json` (deterministic metrics, gated by `tsbench check`), `metrics.csv` (the same, long: case, metric, value), `metrics_wide.csv` (one row per case, one column per metric), `claims.json` (the verdicts below), `comparisons.json` (the paired tables), `timings.json` (per-step controller cost, machine dependent, never gated), `traces/` (per-case CSV with q, q̇, τ and the end-effector; units in `traces/columns.csv`; not committed), figures below.\n");
     let comparisons = evaluate_comparisons(ctx, cases);
     if !comparisons.is_empty() {
         let _ = writeln!(
             s,
-            "## Scenario study: time scaling against the alternatives over many tasks\n"
+            "## Paired comparisons: time scaling against the alternatives\n"
         );
         let _ = writeln!(
             s,
-            "Paired over the scenarios of each study (the same random task for both methods): mean difference \
-             a − b with its 95 % confidence interval (percentile bootstrap of the scenarios, {} resamples, fixed \
-             seed), the share of scenarios where a is lower (better: every metric here is lower-is-better) and n. \
-             All pairs are in `comparisons.json`.\n",
-            super::comparisons::RESAMPLES
+            "Paired over the scenarios of each study (the same random task for both methods; a study of one path \
+             pairs its single runs): mean difference a − b with its 95 % confidence interval (percentile bootstrap \
+             of the scenarios, {} resamples, fixed seed; none below n = {}), the share of scenarios where a is lower \
+             (better: every metric here is lower-is-better) and n. All pairs are in `comparisons.json`.\n",
+            super::comparisons::RESAMPLES,
+            super::comparisons::MIN_INTERVAL_N
         );
         for (name, pairs) in &comparisons {
             let lead = if pairs.iter().any(|p| p.a == "ts_hd" || p.b == "ts_hd") {
@@ -400,7 +490,11 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
                 );
                 s.push_str(&super::comparisons::markdown(pairs, &equal));
             }
-            let _ = writeln!(s, "\n![forest plot](forest_{name}.svg)\n");
+            if has_intervals(pairs) {
+                let _ = writeln!(s, "\n![forest plot](forest_{name}.svg)\n");
+            } else {
+                s.push('\n');
+            }
         }
         let across = across_robots(ctx, &comparisons);
         if across.iter().any(|r| r.robot != across[0].robot) {
@@ -553,20 +647,50 @@ fn experiment_sections(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]
     }
 }
 
-/// Per experiment and method (the file's own parameters, over its scenarios): cases, median cycle time \[s\] and
-/// median mean reflected mass over σ \[kg\]; what a run prints when it ends.
+/// `(n = k): other ±x unit at ±t s; …`: TS_Hd − each other method on the mean criterion over σ and the cycle
+/// time, paired over `runs` (None without TS_Hd and another method).
+pub fn against_ts_hd(runs: &[&CaseResult], unit: &str) -> Option<String> {
+    let pairs = super::comparisons::compare(runs);
+    let against: Vec<String> = pairs
+        .iter()
+        .filter(|p| p.metric == "h_mean_sigma" && (p.a == "ts_hd" || p.b == "ts_hd"))
+        .map(|p| {
+            let (other, sign) = if p.a == "ts_hd" {
+                (&p.b, 1.0)
+            } else {
+                (&p.a, -1.0)
+            };
+            let time = pairs
+                .iter()
+                .find(|q| q.metric == "cycle_time" && q.a == p.a && q.b == p.b)
+                .map(|q| format!(" at {:+.2} s", sign * q.mean_diff))
+                .unwrap_or_default();
+            format!("{other} {:+.4} {unit}{time}", sign * p.mean_diff)
+        })
+        .collect();
+    let n = pairs.first().map(|p| p.n).unwrap_or(0);
+    (!against.is_empty()).then(|| format!("(n = {n}): {}", against.join("; ")))
+}
+
+/// What a run prints when it ends, per experiment: per method the number of cases it ran (sweeps, variants and
+/// scenarios included) and, over its runs at the file's own parameters, the median cycle time [s] and the median
+/// mean criterion over σ; warnings for runs past an effort or position limit; and a last line with TS_Hd − each
+/// other method (paired over the scenarios, or the one path).
 pub fn summary(loaded: &[crate::study::LoadedExperiment], cases: &[CaseResult]) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
     for l in loaded {
-        let mut methods: Vec<&str> = Vec::new();
-        let mine: Vec<&CaseResult> = cases
+        let all: Vec<&CaseResult> = cases
             .iter()
-            .filter(|c| {
-                c.key.experiment == l.base.name && !c.is_variant() && c.key.sweep.is_empty()
-            })
+            .filter(|c| c.key.experiment == l.base.name)
             .collect();
-        for c in &mine {
+        let mine: Vec<&CaseResult> = all
+            .iter()
+            .copied()
+            .filter(|c| !c.is_variant() && c.key.sweep.is_empty())
+            .collect();
+        let mut methods: Vec<&str> = Vec::new();
+        for c in &all {
             if !methods.contains(&c.key.method.as_str()) {
                 methods.push(&c.key.method);
             }
@@ -574,29 +698,73 @@ pub fn summary(loaded: &[crate::study::LoadedExperiment], cases: &[CaseResult]) 
         if methods.is_empty() {
             continue;
         }
+        let unit = if l.base.criterion == "reflected_mass" {
+            "kg"
+        } else {
+            "criterion units"
+        };
+        let runs = mine.iter().filter(|c| c.key.method == methods[0]).count();
         let _ = writeln!(
             s,
-            "{}\n  {:<26} {:>5} {:>14} {:>18}",
-            l.base.name, "method", "cases", "cycle time [s]", "mean H over σ"
+            "{} ({} cases; medians over the {runs} run{} per method at the file's own parameters)\n  {:<26} {:>5} {:>22} {:>28}   in the figures",
+            l.base.name,
+            all.len(),
+            if runs == 1 { "" } else { "s" },
+            "method",
+            "cases",
+            "median cycle time [s]",
+            format!("median mean H over σ [{unit}]")
         );
-        for m in methods {
+        for m in &methods {
             let median = |metric: &str| {
                 let mut v: Vec<f64> = mine
                     .iter()
-                    .filter(|c| c.key.method == m)
+                    .filter(|c| c.key.method == *m)
                     .map(|c| c.metric(metric))
                     .filter(|x| x.is_finite())
                     .collect();
                 v.sort_by(f64::total_cmp);
                 super::median_of_sorted(&v)
             };
-            let n = mine.iter().filter(|c| c.key.method == m).count();
+            let n = all.iter().filter(|c| c.key.method == *m).count();
             let _ = writeln!(
                 s,
-                "  {m:<26} {n:>5} {:>14.3} {:>18.4}",
+                "  {m:<26} {n:>5} {:>22.3} {:>28.4}   {}",
                 median("cycle_time"),
-                median("h_mean_sigma")
+                median("h_mean_sigma"),
+                super::comparisons::method_label(m)
             );
+        }
+        for (what, flagged) in [
+            (
+                "commanded more than an effort limit (tau_limit_ratio_max > 1)",
+                all.iter()
+                    .filter(|c| c.metric("tau_limit_ratio_max") > 1.0)
+                    .map(|c| c.id.as_str())
+                    .collect::<Vec<_>>(),
+            ),
+            (
+                "moved a joint past its position limit (joint_limit_margin_min < 0)",
+                all.iter()
+                    .filter(|c| c.metric("joint_limit_margin_min") < 0.0)
+                    .map(|c| c.id.as_str())
+                    .collect::<Vec<_>>(),
+            ),
+        ] {
+            if !flagged.is_empty() {
+                let shown: Vec<&str> = flagged.iter().take(3).copied().collect();
+                let _ = writeln!(
+                    s,
+                    "  warning: {} of {} cases {what}: {}{}",
+                    flagged.len(),
+                    all.len(),
+                    shown.join(", "),
+                    if flagged.len() > 3 { ", …" } else { "" }
+                );
+            }
+        }
+        if let Some(line) = against_ts_hd(&mine, unit) {
+            let _ = writeln!(s, "  TS_Hd − other, mean H over σ {line}");
         }
     }
     s

@@ -5,6 +5,7 @@
 
 pub mod experiment;
 pub mod golden;
+pub mod progress;
 pub mod records;
 pub mod resolve;
 pub mod scenarios;
@@ -416,17 +417,7 @@ pub fn run_cases_cancellable(
         .iter()
         .flat_map(|l| l.cases.iter().map(move |c| (l, c)))
         .collect();
-    let bar = if progress {
-        let b = indicatif::ProgressBar::new(jobs.len() as u64);
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} cases {elapsed} (ETA {eta}) {msg}",
-        ) {
-            b.set_style(style);
-        }
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let bar = progress::Progress::new(jobs.len(), progress);
     // Two rounds: every other case first, then the matched constants, which reuse the cycle time of their
     // reference case when it ran in the first round (the same number a rerun would give: runs are
     // deterministic). Longest jobs first within a round, one job per task; results are put back in case order,
@@ -485,7 +476,7 @@ pub fn run_cases_cancellable(
                 .collect();
         }
     }
-    bar.finish_and_clear();
+    bar.finish();
     Ok(results)
 }
 
@@ -570,7 +561,7 @@ fn run_round(
     done: &[(usize, Result<CaseResult, Error>)],
     cache: Option<&Path>,
     table: &MethodTable,
-    bar: &indicatif::ProgressBar,
+    bar: &progress::Progress,
     cancel: Option<&std::sync::Arc<std::sync::atomic::AtomicBool>>,
 ) -> Vec<(usize, Result<CaseResult, Error>)> {
     order
@@ -607,7 +598,7 @@ fn run_round(
                 Some(r) => Ok(r),
                 None => match run() {
                     Err(crate::run::RunError::Cancelled { .. }) => {
-                        bar.inc(1);
+                        bar.inc();
                         return (i, Err(Error::Cancelled));
                     }
                     other => other,
@@ -634,7 +625,7 @@ fn run_round(
                     partial_trace,
                 }),
             };
-            bar.inc(1);
+            bar.inc();
             (i, r)
         })
         .collect()
