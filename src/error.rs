@@ -107,6 +107,9 @@ pub enum Error {
         /// the case's trace up to a numerical failure (the CSV of `traces/`, first line `# failed …`)
         partial_trace: Option<String>,
     },
+    /// An argument of a call (a `tsbench model` option, say) is refused: its name and what is allowed.
+    #[error("{name}: {message}")]
+    Argument { name: &'static str, message: String },
     /// The run was stopped (`RunOptions::cancel`) before every case ran; nothing was written.
     #[error("the run was cancelled before every case ran; nothing was written")]
     Cancelled,

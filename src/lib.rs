@@ -15,5 +15,15 @@ pub mod sim;
 pub mod study;
 
 pub use error::Error;
-pub use front::{max_threads, Experiment, RunOptions, Study, WriteOptions};
+pub use front::tools::{
+    catalogue, examples as init_files, inspect_model, merge, write_examples, Catalogue,
+    ModelInspection, ModelQuery,
+};
+pub use front::{max_threads, CheckOutcome, Experiment, RunOptions, Study, WriteOptions};
+pub use methods::table::MethodTable;
+pub use report::output::ALL_COMMAND;
+pub use report::write::FAILED_DIR;
+pub use robot::select::describe as describe_held;
+pub use robot::urdf::Locked;
 pub use robot::{Data, Model};
+pub use study::{experiment_files, Override, Shard};

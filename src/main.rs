@@ -3,8 +3,7 @@
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use tsbench::methods::table::MethodTable;
-use tsbench::{robot::urdf, study, Experiment, RunOptions, WriteOptions};
+use tsbench::{Experiment, MethodTable, RunOptions, WriteOptions};
 
 /// `println!` that ends the program quietly when stdout is closed (`tsbench list | head`), instead of panicking.
 macro_rules! say {
@@ -64,6 +63,27 @@ enum Command {
     Cases(CasesArgs),
     /// Combine the output directories of partial runs (--only/--shard) into what one run writes.
     Merge(MergeArgs),
+    /// Write the example experiments (and the own-robot example) into DIR, for an installed binary.
+    Init(InitArgs),
+}
+
+#[derive(Args)]
+struct InitArgs {
+    /// folder to write `experiments/` and `examples/` into
+    dir: PathBuf,
+    /// replace example files that exist
+    #[arg(long)]
+    force: bool,
+}
+
+fn init(a: &InitArgs) -> Result<(), Failure> {
+    let written = tsbench::write_examples(&a.dir, a.force)?;
+    say!(
+        "wrote {} files under {}; run the examples there with `tsbench all` (or `tsbench run experiments/<file>.toml`)",
+        written.len(),
+        a.dir.display()
+    );
+    Ok(())
 }
 
 #[derive(Args)]
@@ -86,27 +106,25 @@ struct CasesArgs {
     experiments: Vec<PathBuf>,
     /// override a key of every experiment file: dotted.key=value (TOML value), repeatable
     #[arg(long = "set", value_name = "KEY=VALUE")]
-    set: Vec<study::Override>,
+    set: Vec<tsbench::Override>,
     /// only the cases matching these ids or globs (`*`, `?`)
     #[arg(long, num_args = 1..)]
     only: Vec<String>,
     /// the k-th of N cost-balanced parts, e.g. 1/2
     #[arg(long)]
-    shard: Option<study::Shard>,
+    shard: Option<tsbench::Shard>,
     /// print JSON (id, experiment, expected cost) instead of one id per line
     #[arg(long)]
     json: bool,
 }
 
 fn cases(a: &CasesArgs) -> Result<(), Failure> {
-    let mut loaded = study::load_with(&a.experiments, &Default::default(), &a.set)?;
-    study::select(&mut loaded, &a.only, a.shard)?;
+    let experiment = Experiment::load(&a.experiments, &a.set, &MethodTable::default())?;
+    let listed = experiment.selected_cases(&a.only, a.shard, a.json)?;
     if a.json {
-        say!("{}", study::cases_json(&loaded));
+        say!("{listed}");
     } else {
-        for c in loaded.iter().flat_map(|l| l.cases.iter()) {
-            say!("{}", c.id());
-        }
+        say_raw!("{listed}");
     }
     Ok(())
 }
@@ -121,7 +139,7 @@ struct RunArgs {
     only: Vec<String>,
     /// the k-th of N cost-balanced parts of the study, e.g. 1/2
     #[arg(long)]
-    shard: Option<study::Shard>,
+    shard: Option<tsbench::Shard>,
     /// output directory (default: runs/<experiment file stems joined by +>)
     #[arg(long)]
     out: Option<PathBuf>,
@@ -157,7 +175,7 @@ struct CheckArgs {
 struct StudyOptions {
     /// override a key of every experiment file: dotted.key=value (TOML value), repeatable
     #[arg(long = "set", value_name = "KEY=VALUE")]
-    set: Vec<study::Override>,
+    set: Vec<tsbench::Override>,
     /// run a study larger than the documented limit (see README "Large studies")
     #[arg(long)]
     allow_large: bool,
@@ -211,7 +229,7 @@ fn default_out(files: &[PathBuf]) -> PathBuf {
     Path::new("runs").join(name)
 }
 
-fn run_options(o: &StudyOptions, only: &[String], shard: Option<study::Shard>) -> RunOptions {
+fn run_options(o: &StudyOptions, only: &[String], shard: Option<tsbench::Shard>) -> RunOptions {
     RunOptions {
         only: only.to_vec(),
         shard,
@@ -245,7 +263,7 @@ fn run_and_report(
                     l.base.name,
                     l.model.name,
                     l.model.nv,
-                    tsbench::robot::select::describe(&l.model.held)
+                    tsbench::describe_held(&l.model.held)
                 );
             }
         }
@@ -282,7 +300,7 @@ fn run_and_report(
 /// Keep a failed case's partial trace as `<out>/failed/<case>.csv` (nothing else of the output is touched);
 /// returns a sentence saying where it is, or why it could not be kept.
 fn keep_failed_trace(out: &Path, case: &str, trace: &str) -> String {
-    let dir = out.join(tsbench::report::write::FAILED_DIR);
+    let dir = out.join(tsbench::FAILED_DIR);
     let file = dir.join(format!("{}.csv", case.replace('/', "__")));
     match std::fs::create_dir_all(&dir).and_then(|_| std::fs::write(&file, trace)) {
         Ok(()) => format!("the trace up to the failure is in {}", file.display()),
@@ -291,88 +309,80 @@ fn keep_failed_trace(out: &Path, case: &str, trace: &str) -> String {
 }
 
 fn check(a: &CheckArgs) -> Result<(), Failure> {
-    let golden = study::read_golden(&a.golden)?;
     let files = if a.experiments.is_empty() {
-        study::experiment_files(Path::new("experiments"))?
+        tsbench::experiment_files(Path::new("experiments"))?
     } else {
         a.experiments.clone()
     };
     let experiment = Experiment::load(&files, &a.study.set, &MethodTable::default())?;
     let study = experiment.run(&run_options(&a.study, &[], None))?;
-    let tolerance = |case: &str, metric: &str| {
-        experiment
-            .experiments()
-            .iter()
-            .find(|l| case.split('/').next() == Some(l.base.name.as_str()))
-            .map(|l| l.base.tolerance(metric))
-            .unwrap_or_default()
-    };
-    let cases = study.results();
-    let violations = study::compare(&golden, cases, tolerance);
-    let n_metrics: usize = cases.iter().map(|c| c.metrics.len()).sum();
-    if violations.is_empty() {
+    let outcome = experiment.check_against(&study, &a.golden)?;
+    if outcome.violations == 0 {
         say!(
             "check: {} cases, {} metrics within tolerance of {}",
-            cases.len(),
-            n_metrics,
+            outcome.cases,
+            outcome.metrics,
             a.golden.display()
         );
         Ok(())
     } else {
-        say_raw!("{}", study::violation_table(&violations));
+        say_raw!("{}", outcome.table);
         Err(Failure::Regression(format!(
             "{} of {} metrics outside tolerance (or missing) against {}",
-            violations.len(),
-            n_metrics,
+            outcome.violations,
+            outcome.metrics,
             a.golden.display()
         )))
     }
 }
 
 fn list() -> Result<(), Failure> {
+    let c = tsbench::catalogue(Path::new("experiments"));
     say!("robots (built in; any other is a path to a URDF file):");
-    for name in urdf::known_robots() {
-        match urdf::load_robot(&name) {
-            Ok(m) => say!(
-                "  {name:<12} {} joints, {:.2} kg moving, gravity {:?} m/s²",
-                m.nv,
-                m.total_mass(),
-                m.gravity.as_slice()
+    for r in &c.robots {
+        match (&r.joints, &r.error) {
+            (Some(n), _) => say!(
+                "  {:<12} {n} joints, {:.2} kg moving, gravity {:?} m/s²",
+                r.name,
+                r.moving_mass_kg,
+                r.gravity
             ),
-            Err(e) => say!("  {name:<12} (as it is: {e})"),
+            (None, e) => say!(
+                "  {:<12} (as it is: {})",
+                r.name,
+                e.as_deref().unwrap_or("")
+            ),
         }
     }
     say!("criteria:");
-    for c in tsbench::control::criteria::names() {
-        say!("  {c}");
+    for name in &c.criteria {
+        say!("  {name}");
     }
     say!("methods (family; parameter table and its defaults):");
-    let table = tsbench::methods::table::builtin();
-    for m in table.entries() {
-        let runs = match m.runs {
-            tsbench::methods::table::Runs::Everywhere => "",
-            tsbench::methods::table::Runs::SingleTaskOnly(_) => " (single auxiliary task only)",
-            tsbench::methods::table::Runs::HierarchyOnly(_) => " (hierarchy only)",
+    for m in &c.methods {
+        let runs = if m.runs == "everywhere" {
+            String::new()
+        } else {
+            format!(" ({})", m.runs)
         };
-        say!("  {:<26} {}{runs}: {}", m.name, m.family.describe(), m.doc);
-        if let Some(key) = m.params_key {
-            say!("  {:<26} [{key}] {}", "", (m.defaults)());
+        say!("  {:<26} {}{runs}: {}", m.name, m.family, m.doc);
+        if let (Some(key), Some(defaults)) = (&m.params_key, &m.defaults) {
+            say!("  {:<26} [{key}] {defaults}", "");
         }
     }
-    let Ok(files) = study::experiment_files(Path::new("experiments")) else {
-        say!("experiments: none in ./experiments");
+    if c.experiments.is_empty() {
+        say!("experiments: none in ./experiments (`tsbench init .` writes the examples)");
         return Ok(());
-    };
+    }
     say!("experiments (experiments/*.toml):");
-    for f in files {
-        match study::load_experiment(&f) {
-            Ok(l) => say!(
-                "  {:<22} {} cases  ({})",
-                l.base.name,
-                l.cases.len(),
-                f.display()
+    for e in &c.experiments {
+        match (&e.name, &e.error) {
+            (Some(name), _) => say!("  {:<22} {} cases  ({})", name, e.cases, e.file.display()),
+            (None, err) => say!(
+                "  {} (invalid: {})",
+                e.file.display(),
+                err.as_deref().unwrap_or("")
             ),
-            Err(e) => say!("  {} (invalid: {e})", f.display()),
         }
     }
     Ok(())
@@ -411,8 +421,8 @@ struct ModelArgs {
 }
 
 /// `--lock joint=value` pairs.
-fn parse_locks(pairs: &[String]) -> Result<urdf::Locked, String> {
-    let mut locked = urdf::Locked::new();
+fn parse_locks(pairs: &[String]) -> Result<tsbench::Locked, String> {
+    let mut locked = tsbench::Locked::new();
     for p in pairs {
         let (k, v) = p
             .split_once('=')
@@ -455,77 +465,33 @@ fn parse_vec(key: &str, text: &str, expected: Option<usize>) -> Result<Vec<f64>,
 }
 
 fn run_model(a: &ModelArgs) -> Result<(), String> {
-    let locked = parse_locks(&a.lock)?;
-    let selection = tsbench::robot::select::Selection {
-        ee: Some(a.ee.clone()),
+    let vec3 = |key: &str, s: &Option<String>| -> Result<Option<[f64; 3]>, String> {
+        s.as_ref()
+            .map(|s| parse_vec(key, s, Some(3)).map(|v| [v[0], v[1], v[2]]))
+            .transpose()
+    };
+    let query = tsbench::ModelQuery {
+        robot: a.robot.clone(),
+        ee: a.ee.clone(),
         joints: a.joints.clone(),
+        locked: parse_locks(&a.lock)?,
+        q: a.q.as_ref().map(|s| parse_vec("q", s, None)).transpose()?,
+        qd: a
+            .qd
+            .as_ref()
+            .map(|s| parse_vec("qd", s, None))
+            .transpose()?,
+        direction: vec3("direction", &a.direction)?,
+        gravity: vec3("gravity", &a.gravity)?,
     };
-    let mut model = urdf::load_robot_selected(&a.robot, None, &locked, &selection)
-        .map_err(|e| e.to_string())?;
-    let n = model.nv;
-    let frame = model.frame_id(&a.ee).ok_or_else(|| {
-        tsbench::error::ModelError::UnknownFrame {
-            robot: model.name.clone(),
-            frame: a.ee.clone(),
-            known: model.frame_names(),
-        }
-        .to_string()
-    })?;
-    let q = match &a.q {
-        Some(s) => parse_vec("q", s, Some(n))?,
-        None => (0..n)
-            .map(|i| {
-                let (lo, hi) = (model.lower_limits[i], model.upper_limits[i]);
-                if lo <= 0.0 && 0.0 <= hi {
-                    0.0
-                } else {
-                    0.5 * (lo + hi)
-                }
-            })
-            .collect(),
-    };
-    let qd = match &a.qd {
-        Some(s) => parse_vec("qd", s, Some(n))?,
-        None => vec![0.0; n],
-    };
-    if let Some(g) = &a.gravity {
-        let g = parse_vec("gravity", g, Some(3))?;
-        model.gravity = nalgebra::Vector3::new(g[0], g[1], g[2]);
-    }
-    let dir = match &a.direction {
-        Some(s) => {
-            let d = parse_vec("direction", s, Some(3))?;
-            let v = nalgebra::Vector3::new(d[0], d[1], d[2]);
-            // scale by the largest entry first so that |v| cannot overflow (1e308 entries are a direction too)
-            let largest = v.amax();
-            if largest == 0.0 {
-                return Err("--direction: 0,0,0: allowed: a non-zero vector".into());
-            }
-            (v / largest).normalize()
-        }
-        None => nalgebra::Vector3::x(),
-    };
-    let report = tsbench::robot::inspect::inspect(&model, frame, &q, &qd, dir)
-        .map_err(|e| format!("{}: {e}", a.robot))?;
-    if let Some(what) = report.first_non_finite() {
-        return Err(format!(
-            "--q/--qd/--gravity: `{what}` overflows to a non-finite value: allowed: inputs whose dynamics terms stay finite"
-        ));
-    }
+    let inspection = tsbench::inspect_model(&query).map_err(|e| e.to_string())?;
     if a.json {
         say!(
             "{}",
-            serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
+            serde_json::to_string_pretty(&inspection.report).map_err(|e| e.to_string())?
         );
     } else {
-        say!("joints [{}]", model.joint_names.join(", "));
-        if !model.held.is_empty() {
-            say!(
-                "held [rad or m]: {}",
-                tsbench::robot::select::describe(&model.held)
-            );
-        }
-        say_raw!("{}", tsbench::robot::inspect::render_text(&report));
+        say_raw!("{}", inspection.text());
     }
     Ok(())
 }
@@ -543,7 +509,7 @@ fn main() -> ExitCode {
                 "tsbench run",
             )
         }
-        Command::All(a) => study::experiment_files(&a.experiments)
+        Command::All(a) => tsbench::experiment_files(&a.experiments)
             .map_err(Failure::from)
             .and_then(|files| {
                 run_and_report(
@@ -551,16 +517,15 @@ fn main() -> ExitCode {
                     &a.study,
                     run_options(&a.study, &[], None),
                     &a.out,
-                    tsbench::report::output::ALL_COMMAND,
+                    tsbench::ALL_COMMAND,
                 )
             }),
         Command::Check(a) => check(a),
         Command::List => list(),
         Command::Model(a) => run_model(a).map_err(Failure::Input),
         Command::Cases(a) => cases(a),
-        Command::Merge(a) => {
-            tsbench::report::output::merge(&a.dirs, &a.out, a.force).map_err(Failure::from)
-        }
+        Command::Merge(a) => tsbench::merge(&a.dirs, &a.out, a.force).map_err(Failure::from),
+        Command::Init(a) => init(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

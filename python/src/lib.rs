@@ -616,6 +616,54 @@ fn max_threads() -> usize {
     tsbench::max_threads()
 }
 
+/// `tsbench list` as JSON text: robots, criteria, methods and the experiments of `experiments_dir`.
+#[pyfunction]
+fn catalogue(py: Python<'_>, experiments_dir: PathBuf) -> PyResult<String> {
+    let c = py.allow_threads(|| tsbench::catalogue(&experiments_dir));
+    serde_json::to_string(&c).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// `tsbench model --json` plus the simulated and held joints, as JSON text.
+#[pyfunction]
+#[pyo3(signature = (robot, ee, q = None, qd = None, joints = None, locked = None, direction = None))]
+fn inspect_model(
+    robot: String,
+    ee: String,
+    q: Option<Vec<f64>>,
+    qd: Option<Vec<f64>>,
+    joints: Option<Vec<String>>,
+    locked: Option<std::collections::BTreeMap<String, f64>>,
+    direction: Option<[f64; 3]>,
+) -> PyResult<String> {
+    let query = tsbench::ModelQuery {
+        robot,
+        ee,
+        joints,
+        locked: locked.unwrap_or_default(),
+        q,
+        qd,
+        direction,
+        gravity: None,
+    };
+    let i = tsbench::inspect_model(&query).map_err(py_err)?;
+    serde_json::to_string(&i).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// `tsbench merge`.
+#[pyfunction]
+#[pyo3(signature = (dirs, out, force = false))]
+fn merge(py: Python<'_>, dirs: Vec<PathBuf>, out: PathBuf, force: bool) -> PyResult<()> {
+    py.allow_threads(|| tsbench::merge(&dirs, &out, force))
+        .map_err(py_err)
+}
+
+/// `tsbench init`: the files written.
+#[pyfunction]
+#[pyo3(signature = (directory, force = false))]
+fn init(directory: PathBuf, force: bool) -> PyResult<Vec<PathBuf>> {
+    tsbench::write_examples(&directory, force).map_err(py_err)
+}
+
 #[pymodule]
 fn _tsbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Experiment>()?;
@@ -624,6 +672,10 @@ fn _tsbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(methods, m)?)?;
     m.add_function(wrap_pyfunction!(register_law, m)?)?;
     m.add_function(wrap_pyfunction!(max_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(catalogue, m)?)?;
+    m.add_function(wrap_pyfunction!(inspect_model, m)?)?;
+    m.add_function(wrap_pyfunction!(merge, m)?)?;
+    m.add_function(wrap_pyfunction!(init, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -338,3 +338,30 @@ def test_a_refined_sweep_of_a_python_law_resolves_its_refinement_points():
     e = tsbench.Experiment.from_toml(_one_case_text(), overrides=sets)
     rows = e.run(threads=2).metrics()
     assert len(rows) > len(e.cases()), [r["case"] for r in rows]
+
+
+def test_the_readme_snippet_runs_as_written_from_any_directory(tmp_path, monkeypatch):
+    readme = (ROOT / "README.md").read_text()
+    snippet = readme.split("## From Python")[1].split("```python\n")[1].split("```")[0]
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(snippet, "README.md", "exec"), namespace)
+    table = namespace["study"].to_pandas()
+    assert "planar4r_hierarchy/my_law" in table.index
+    assert table.loc["planar4r_hierarchy/my_law", "cycle_time"] > 0
+    assert (tmp_path / "tsbench-examples" / "experiments" / "lwr_pick_place.toml").exists()
+
+
+def test_the_cli_calls_are_python_calls(tmp_path):
+    c = tsbench.catalogue(tmp_path)
+    panda = next(r for r in c["robots"] if r["name"] == "panda")
+    assert panda["joints"] == 7 and panda["error"] is None
+    assert c["experiments"] == []
+    info = tsbench.inspect_model("panda", "panda_hand_tcp")
+    assert len(info["joints"]) == 7 and {h["why"] for h in info["held"]} == {"default"}
+    assert len(info["report"]["mass_matrix"]) == 7
+    with pytest.raises(ValueError, match="--q: expected 7 comma-separated values, got 2"):
+        tsbench.inspect_model("panda", "panda_hand_tcp", q=[0.0, 0.0])
+    written = tsbench.init(tmp_path / "ex")
+    assert any(p.endswith("baxter.urdf") for p in written)
+    assert len(tsbench.catalogue(tmp_path / "ex" / "experiments")["experiments"]) >= 10

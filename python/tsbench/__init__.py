@@ -20,7 +20,8 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence
 from . import _tsbench
 
 __version__: str = _tsbench.__version__
-__all__ = ["Experiment", "Study", "Model", "methods", "register_law", "__version__"]
+__all__ = ["Experiment", "Study", "Model", "methods", "register_law", "catalogue", "inspect_model", "merge",
+           "init", "__version__"]
 
 
 def _toml_value(value: Any, key: str) -> str:
@@ -180,6 +181,36 @@ def methods() -> List[Dict[str, Any]]:
         {"name": n, "family": f, "doc": d, "table": t, "defaults": defaults}
         for n, f, d, t, defaults in _tsbench.methods()
     ]
+
+
+def catalogue(experiments_dir: "os.PathLike[str] | str" = "experiments") -> Dict[str, Any]:
+    """What `tsbench list` shows: robots, criteria, methods and the experiments of `experiments_dir`."""
+    return json.loads(_tsbench.catalogue(_path(experiments_dir, "catalogue: experiments_dir")))
+
+
+def inspect_model(robot: "os.PathLike[str] | str", ee: str, q: Optional[Sequence[float]] = None,
+                  qd: Optional[Sequence[float]] = None, joints: Optional[Sequence[str]] = None,
+                  locked: Optional[Mapping[str, float]] = None,
+                  direction: Optional[Sequence[float]] = None) -> Dict[str, Any]:
+    """What `tsbench model` prints: the simulated and held joints and the dynamics terms at (q, q̇)."""
+    text = _tsbench.inspect_model(
+        _path(robot, "inspect_model: robot"), str(ee),
+        None if q is None else _numbers(q, "inspect_model: q"),
+        None if qd is None else _numbers(qd, "inspect_model: qd"),
+        None if joints is None else [str(j) for j in joints],
+        None if locked is None else {str(k): float(v) for k, v in locked.items()},
+        None if direction is None else _numbers(direction, "inspect_model: direction", 3))
+    return json.loads(text)
+
+
+def merge(dirs: Iterable["os.PathLike[str] | str"], out: "os.PathLike[str] | str", force: bool = False) -> None:
+    """`tsbench merge`: combine the output directories of partial runs into what one run writes."""
+    _tsbench.merge([_path(d, "merge: dirs") for d in dirs], _path(out, "merge: out"), bool(force))
+
+
+def init(directory: "os.PathLike[str] | str", force: bool = False) -> List[str]:
+    """`tsbench init`: write the example experiments into `directory`; returns the files written."""
+    return [str(p) for p in _tsbench.init(_path(directory, "init: directory"), bool(force))]
 
 
 class Model:

@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use serde::Serialize;
 
 /// The `--json` object; its keys are part of the interface.
-#[derive(Debug, Serialize)]
+#[derive(Clone, Debug, Serialize)]
 pub struct ModelReport {
     pub robot: String,
     pub n: usize,

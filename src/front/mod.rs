@@ -22,6 +22,8 @@
 //! # Ok::<(), tsbench::Error>(())
 //! ```
 
+pub mod tools;
+
 use crate::error::Error;
 use crate::methods::table::MethodTable;
 use crate::report::output::{check_overwrite, write_reports, RunRecord};
@@ -36,6 +38,18 @@ pub struct Experiment {
     loaded: Vec<LoadedExperiment>,
     overrides: Vec<Override>,
     files: Vec<PathBuf>,
+}
+
+/// What [`Experiment::check_against`] found.
+#[derive(Clone, Debug)]
+pub struct CheckOutcome {
+    pub cases: usize,
+    /// metrics compared
+    pub metrics: usize,
+    /// metrics outside tolerance or missing
+    pub violations: usize,
+    /// case, metric, old, new, difference of each violation
+    pub table: String,
 }
 
 /// How to run an [`Experiment`]. Defaults: every case, all cores, no progress bar, no cache.
@@ -157,6 +171,47 @@ impl Experiment {
     /// The experiments, each with its robot model, settings and cases.
     pub fn experiments(&self) -> &[LoadedExperiment] {
         &self.loaded
+    }
+
+    /// The cases `only` (ids or globs) and `shard` select, in run order, as `tsbench cases` lists them: ids, or
+    /// with `json` one JSON array of {id, experiment, expected cost}.
+    pub fn selected_cases(
+        &self,
+        only: &[String],
+        shard: Option<Shard>,
+        json: bool,
+    ) -> Result<String, Error> {
+        let mut loaded = self.loaded.clone();
+        study::select(&mut loaded, only, shard)?;
+        Ok(if json {
+            study::cases_json(&loaded)
+        } else {
+            loaded
+                .iter()
+                .flat_map(|l| l.cases.iter().map(|c| c.id() + "\n"))
+                .collect()
+        })
+    }
+
+    /// Compare the metrics of `study` (a run of this experiment) with the golden `metrics.json` at `golden`, each
+    /// metric within the tolerances of its experiment file (`tsbench check`).
+    pub fn check_against(&self, study: &Study, golden: &Path) -> Result<CheckOutcome, Error> {
+        let reference = study::read_golden(golden).map_err(|e| Error::io(golden, e))?;
+        let tolerance = |case: &str, metric: &str| {
+            self.loaded
+                .iter()
+                .find(|l| case.split('/').next() == Some(l.base.name.as_str()))
+                .map(|l| l.base.tolerance(metric))
+                .unwrap_or_default()
+        };
+        let cases = study.results();
+        let violations = study::compare(&reference, cases, tolerance);
+        Ok(CheckOutcome {
+            cases: cases.len(),
+            metrics: cases.iter().map(|c| c.metrics.len()).sum(),
+            table: study::violation_table(&violations),
+            violations: violations.len(),
+        })
     }
 
     /// What a run of `loaded` with `options` records in its output directory.
