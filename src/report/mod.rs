@@ -6,6 +6,7 @@ pub mod convergence;
 pub mod fidelity;
 pub mod figures;
 pub mod headroom;
+pub mod html;
 pub mod output;
 pub mod tables;
 pub mod ticks;

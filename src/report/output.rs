@@ -379,7 +379,13 @@ pub fn write_reports(
             "README.md",
             crate::report::tables::render_readme(&ctx, cases),
         )?;
-        write_figures(dir, loaded, cases)
+        write_figures(dir, loaded, cases)?;
+        // last: it embeds the figures written above
+        write_file(
+            dir,
+            "report.html",
+            crate::report::html::render(&ctx, cases, dir),
+        )
     })
     .map_err(|e| Error::io(out, e))
 }

@@ -457,7 +457,7 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
             );
         }
     }
-    let _ = writeln!(s, "\nFiles: `metrics.json` (deterministic metrics, gated by `tsbench check`), `metrics.csv` (the same, long: case, metric, value), `metrics_wide.csv` (one row per case, one column per metric), `claims.json` (the verdicts below), `comparisons.json` (the paired tables), `timings.json` (per-step controller cost, machine dependent, never gated), `traces/` (per-case CSV with q, q̇, τ and the end-effector; units in `traces/columns.csv`; not committed), figures below.\n");
+    let _ = writeln!(s, "\nFiles: `metrics.json` (deterministic metrics, gated by `tsbench check`), `metrics.csv` (the same, long: case, metric, value), `metrics_wide.csv` (one row per case, one column per metric), `claims.json` (the verdicts below), `comparisons.json` (the paired tables), `timings.json` (per-step controller cost, machine dependent, never gated), `report.html` (this report as one self-contained page: sortable tables, interactive fronts, the figures), `traces/` (per-case CSV with q, q̇, τ and the end-effector; units in `traces/columns.csv`; not committed), figures below.\n");
     let comparisons = evaluate_comparisons(ctx, cases);
     if !comparisons.is_empty() {
         let _ = writeln!(
