@@ -393,9 +393,9 @@ struct ModelArgs {
     /// built-in robot name (`tsbench list`) or path to a URDF file
     #[arg(long)]
     robot: String,
-    /// end-effector frame (URDF link name)
-    #[arg(long, default_value = "ee")]
-    ee: String,
+    /// end-effector link (default: a built-in robot's own, e.g. panda_hand_tcp; else `ee`)
+    #[arg(long)]
+    ee: Option<String>,
     /// the joints to simulate, comma-separated (default: every movable joint between the root and --ee); the
     /// others are held at 0 or their range's middle, as an experiment's `joints` does
     #[arg(long, value_delimiter = ',')]

@@ -77,19 +77,18 @@ fn the_catalogue_lists_every_built_in_robot_cleanly() {
 fn model_inspection_is_the_call_tsbench_model_prints() {
     let query = tsbench::ModelQuery {
         robot: "panda".into(),
-        ee: "panda_hand_tcp".into(),
+        ee: None,
         q: Some(vec![0.1, -0.4, 0.2, -2.0, 0.1, 1.6, 0.7]),
         ..Default::default()
     };
     let inspection = tsbench::inspect_model(&query).unwrap();
     assert_eq!(inspection.joints.len(), 7);
     assert_eq!(inspection.held.len(), 2);
+    // the Panda's own end-effector link is the default
     let (code, out, err) = tsbench(&[
         "model",
         "--robot",
         "panda",
-        "--ee",
-        "panda_hand_tcp",
         "--q=0.1,-0.4,0.2,-2.0,0.1,1.6,0.7",
         "--json",
     ]);

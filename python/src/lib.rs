@@ -625,10 +625,10 @@ fn catalogue(py: Python<'_>, experiments_dir: PathBuf) -> PyResult<String> {
 
 /// `tsbench model --json` plus the simulated and held joints, as JSON text.
 #[pyfunction]
-#[pyo3(signature = (robot, ee, q = None, qd = None, joints = None, locked = None, direction = None))]
+#[pyo3(signature = (robot, ee = None, q = None, qd = None, joints = None, locked = None, direction = None))]
 fn inspect_model(
     robot: String,
-    ee: String,
+    ee: Option<String>,
     q: Option<Vec<f64>>,
     qd: Option<Vec<f64>>,
     joints: Option<Vec<String>>,

@@ -188,13 +188,13 @@ def catalogue(experiments_dir: "os.PathLike[str] | str" = "experiments") -> Dict
     return json.loads(_tsbench.catalogue(_path(experiments_dir, "catalogue: experiments_dir")))
 
 
-def inspect_model(robot: "os.PathLike[str] | str", ee: str, q: Optional[Sequence[float]] = None,
+def inspect_model(robot: "os.PathLike[str] | str", ee: Optional[str] = None, q: Optional[Sequence[float]] = None,
                   qd: Optional[Sequence[float]] = None, joints: Optional[Sequence[str]] = None,
                   locked: Optional[Mapping[str, float]] = None,
                   direction: Optional[Sequence[float]] = None) -> Dict[str, Any]:
     """What `tsbench model` prints: the simulated and held joints and the dynamics terms at (q, q̇)."""
     text = _tsbench.inspect_model(
-        _path(robot, "inspect_model: robot"), str(ee),
+        _path(robot, "inspect_model: robot"), None if ee is None else str(ee),
         None if q is None else _numbers(q, "inspect_model: q"),
         None if qd is None else _numbers(qd, "inspect_model: qd"),
         None if joints is None else [str(j) for j in joints],

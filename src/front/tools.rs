@@ -128,8 +128,8 @@ pub fn catalogue(experiments_dir: &Path) -> Catalogue {
 pub struct ModelQuery {
     /// built-in robot name or URDF path
     pub robot: String,
-    /// end-effector link
-    pub ee: String,
+    /// end-effector link (default: a built-in robot's own, else `ee`)
+    pub ee: Option<String>,
     /// the joints to simulate (default: the chain to `ee`)
     pub joints: Option<Vec<String>>,
     pub locked: Locked,
@@ -167,21 +167,24 @@ impl ModelInspection {
 
 /// Inspect the robot of `query` at its state; errors name the argument and what is allowed.
 pub fn inspect_model(query: &ModelQuery) -> Result<ModelInspection, Error> {
+    let ee = query
+        .ee
+        .clone()
+        .unwrap_or_else(|| crate::robot::urdf::default_ee(&query.robot).to_string());
     let selection = Selection {
-        ee: Some(query.ee.clone()),
+        ee: Some(ee.clone()),
         joints: query.joints.clone(),
     };
     let mut model =
         crate::robot::urdf::load_robot_selected(&query.robot, None, &query.locked, &selection)?;
     let n = model.nv;
-    let frame =
-        model
-            .frame_id(&query.ee)
-            .ok_or_else(|| crate::error::ModelError::UnknownFrame {
-                robot: model.name.clone(),
-                frame: query.ee.clone(),
-                known: model.frame_names(),
-            })?;
+    let frame = model
+        .frame_id(&ee)
+        .ok_or_else(|| crate::error::ModelError::UnknownFrame {
+            robot: model.name.clone(),
+            frame: ee.clone(),
+            known: model.frame_names(),
+        })?;
     let bad = |name: &'static str, message: String| Error::Argument { name, message };
     let check_len = |option: &'static str, v: &[f64], n: usize| {
         if v.len() != n {
