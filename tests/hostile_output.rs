@@ -14,24 +14,9 @@ fn tmp(name: &str) -> std::path::PathBuf {
 
 /// A quick 4R study (two short cases) into `out` with `extra` overrides.
 fn quick(out: &Path, extra: &[&str]) -> (i32, String, String) {
-    let mut args = vec![
-        "run".to_string(),
-        r4(),
-        "--out".into(),
-        out.display().to_string(),
-        "--quiet".into(),
-        "--set".into(),
-        "sweeps=[]".into(),
-        "--set".into(),
-        "variants=[]".into(),
-        "--set".into(),
-        "settle_time=0.0".into(),
-    ];
-    for e in extra {
-        args.push(e.to_string());
-    }
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    tsbench(&args)
+    let mut args = vec!["--set", "settle_time=0.0"];
+    args.extend_from_slice(extra);
+    common::cli::run_r4(out, &args)
 }
 
 fn names(dir: &Path) -> Vec<String> {

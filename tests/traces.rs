@@ -4,26 +4,13 @@
 
 mod common;
 
-use common::cli::{r4, tmp, tsbench};
+use common::cli::tmp;
 use std::path::Path;
 
 fn run_r4(out: &Path, extra: &[&str]) -> (i32, String, String) {
-    let mut args = vec![
-        "run".to_string(),
-        r4(),
-        "--out".into(),
-        out.display().to_string(),
-        "--quiet".into(),
-        "--set".into(),
-        "sweeps=[]".into(),
-        "--set".into(),
-        "variants=[]".into(),
-        "--set".into(),
-        r#"methods=["ns"]"#.into(),
-    ];
-    args.extend(extra.iter().map(|s| s.to_string()));
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    tsbench(&args)
+    let mut args = vec!["--set", r#"methods=["ns"]"#];
+    args.extend_from_slice(extra);
+    common::cli::run_r4(out, &args)
 }
 
 #[test]

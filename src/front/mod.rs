@@ -382,6 +382,6 @@ impl Study {
     /// A few lines per experiment: per method (the file's own parameters, over its scenarios), the number of
     /// cases, the median cycle time and the median mean reflected mass over σ.
     pub fn summary(&self) -> String {
-        crate::report::tables::summary(&self.loaded, &self.results)
+        crate::report::summary::summary(&self.loaded, &self.results)
     }
 }

@@ -71,7 +71,7 @@ fn summary(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]) {
             .iter()
             .filter(|c| c.key.experiment == e.name && !c.is_variant() && c.key.sweep.is_empty())
             .collect();
-        if let Some(line) = super::tables::against_ts_hd(&runs, "kg") {
+        if let Some(line) = super::summary::against_ts_hd(&runs, "kg") {
             let _ = writeln!(
                 s,
                 "<li><code>{}</code> {}</li>",
@@ -82,7 +82,7 @@ fn summary(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]) {
     }
     s.push_str("</ul>\n");
     let all: Vec<&CaseResult> = cases.iter().collect();
-    let legend = super::tables::flag_legend(&all);
+    let legend = super::summary::flag_legend(&all);
     if !legend.is_empty() {
         for line in legend.split("\n\n") {
             let _ = writeln!(

@@ -8,6 +8,7 @@ pub mod figures;
 pub mod headroom;
 pub mod html;
 pub mod output;
+pub mod summary;
 pub mod tables;
 pub mod ticks;
 pub mod write;

@@ -2,6 +2,7 @@
 //! rigid-body algorithms (one per file).
 
 pub mod algorithms;
+pub mod builtin;
 pub mod chains;
 pub mod data;
 pub mod inspect;
@@ -9,6 +10,7 @@ pub mod model;
 pub mod select;
 pub mod spatial;
 pub mod urdf;
+pub mod urdf_text;
 
 pub use data::Data;
 pub use model::Model;

@@ -10,56 +10,14 @@ use crate::error::ModelError;
 use crate::robot::model::{Frame, JointKind, Model};
 use crate::robot::select::{self, Held, HeldJoint, Selection};
 use crate::robot::spatial::{Inertia, Se3};
+use crate::robot::urdf_text::{joints_without_limit, parse_gravity, xml_shape};
 use nalgebra::{Matrix3, SymmetricEigen, Unit, Vector3};
 use std::collections::HashMap;
 use std::path::Path;
 
-/// Default gravitational acceleration [m/s²].
-pub const STANDARD_GRAVITY: f64 = 9.81;
+pub use super::urdf_text::STANDARD_GRAVITY;
 
-/// Robots built into the binary: name and URDF text (their files are `experiments/robots/<name>.urdf`).
-pub const BUILTIN_ROBOTS: &[(&str, &str)] = &[
-    ("lwr4", include_str!("../../experiments/robots/lwr4.urdf")),
-    (
-        "planar4r",
-        include_str!("../../experiments/robots/planar4r.urdf"),
-    ),
-    ("panda", include_str!("../../experiments/robots/panda.urdf")),
-    ("xarm7", include_str!("../../experiments/robots/xarm7.urdf")),
-    ("ur5", include_str!("../../experiments/robots/ur5.urdf")),
-];
-
-/// Joints a built-in robot holds unless the caller locks them itself: the Panda's fingers (the second mimics
-/// the first, which tsbench does not follow), half open at 0.02 m, as `experiments/panda_scenarios.toml` holds them.
-pub const BUILTIN_LOCKS: &[(&str, &[(&str, f64)])] = &[(
-    "panda",
-    &[("panda_finger_joint1", 0.02), ("panda_finger_joint2", 0.02)],
-)];
-
-/// The end-effector link of each built-in robot, as its experiments name it (`ee` for any other robot).
-pub const BUILTIN_EE: &[(&str, &str)] = &[
-    ("lwr4", "ee"),
-    ("planar4r", "ee"),
-    ("panda", "panda_hand_tcp"),
-    ("xarm7", "link_eef"),
-    ("ur5", "tool0"),
-];
-
-/// The end-effector link a robot is inspected at when none is given: a built-in robot's own, else `ee`.
-pub fn default_ee(name_or_path: &str) -> &'static str {
-    BUILTIN_EE
-        .iter()
-        .find(|(n, _)| *n == name_or_path)
-        .map(|(_, ee)| *ee)
-        .unwrap_or("ee")
-}
-
-/// Names of the built-in robots, sorted.
-pub fn known_robots() -> Vec<String> {
-    let mut names: Vec<String> = BUILTIN_ROBOTS.iter().map(|(n, _)| n.to_string()).collect();
-    names.sort();
-    names
-}
+pub use super::builtin::{default_ee, known_robots, BUILTIN_EE, BUILTIN_LOCKS, BUILTIN_ROBOTS};
 
 /// Whether `name_or_path` names a URDF file rather than a built-in robot.
 fn is_path(name_or_path: &str) -> bool {
@@ -141,47 +99,6 @@ fn read_urdf(path: &Path) -> Result<String, ModelError> {
             message,
         }
     })
-}
-
-/// What a cheap scan of the XML finds before the parser sees the text: the nesting depth and the number of
-/// `<joint>` and `<link>` elements.
-#[derive(Default)]
-struct XmlShape {
-    depth: usize,
-    joints: usize,
-    links: usize,
-}
-
-fn xml_shape(text: &str) -> XmlShape {
-    let mut shape = XmlShape::default();
-    let (mut depth, mut deepest) = (0usize, 0usize);
-    let b = text.as_bytes();
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'<' {
-            let close = text[i..].find('>').map(|k| i + k).unwrap_or(b.len() - 1);
-            let tag = &text[i + 1..close];
-            if tag.starts_with('/') {
-                depth = depth.saturating_sub(1);
-            } else if !(tag.starts_with('?') || tag.starts_with('!')) {
-                let name = tag.split(|c: char| c.is_whitespace() || c == '/').next();
-                match name {
-                    Some("joint") => shape.joints += 1,
-                    Some("link") => shape.links += 1,
-                    _ => {}
-                }
-                if !tag.ends_with('/') {
-                    depth += 1;
-                    deepest = deepest.max(depth);
-                }
-            }
-            i = close + 1;
-        } else {
-            i += 1;
-        }
-    }
-    shape.depth = deepest;
-    shape
 }
 
 fn pose(p: &urdf_rs::Pose) -> Se3 {
@@ -528,63 +445,6 @@ fn check_locked_and_mimic(
     Ok(())
 }
 
-/// The revolute and prismatic joints (children of `<robot>`) that have no `<limit>` element, which the URDF
-/// format requires of them (a parser's default of [0, 0] would hold them still without a word).
-fn joints_without_limit(text: &str) -> Vec<String> {
-    use quick_xml::events::Event;
-    let mut reader = quick_xml::Reader::from_str(text);
-    let mut depth = 0usize;
-    let mut current: Option<(String, bool)> = None;
-    let mut missing = Vec::new();
-    let attr = |e: &quick_xml::events::BytesStart, key: &[u8]| -> Option<String> {
-        e.attributes()
-            .flatten()
-            .find(|a| a.key.as_ref() == key)
-            .and_then(|a| String::from_utf8(a.value.into_owned()).ok())
-    };
-    loop {
-        match reader.read_event() {
-            Ok(Event::Start(e)) => {
-                depth += 1;
-                if depth == 2 && e.name().as_ref() == b"joint" {
-                    let kind = attr(&e, b"type").unwrap_or_default();
-                    if kind == "revolute" || kind == "prismatic" {
-                        current = Some((attr(&e, b"name").unwrap_or_default(), false));
-                    }
-                } else if depth == 3 && e.name().as_ref() == b"limit" {
-                    if let Some(c) = current.as_mut() {
-                        c.1 = true;
-                    }
-                }
-            }
-            Ok(Event::Empty(e)) => {
-                if depth == 2 && e.name().as_ref() == b"limit" {
-                    if let Some(c) = current.as_mut() {
-                        c.1 = true;
-                    }
-                } else if depth == 1 && e.name().as_ref() == b"joint" {
-                    let kind = attr(&e, b"type").unwrap_or_default();
-                    if kind == "revolute" || kind == "prismatic" {
-                        missing.push(attr(&e, b"name").unwrap_or_default());
-                    }
-                }
-            }
-            Ok(Event::End(_)) => {
-                if depth == 2 {
-                    if let Some((name, false)) = current.take() {
-                        missing.push(name);
-                    }
-                    current = None;
-                }
-                depth = depth.saturating_sub(1);
-            }
-            Ok(Event::Eof) | Err(_) => break,
-            _ => {}
-        }
-    }
-    missing
-}
-
 /// Unique link and joint names, no joint that is its own parent, finite revolute and prismatic limits with
 /// lower ≤ upper.
 fn check_names_and_limits(robot: &urdf_rs::Robot, path: &Path) -> Result<(), ModelError> {
@@ -733,60 +593,4 @@ fn link_inertia(link: &urdf_rs::Link, path: &Path) -> Result<Inertia, ModelError
         com: frame.translation,
         inertia_com: frame.rotation * ic * frame.rotation.transpose(),
     })
-}
-
-/// Read the optional tsbench `<gravity xyz="…"/>` element under `<robot>`.
-fn parse_gravity(text: &str, path: &Path) -> Result<Vector3<f64>, ModelError> {
-    use quick_xml::events::Event;
-    let mut reader = quick_xml::Reader::from_str(text);
-    let mut depth = 0usize;
-    loop {
-        match reader.read_event() {
-            Ok(Event::Start(e)) => {
-                if depth == 1 && e.name().as_ref() == b"gravity" {
-                    return gravity_attr(&e, path);
-                }
-                depth += 1;
-            }
-            Ok(Event::Empty(e)) => {
-                if depth == 1 && e.name().as_ref() == b"gravity" {
-                    return gravity_attr(&e, path);
-                }
-            }
-            Ok(Event::End(_)) => depth = depth.saturating_sub(1),
-            Ok(Event::Eof) => break,
-            Ok(_) => {}
-            Err(e) => {
-                return Err(ModelError::Read {
-                    path: path.to_path_buf(),
-                    message: e.to_string(),
-                })
-            }
-        }
-    }
-    Ok(Vector3::new(0.0, 0.0, -STANDARD_GRAVITY))
-}
-
-fn gravity_attr(
-    e: &quick_xml::events::BytesStart,
-    path: &Path,
-) -> Result<Vector3<f64>, ModelError> {
-    let bad = || ModelError::Structure {
-        path: path.to_path_buf(),
-        message: "<gravity> needs xyz=\"gx gy gz\" with three finite numbers [m/s²]".into(),
-    };
-    let attr = e
-        .try_get_attribute("xyz")
-        .map_err(|_| bad())?
-        .ok_or_else(bad)?;
-    let s = String::from_utf8_lossy(&attr.value).into_owned();
-    let v: Vec<f64> = s
-        .split_whitespace()
-        .map(|t| t.parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| bad())?;
-    if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
-        return Err(bad());
-    }
-    Ok(Vector3::new(v[0], v[1], v[2]))
 }

@@ -47,3 +47,22 @@ pub fn r4() -> String {
         .display()
         .to_string()
 }
+
+/// `tsbench run` of the shipped 4R hierarchy experiment into `out`, quiet, without its sweeps and variants, with
+/// `extra` arguments (`--set` overrides, say) after those.
+pub fn run_r4(out: &Path, extra: &[&str]) -> (i32, String, String) {
+    let (file, out) = (r4(), out.display().to_string());
+    let mut args = vec![
+        "run",
+        file.as_str(),
+        "--out",
+        out.as_str(),
+        "--quiet",
+        "--set",
+        "sweeps=[]",
+        "--set",
+        "variants=[]",
+    ];
+    args.extend_from_slice(extra);
+    tsbench(&args)
+}
