@@ -134,6 +134,8 @@ fn the_worked_example_runs_in_one_attempt_and_says_what_it_held() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{stderr}");
+    // standard error is a pipe here, not a terminal: progress comes as lines
+    assert!(stderr.contains("progress: 4/4 cases"), "{stderr}");
     assert!(
         stdout.contains("simulates 7 joints and holds off the chain to ee: head_pan = 0"),
         "{stdout}"
