@@ -42,13 +42,23 @@ pub struct LoadedExperiment {
 /// `experiments/*.toml` in `dir`, sorted.
 pub fn experiment_files(dir: &Path) -> Result<Vec<PathBuf>, Error> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| Error::io(dir, format!("cannot list experiments: {e}")))?
+        .map_err(|e| {
+            Error::io(
+                dir,
+                format!(
+                    "cannot list experiments: {e}; `tsbench init .` writes the example experiments"
+                ),
+            )
+        })?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().and_then(|x| x.to_str()) == Some("toml"))
         .collect();
     files.sort();
     if files.is_empty() {
-        return Err(Error::io(dir, "no experiment files (*.toml)"));
+        return Err(Error::io(
+            dir,
+            "no experiment files (*.toml); `tsbench init .` writes the example experiments",
+        ));
     }
     Ok(files)
 }
