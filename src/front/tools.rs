@@ -326,12 +326,12 @@ pub const EXAMPLES: &[(&str, &str)] = &[
     ),
 ];
 
-/// [`EXAMPLES`]: the files `tsbench init` writes, (relative path, text).
+/// The files `tsbench init` writes: (relative path, text) of every shipped experiment and the own-robot example.
 pub fn examples() -> &'static [(&'static str, &'static str)] {
     EXAMPLES
 }
 
-/// Write [`EXAMPLES`] under `dir` (created if needed), so that `tsbench all` run in `dir` works with an installed
+/// Write the example files under `dir` (created if needed), so that `tsbench all` run in `dir` works with an installed
 /// binary; a file that exists is refused unless `force`. Returns the files written.
 pub fn write_examples(dir: &Path, force: bool) -> Result<Vec<PathBuf>, Error> {
     let targets: Vec<PathBuf> = EXAMPLES.iter().map(|(p, _)| dir.join(p)).collect();

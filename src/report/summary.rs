@@ -62,7 +62,7 @@ pub fn against_ts_hd(runs: &[&CaseResult], unit: &str) -> Option<String> {
 }
 
 /// What a run prints when it ends, per experiment: per method the number of cases it ran (sweeps, variants and
-/// scenarios included) and, over its runs at the file's own parameters, the median cycle time [s] and the median
+/// scenarios included) and, over its runs at the file's own parameters, the median cycle time \[s\] and the median
 /// mean criterion over σ; warnings for runs past an effort or position limit; and a last line with TS_Hd − each
 /// other method (paired over the scenarios, or the one path).
 pub fn summary(loaded: &[crate::study::LoadedExperiment], cases: &[CaseResult]) -> String {
