@@ -67,11 +67,7 @@ fn summary(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]) {
          cycle time [s], paired over its runs at the file's own parameters.</p><ul>"
     );
     for e in &ctx.experiments {
-        let runs: Vec<&CaseResult> = cases
-            .iter()
-            .filter(|c| c.key.experiment == e.name && !c.is_variant() && c.key.sweep.is_empty())
-            .collect();
-        if let Some(line) = super::summary::against_ts_hd(&runs, "kg") {
+        if let Some(line) = super::summary::study_line(cases, &e.name) {
             let _ = writeln!(
                 s,
                 "<li><code>{}</code> {}</li>",

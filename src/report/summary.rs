@@ -36,6 +36,16 @@ pub fn flag_legend(cases: &[&CaseResult]) -> String {
     lines.join("\n\n")
 }
 
+/// The line of `experiment` in the report's summary: TS_Hd − each other method over its runs at the file's own
+/// parameters (no variant, no sweep point), see [`against_ts_hd`].
+pub fn study_line(cases: &[CaseResult], experiment: &str) -> Option<String> {
+    let runs: Vec<&CaseResult> = cases
+        .iter()
+        .filter(|c| c.key.experiment == experiment && !c.is_variant() && c.key.sweep.is_empty())
+        .collect();
+    against_ts_hd(&runs, "kg")
+}
+
 /// `(n = k): other ±x unit at ±t s; …`: TS_Hd − each other method on the mean criterion over σ and the cycle
 /// time, paired over `runs` (None without TS_Hd and another method).
 pub fn against_ts_hd(runs: &[&CaseResult], unit: &str) -> Option<String> {

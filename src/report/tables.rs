@@ -390,11 +390,7 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
         super::comparisons::MIN_INTERVAL_N
     );
     for e in &ctx.experiments {
-        let runs: Vec<&CaseResult> = cases
-            .iter()
-            .filter(|c| c.key.experiment == e.name && !c.is_variant() && c.key.sweep.is_empty())
-            .collect();
-        if let Some(line) = super::summary::against_ts_hd(&runs, "kg") {
+        if let Some(line) = super::summary::study_line(cases, &e.name) {
             let _ = writeln!(s, "- `{}` {line}", e.name);
         }
     }
