@@ -205,12 +205,7 @@ pub fn inspect_model(query: &ModelQuery) -> Result<ModelInspection, Error> {
         }
         None => (0..n)
             .map(|i| {
-                let (lo, hi) = (model.lower_limits[i], model.upper_limits[i]);
-                if lo <= 0.0 && 0.0 <= hi {
-                    0.0
-                } else {
-                    0.5 * (lo + hi)
-                }
+                crate::robot::select::rest_position(model.lower_limits[i], model.upper_limits[i])
             })
             .collect(),
     };

@@ -50,11 +50,19 @@ fn movable(j: &urdf_rs::Joint) -> bool {
 /// The value an automatically held joint takes: 0 when it lies within the joint's limits, else the middle of the
 /// range \[rad\] or \[m\].
 pub fn rest_value(j: &urdf_rs::Joint) -> f64 {
-    let (lo, hi) = (j.limit.lower, j.limit.upper);
-    if j.joint_type == urdf_rs::JointType::Continuous || (lo <= 0.0 && 0.0 <= hi) {
+    if j.joint_type == urdf_rs::JointType::Continuous {
         0.0
     } else {
-        0.5 * (lo + hi)
+        rest_position(j.limit.lower, j.limit.upper)
+    }
+}
+
+/// 0 when it lies within `lower` … `upper`, else the middle of the range \[rad\] or \[m\].
+pub fn rest_position(lower: f64, upper: f64) -> f64 {
+    if lower <= 0.0 && 0.0 <= upper {
+        0.0
+    } else {
+        0.5 * (lower + upper)
     }
 }
 
