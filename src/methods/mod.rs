@@ -12,6 +12,7 @@
 //! add one line to [`table::builtin`] (or to a [`table::MethodTable`] of your own).
 
 pub mod constant;
+pub mod floor;
 pub mod oracle;
 pub mod priority_switch;
 pub mod projector;

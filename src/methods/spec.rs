@@ -68,6 +68,12 @@ pub enum Driver {
     },
     /// α(τ) of an open-loop schedule over the nominal timeline (what the oracle evaluates)
     Schedule(Arc<crate::scaling::schedule::Schedule>),
+    /// the manifold floor and the run at α ≡ α_min (`crate::run::floor`)
+    Floor {
+        /// `scaling.alpha_min` [-]
+        alpha_min: f64,
+        params: crate::methods::floor::FloorParams,
+    },
     /// the offline optimum over schedules at a cycle-time budget (`crate::run::oracle`)
     Oracle {
         /// the reference whose cycle time is the budget (None: `params.budget`) and whose realized α(τ) is

@@ -279,7 +279,7 @@ fn references_and_laws() -> Vec<MethodInfo> {
 /// The baselines and the switch-triggered slowdown.
 fn baselines() -> Vec<MethodInfo> {
     use super::{
-        constant, oracle, priority_switch, projector, qp_relax, qp_scaling, switch_slowdown,
+        constant, floor, oracle, priority_switch, projector, qp_relax, qp_scaling, switch_slowdown,
     };
     vec![
             MethodInfo {
@@ -325,6 +325,17 @@ fn baselines() -> Vec<MethodInfo> {
                 runs: Runs::Everywhere,
                 resolve: oracle::resolve,
                 defaults: oracle::defaults,
+            },
+            MethodInfo {
+                name: "floor",
+                family: Family::Clock,
+                label: "floor (α ≡ α_min)",
+                colour: (120, 120, 120),
+                doc: "how low H can go at all: the mean over σ of the global minimum of H on each path pose's self-motion manifold (multistart), and the run at α ≡ α_min (a bound, not a controller)",
+                params_key: Some("baselines.floor"),
+                runs: Runs::SingleTaskOnly("the floor minimises over the primary task's self-motion manifold; a hierarchy's higher levels have no fixed values to hold there"),
+                resolve: floor::resolve,
+                defaults: floor::defaults,
             },
             MethodInfo {
                 name: "qp_scaling",

@@ -504,12 +504,9 @@ mod tests {
             mean,
             ci95: [mean - 0.1, mean + 0.1],
             median: mean,
-            moving: crate::report::headroom::ShareSummary {
-                n: 0,
-                mean: f64::NAN,
-                ci95: [f64::NAN; 2],
-                median: f64::NAN,
-            },
+            moving: crate::report::headroom::ShareSummary::empty(),
+            gap_to_floor: crate::report::headroom::ShareSummary::empty(),
+            floor_gap_closed: crate::report::headroom::ShareSummary::empty(),
         };
         let headroom: BTreeMap<String, Vec<HeadroomSummary>> = [(
             "a_scenarios".to_string(),

@@ -7,6 +7,10 @@
 //! (`constant_matched_moving` and `ns`), which spends none of its extra time standing still.
 //! 1 means the method is as good as the best schedule found, 0 no better than a constant slowdown; the oracle
 //! is an upper bound found by a local search, so values above 1 say that the search fell short there.
+//! With a `floor` case, each method is also measured against the floor J_floor (`crate::methods::floor`), which
+//! no run that tracks the path goes below at any cycle time: `gap_to_floor` = J_m − J_floor and
+//! `floor_gap_closed` = (J_ns − J_m) / (J_ns − J_floor), the part of the null space's distance to the floor the
+//! method closes; neither depends on a search.
 
 use crate::methods::table::Family;
 use crate::run::CaseResult;
@@ -31,6 +35,14 @@ pub struct Headroom {
     pub headroom_captured_moving: f64,
     /// the largest spread of the oracle's best values over its starts (`oracle_start_spread`; 0 with one start)
     pub oracle_spread: f64,
+    /// the manifold floor of the geometry (`floor_h_mean_sigma`) and the objective of the run at α ≡ α_min;
+    /// NaN without a `floor` case or when the objective is not `h_mean_sigma`
+    pub floor: f64,
+    pub slowest: f64,
+    /// J_m − J_floor: how far the method is from the best any configuration on the path reaches
+    pub gap_to_floor: f64,
+    /// (J_ns − J_m) / (J_ns − J_floor): the fraction of the null space's distance to the floor the method closes
+    pub floor_gap_closed: f64,
 }
 
 /// (cycle time, objective) of `cases`, sorted by cycle time, duplicates and non-finite points dropped.
@@ -98,6 +110,10 @@ pub struct HeadroomSummary {
     pub median: f64,
     /// the same against the constant applied only while moving (n 0 and NaN without such cases)
     pub moving: ShareSummary,
+    /// J_m − J_floor over the scenarios with a floor [objective units] (n 0 without `floor` cases)
+    pub gap_to_floor: ShareSummary,
+    /// (J_ns − J_m) / (J_ns − J_floor) over the same scenarios
+    pub floor_gap_closed: ShareSummary,
 }
 
 /// A share over scenarios: how many, the mean with its 95 % bootstrap interval, the median.
@@ -107,6 +123,18 @@ pub struct ShareSummary {
     pub mean: f64,
     pub ci95: [f64; 2],
     pub median: f64,
+}
+
+impl ShareSummary {
+    /// No values: n 0, everything NaN.
+    pub fn empty() -> Self {
+        Self {
+            n: 0,
+            mean: f64::NAN,
+            ci95: [f64::NAN; 2],
+            median: f64::NAN,
+        }
+    }
 }
 
 /// Mean (bootstrap interval) and median of `v`.
@@ -137,7 +165,7 @@ pub fn evaluate_study(cases: &[&CaseResult]) -> Vec<HeadroomSummary> {
         .collect();
     scenarios.sort();
     scenarios.dedup();
-    let mut per: std::collections::BTreeMap<String, (Vec<f64>, Vec<f64>)> = Default::default();
+    let mut per: std::collections::BTreeMap<String, [Vec<f64>; 4]> = Default::default();
     for k in scenarios {
         let group: Vec<&CaseResult> = cases
             .iter()
@@ -145,17 +173,22 @@ pub fn evaluate_study(cases: &[&CaseResult]) -> Vec<HeadroomSummary> {
             .filter(|c| !c.is_variant() && c.key.scenario == Some(k))
             .collect();
         for h in of_geometry(&group) {
-            let (v, w) = per.entry(h.method).or_default();
-            if h.headroom_captured.is_finite() {
-                v.push(h.headroom_captured);
-            }
-            if h.headroom_captured_moving.is_finite() {
-                w.push(h.headroom_captured_moving);
+            let lists = per.entry(h.method.clone()).or_default();
+            let values = [
+                h.headroom_captured,
+                h.headroom_captured_moving,
+                h.gap_to_floor,
+                h.floor_gap_closed,
+            ];
+            for (list, v) in lists.iter_mut().zip(values) {
+                if v.is_finite() {
+                    list.push(v);
+                }
             }
         }
     }
     per.into_iter()
-        .map(|(method, (v, w))| {
+        .map(|(method, [v, w, gap, closed])| {
             let s = summarise(&v);
             HeadroomSummary {
                 method,
@@ -164,6 +197,8 @@ pub fn evaluate_study(cases: &[&CaseResult]) -> Vec<HeadroomSummary> {
                 ci95: s.ci95,
                 median: s.median,
                 moving: summarise(&w),
+                gap_to_floor: summarise(&gap),
+                floor_gap_closed: summarise(&closed),
             }
         })
         .collect()
@@ -177,15 +212,24 @@ fn of_geometry(own: &[&CaseResult]) -> Vec<Headroom> {
         .copied()
         .filter(|c| c.key.method == "oracle")
         .collect();
-    let Some(first) = oracle.first() else {
+    let floor_case = own.iter().copied().find(|c| c.key.method == "floor");
+    if oracle.is_empty() && floor_case.is_none() {
         return Vec::new();
-    };
-    let metric = first
-        .params
-        .get("objective")
+    }
+    let metric = oracle
+        .first()
+        .and_then(|c| c.params.get("objective"))
         .and_then(|v| v.as_str())
         .unwrap_or("h_mean_sigma")
         .to_string();
+    let (floor, slowest) = match floor_case {
+        Some(c) if metric == "h_mean_sigma" => (c.metric("floor_h_mean_sigma"), c.metric(&metric)),
+        _ => (f64::NAN, f64::NAN),
+    };
+    let ns_objective = own
+        .iter()
+        .find(|c| c.key.method == "ns" && c.key.sweep.is_empty())
+        .map_or(f64::NAN, |c| c.metric(&metric));
     let ns: Vec<&CaseResult> = own
         .iter()
         .copied()
@@ -233,6 +277,7 @@ fn of_geometry(own: &[&CaseResult]) -> Vec<Headroom> {
                     "constant_matched",
                     "constant_matched_moving",
                     "oracle",
+                    "floor",
                 ]
                 .contains(&c.key.method.as_str())
         })
@@ -258,6 +303,14 @@ fn of_geometry(own: &[&CaseResult]) -> Vec<Headroom> {
                 constant_moving: jmove,
                 headroom_captured_moving: share(jmove, jm, jo),
                 oracle_spread: spread,
+                floor,
+                slowest,
+                gap_to_floor: jm - floor,
+                floor_gap_closed: if ns_objective - floor > 0.0 {
+                    (ns_objective - jm) / (ns_objective - floor)
+                } else {
+                    f64::NAN
+                },
             }
         })
         .collect()
@@ -266,7 +319,7 @@ fn of_geometry(own: &[&CaseResult]) -> Vec<Headroom> {
 /// The markdown table of one experiment's headroom.
 pub fn markdown(rows: &[Headroom]) -> String {
     let mut s = String::from(
-        "| method | cycle time [s] | J [objective units] | constant front at that time | oracle front at that time | headroom captured | constant while moving | headroom captured against it |\n|---|---|---|---|---|---|---|---|\n",
+        "| method | cycle time [s] | J [objective units] | constant front at that time | oracle front at that time | headroom captured | constant while moving | headroom captured against it | J − floor (floor; α ≡ α_min run) | share of the null space's distance to the floor closed |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let share = |h: f64, jc: f64, jo: f64| {
         if h.is_finite() {
@@ -290,12 +343,16 @@ pub fn markdown(rows: &[Headroom]) -> String {
         };
         let _ = writeln!(
             s,
-            "| `{}` | {:.2} | {:.4} | {:.4} | {:.4} | {}{soft} | {} | {} |",
+            "| `{}` | {:.2} | {:.4} | {:.4} | {} | {}{soft} | {} | {} | {} | {} |",
             r.method,
             r.cycle_time,
             r.objective,
             r.constant,
-            r.oracle,
+            if r.oracle.is_finite() {
+                format!("{:.4}", r.oracle)
+            } else {
+                "–".into()
+            },
             share(r.headroom_captured, r.constant, r.oracle),
             if r.constant_moving.is_finite() {
                 format!("{:.4}", r.constant_moving)
@@ -307,6 +364,16 @@ pub fn markdown(rows: &[Headroom]) -> String {
             } else {
                 "–".into()
             },
+            if r.floor.is_finite() {
+                format!("{:.4} ({:.4}; {:.4})", r.gap_to_floor, r.floor, r.slowest)
+            } else {
+                "–".into()
+            },
+            if r.floor_gap_closed.is_finite() {
+                format!("{:.0} %", 100.0 * r.floor_gap_closed)
+            } else {
+                "–".into()
+            },
         );
     }
     s
@@ -315,7 +382,7 @@ pub fn markdown(rows: &[Headroom]) -> String {
 /// The markdown table of a study's headroom.
 pub fn study_markdown(rows: &[HeadroomSummary]) -> String {
     let mut s = String::from(
-        "| method | scenarios | mean headroom captured (95 % interval) | median | against the constant while moving: mean (95 % interval), median, n |\n|---|---|---|---|---|\n",
+        "| method | scenarios | mean headroom captured (95 % interval) | median | against the constant while moving: mean (95 % interval), median, n | J − floor: mean (95 % interval), n | share of the null space's distance to the floor closed: mean (95 % interval) |\n|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let m = &r.moving;
@@ -331,9 +398,26 @@ pub fn study_markdown(rows: &[HeadroomSummary]) -> String {
         } else {
             "–".into()
         };
+        let (g, c) = (&r.gap_to_floor, &r.floor_gap_closed);
+        let (gap, closed) = if g.n > 0 {
+            (
+                format!(
+                    "{:.4} [{:.4}, {:.4}], {}",
+                    g.mean, g.ci95[0], g.ci95[1], g.n
+                ),
+                format!(
+                    "{:.0} % [{:.0}, {:.0} %]",
+                    100.0 * c.mean,
+                    100.0 * c.ci95[0],
+                    100.0 * c.ci95[1]
+                ),
+            )
+        } else {
+            ("–".into(), "–".into())
+        };
         let _ = writeln!(
             s,
-            "| `{}` | {} | {:.0} % [{:.0}, {:.0} %] | {:.0} % | {moving} |",
+            "| `{}` | {} | {:.0} % [{:.0}, {:.0} %] | {:.0} % | {moving} | {gap} | {closed} |",
             r.method,
             r.n,
             100.0 * r.mean,

@@ -591,7 +591,9 @@ fn experiment_sections(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]
                 s,
                 "Headroom: how much of what slowing down can buy each clock method captures at its own cycle \
                  time, (J_const − J_m) / (J_const − J_oracle), J the oracle's objective, the fronts of the \
-                 constant slowdowns and of the offline oracle interpolated in cycle time (`headroom.json`):\n"
+                 constant slowdowns and of the offline oracle interpolated in cycle time; and how far each is \
+                 from the floor, the mean over σ of the lowest H any configuration on the path reaches \
+                 (`floor`, `headroom.json`):\n"
             );
             s.push_str(&super::headroom::markdown(&headroom));
             let searches: Vec<String> = mine

@@ -8,6 +8,7 @@ pub mod cancel;
 pub mod case;
 pub mod diagnose;
 pub mod energy;
+pub mod floor;
 pub mod matched;
 pub mod metrics;
 pub mod oracle;
@@ -94,6 +95,7 @@ pub fn run_given_reference(
         Driver::Oracle {
             reference, params, ..
         } => oracle::run_oracle(model, case, reference, params),
+        Driver::Floor { alpha_min, params } => floor::run_floor(model, case, *alpha_min, params),
         driver => run_driver(model, case, driver, None),
     }
 }

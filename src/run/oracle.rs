@@ -15,8 +15,16 @@ use std::collections::HashMap;
 use std::ops::Range;
 use std::sync::{Arc, Mutex};
 
-/// The objective of one schedule: one whole run (H_d searches off unless the objective needs them).
-fn evaluate(model: &Model, case: &Case, schedule: Schedule, objective: OracleObjective) -> f64 {
+/// The objective of one schedule: one whole run (H_d searches off unless the objective needs them); a run
+/// whose largest torque ratio max_i |τ_i| / τ_max,i exceeds `tau_cap` is infeasible (`f64::MAX`), as is a run
+/// that fails.
+fn evaluate(
+    model: &Model,
+    case: &Case,
+    schedule: Schedule,
+    objective: OracleObjective,
+    tau_cap: f64,
+) -> f64 {
     let driver = Driver::Schedule(Arc::new(schedule));
     let Ok(runner) = Runner::new(model, case, &driver) else {
         return f64::MAX;
@@ -35,7 +43,7 @@ fn evaluate(model: &Model, case: &Case, schedule: Schedule, objective: OracleObj
     match runner.finish(None) {
         Ok(r) => {
             let j = r.metric(objective.metric());
-            if j.is_finite() {
+            if j.is_finite() && r.metric("tau_limit_ratio_max") <= tau_cap {
                 j
             } else {
                 f64::MAX
@@ -276,20 +284,26 @@ fn visit(
 /// Seeded random knots δ, uniform in [−spread, spread] (SplitMix64 of (seed, start)): deterministic for any
 /// thread count.
 fn random_correction(n: usize, spread: f64, seed: u64, start: usize) -> Vec<f64> {
+    uniform_stream(seed, start)
+        .take(n)
+        .map(|u| spread * (2.0 * u - 1.0))
+        .collect()
+}
+
+/// Seeded uniform numbers in [0, 1) (SplitMix64), one independent stream per (`seed`, `stream`): the random
+/// starts of the oracle and of the floor.
+pub(crate) fn uniform_stream(seed: u64, stream: usize) -> impl Iterator<Item = f64> {
     let mut state = seed
         .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        .wrapping_add(start as u64 + 1);
-    (0..n)
-        .map(|_| {
-            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            let u = (z >> 11) as f64 / (1u64 << 53) as f64;
-            spread * (2.0 * u - 1.0)
-        })
-        .collect()
+        .wrapping_add(stream as u64 + 1);
+    std::iter::repeat_with(move || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    })
 }
 
 /// The reference's run with its α command at every step (what the oracle's family is built around).
@@ -319,6 +333,9 @@ pub fn run_oracle(
     let clock = st.clock_model(&path);
     let (reference_run, recorded) = run_recording(model, case, reference)?;
     let reference_time = reference_run.metrics["cycle_time"];
+    // the URDF's effort limits bind the oracle as they flag every method; a reference already beyond them
+    // sets the cap at its own ratio, so that its schedule stays a member of the family
+    let tau_cap = reference_run.metric("tau_limit_ratio_max").max(1.0);
     let budget = params
         .budget
         .unwrap_or(reference_time * (1.0 + params.budget_pct / 100.0));
@@ -350,7 +367,7 @@ pub fn run_oracle(
             best = base.delta.clone();
         }
         let objective = |raw: &[f64]| match base.equal_time(&clock, raw, target) {
-            Some(c) => evaluate(model, case, base.with(raw, c), params.objective),
+            Some(c) => evaluate(model, case, base.with(raw, c), params.objective, tau_cap),
             None => f64::MAX,
         };
         let k = base.knots_per_segment();
@@ -438,6 +455,7 @@ pub fn run_oracle(
         });
     m.insert("oracle_start_spread".into(), hi - lo);
     m.insert("oracle_budget".into(), budget);
+    m.insert("oracle_tau_cap".into(), tau_cap);
     m.insert(
         "oracle_knots_per_segment".into(),
         base.knots_per_segment() as f64,
