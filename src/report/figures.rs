@@ -351,7 +351,7 @@ pub fn fig4(path: &Path, model: &Model, ee: usize, cases: &[&CaseResult], plane_
                 .iter()
                 .filter(|s| s.hd.is_finite())
                 .map(|s| (s.t, s.hd)),
-            GREEN.mix(0.7).stroke_width(1),
+            color.mix(0.6).stroke_width(1),
         ))?;
     }
     let mut chart = chart_on(&areas[3], "time scaling".into(), 0.0..t_max, 0.0..1.05)?;
@@ -365,8 +365,13 @@ pub fn fig4(path: &Path, model: &Model, ee: usize, cases: &[&CaseResult], plane_
     }
     let mut entries = method_entries(cases, false);
     entries.push(Entry {
-        label: "desired: p3,y,d and m_u,d".into(),
+        label: "green: desired p3,y,d".into(),
         colour: GREEN,
+        marker: false,
+    });
+    entries.push(Entry {
+        label: "thin: each method's m_u,d".into(),
+        colour: RGBColor(128, 128, 128),
         marker: false,
     });
     draw_legend(&legend, &entries)?;
