@@ -503,8 +503,16 @@ pub fn fronts(
             .iter()
             .map(|c| (c.metric(xkey), c.metric(criterion_key)))
             .collect();
-        let (xlo, xhi) = range(pts.iter().map(|p| p.0));
-        let (ylo, yhi) = range(pts.iter().map(|p| p.1));
+        // the bounds of a `floor` case: the shortest cycle time along the H_d track, and the manifold floor
+        let floor = cases.iter().find(|c| c.key.method == "floor");
+        let left_end = floor
+            .map(|c| c.metric("min_cycle_time_hd_track"))
+            .filter(|t| t.is_finite() && xkey == "cycle_time");
+        let bottom = floor
+            .map(|c| c.metric("floor_h_mean_sigma"))
+            .filter(|v| v.is_finite() && criterion_key == "h_mean_sigma");
+        let (xlo, xhi) = range(pts.iter().map(|p| p.0).chain(left_end));
+        let (ylo, yhi) = range(pts.iter().map(|p| p.1).chain(bottom));
         let x_title = axis_title(xkey, xwhat);
         let mut chart = chart_on(
             area,
@@ -550,6 +558,23 @@ pub fn fronts(
             steps.push(*p);
         }
         chart.draw_series(LineSeries::new(steps, BLACK.stroke_width(1)))?;
+        let bound = RGBColor(120, 120, 120);
+        if let Some(t) = left_end {
+            chart.draw_series(DashedLineSeries::new(
+                [(t, ylo), (t, yhi)],
+                6,
+                4,
+                bound.stroke_width(2),
+            ))?;
+        }
+        if let Some(v) = bottom {
+            chart.draw_series(DashedLineSeries::new(
+                [(xlo, v), (xhi, v)],
+                6,
+                4,
+                bound.stroke_width(2),
+            ))?;
+        }
     }
     let mut entries = method_entries(cases, true);
     entries.push(Entry {
@@ -557,6 +582,13 @@ pub fn fronts(
         colour: BLACK,
         marker: false,
     });
+    if cases.iter().any(|c| c.key.method == "floor") {
+        entries.push(Entry {
+            label: "dashed: floor, shortest T on H_d track".into(),
+            colour: RGBColor(120, 120, 120),
+            marker: false,
+        });
+    }
     draw_legend(&legend, &entries)?;
     root.present()?;
     Ok(())

@@ -601,12 +601,29 @@ fn experiment_sections(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]
                 .filter(|c| c.oracle.is_some())
                 .map(|c| format!("`{}` {:.0}", c.id, c.metric("oracle_evaluations")))
                 .collect();
-            let _ = writeln!(
-                s,
-                "\nOracle searches, evaluations each (whole closed-loop runs; their wall-clock time on the machine \
-                 that ran them is `oracle_search_s` in `timings.json`): {}.",
-                searches.join(", ")
-            );
+            if !searches.is_empty() {
+                let _ = writeln!(
+                    s,
+                    "\nOracle searches, evaluations each (whole closed-loop runs; their wall-clock time on the \
+                     machine that ran them is `oracle_search_s` in `timings.json`): {}.",
+                    searches.join(", ")
+                );
+            }
+            if let Some(f) = mine.iter().find(|c| c.key.method == "floor") {
+                let _ = writeln!(
+                    s,
+                    "\nFloor (`floor`): {:.4} kg (start sensitivity {:.1e} kg); the run at α ≡ α_min: {:.4} kg in \
+                     {:.2} s. The shortest cycle time along the track of H_d at the URDF's effort and velocity \
+                     limits (TOPP-RA per segment, rests nominal): {:.3} s (grid effect {:.3} s), the left end of \
+                     the fronts (dashed).",
+                    f.metric("floor_h_mean_sigma"),
+                    f.metric("floor_start_sensitivity"),
+                    f.metric("h_mean_sigma"),
+                    f.metric("cycle_time"),
+                    f.metric("min_cycle_time_hd_track"),
+                    f.metric("min_cycle_time_grid_effect"),
+                );
+            }
             s.push('\n');
         }
     }

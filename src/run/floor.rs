@@ -34,6 +34,7 @@ pub fn run_floor(
         None,
     )?;
     let floor = manifold_floor(model, case, params);
+    let track = super::min_time::hd_track_time(model, case, super::min_time::TRACK_INTERVALS)?;
     let m = &mut result.metrics;
     m.insert("floor_h_mean_sigma".into(), floor.value);
     m.insert(
@@ -50,6 +51,9 @@ pub fn run_floor(
     for (k, v) in floor.per_segment.iter().enumerate() {
         m.insert(format!("floor_h_mean_sigma@seg{}", k + 1), *v);
     }
+    m.insert("min_cycle_time_hd_track".into(), track.cycle_time);
+    m.insert("min_cycle_time_grid_effect".into(), track.grid_effect);
+    m.insert("hd_track_unconverged".into(), track.unconverged as f64);
     Ok(result)
 }
 

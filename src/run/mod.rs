@@ -11,6 +11,7 @@ pub mod energy;
 pub mod floor;
 pub mod matched;
 pub mod metrics;
+pub mod min_time;
 pub mod oracle;
 pub mod result;
 pub mod setup;

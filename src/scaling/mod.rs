@@ -7,6 +7,7 @@
 
 pub mod laws;
 pub mod schedule;
+pub mod topp;
 
 use crate::control::criteria::Criterion;
 use crate::control::hd_search::{project_to_task, PoseTarget};
