@@ -430,6 +430,7 @@ impl Study {
         d.set_item("track_err", col(&|x| x.track_err))?;
         d.set_item("lag", col(&|x| x.lag))?;
         d.set_item("tau_frac", col(&|x| x.tau_frac))?;
+        d.set_item("qd_frac", col(&|x| x.qd_frac))?;
         d.set_item("qmargin", col(&|x| x.qmargin))?;
         d.set_item("ref_speed", col(&|x| x.ref_speed))?;
         d.set_item("h2", col(&|x| opt(x.h2)))?;

@@ -9,9 +9,9 @@
 //! one a law could produce, and the reference's own (δ = 0, c = 0) is a member: the search starts there, keeps
 //! the best point seen, and never returns worse than the reference. The constraint T(a) = T_budget is met by
 //! the equal-time map (c by bisection on the cycle time of the clock alone, which does not depend on the robot),
-//! so the optimiser sees an unconstrained problem in δ. The URDF's effort limits are a constraint: a schedule
-//! whose run's largest max_i |τ_i| / τ_max,i exceeds max(1, the reference's own) is infeasible
-//! (`oracle_tau_cap`; joint-velocity limits are not checked). Each evaluation of J is one whole closed-loop run
+//! so the optimiser sees an unconstrained problem in δ. The URDF's effort and velocity limits are constraints:
+//! a schedule whose run's largest max_i |τ_i| / τ_max,i or max_i |q̇_i| / q̇_max,i exceeds max(1, the
+//! reference's own) is infeasible (`oracle_tau_cap`, `oracle_qd_cap`). Each evaluation of J is one whole closed-loop run
 //! through the shared `Runner` with the schedule as the method's one input (the clock); with `h_mean_sigma`
 //! the H_d searches are skipped inside the loop, and the best schedule is rerun once with every metric.
 //! Optimiser (`search`): block-coordinate Nelder–Mead of the `argmin` crate, one block per segment's knots,

@@ -16,6 +16,15 @@ pub fn flag_legend(cases: &[&CaseResult]) -> String {
             cases.len()
         ));
     }
+    let qd = count(&|c| c.metric("qd_limit_ratio_max") > 1.0);
+    if qd > 0 {
+        lines.push(format!(
+            "**(q̇ > q̇_max)**: {qd} of {} runs moved a joint faster than its URDF velocity limit somewhere \
+             (`qd_limit_ratio_max` > 1; nothing limits joint speeds: mostly the null space's self-motion, in the \
+             rests and at the start of a segment, where it reconfigures for the new direction)",
+            cases.len()
+        ));
+    }
     let q = count(&|c| c.metric("joint_limit_margin_min") < 0.0);
     if q > 0 {
         lines.push(format!(
@@ -139,6 +148,13 @@ pub fn summary(loaded: &[crate::study::LoadedExperiment], cases: &[CaseResult]) 
                 "commanded more than an effort limit (tau_limit_ratio_max > 1)",
                 all.iter()
                     .filter(|c| c.metric("tau_limit_ratio_max") > 1.0)
+                    .map(|c| c.id.as_str())
+                    .collect::<Vec<_>>(),
+            ),
+            (
+                "moved a joint faster than its velocity limit (qd_limit_ratio_max > 1)",
+                all.iter()
+                    .filter(|c| c.metric("qd_limit_ratio_max") > 1.0)
                     .map(|c| c.id.as_str())
                     .collect::<Vec<_>>(),
             ),

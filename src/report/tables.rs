@@ -102,6 +102,9 @@ fn limit_flags(c: &CaseResult) -> String {
     if c.metric("tau_limit_ratio_max") > 1.0 {
         flags.push_str(" (τ > τ_max)");
     }
+    if c.metric("qd_limit_ratio_max") > 1.0 {
+        flags.push_str(" (q̇ > q̇_max)");
+    }
     if c.metric("joint_limit_margin_min") < 0.0 {
         flags.push_str(" (q beyond a limit)");
     }
@@ -552,7 +555,7 @@ fn experiment_sections(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]
             if !flagged.is_empty() {
                 let _ = writeln!(
                     s,
-                    "Cases over an effort limit (max_i |τ_i| / τ_max,i > 1), beyond a joint's position limit \
+                    "Cases over an effort or velocity limit (max_i |τ_i| / τ_max,i > 1, max_i |q̇_i| / q̇_max,i > 1), beyond a joint's position limit \
                      (torques are never clipped and no controller avoids joint limits), or whose criterion \
                      self-motion cannot change near the start (`null_space_mobility` < 1e-6): {}.\n",
                     flagged.join(", ")

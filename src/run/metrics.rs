@@ -51,6 +51,7 @@ pub const DEFINITIONS: &[MetricDef] = &[
     def("alpha_observed_min", "–", "smallest α observed in the run (the parameter is `scaling.alpha_min`)", true),
     def("time_at_alpha_min", "s", "time with α ≤ α_min + 1e-3 (α_min the parameter)", true),
     def("tau_limit_ratio_max", "–", "largest max_i abs(τ_i) / τ_max,i", true),
+    def("qd_limit_ratio_max", "–", "largest max_i abs(q̇_i) / q̇_max,i (the URDF's velocity limits)", true),
     def("joint_limit_margin_min", "rad", "smallest distance of a joint to its position limit", true),
     def("null_space_mobility", "–", "largest abs(Z ∇H) / abs(∇H) at the start configuration and at the 2r probes ±0.05 rad along the rows of the primary task's null-space basis Z; below 1e-6 self-motion cannot change the criterion near the start (flagged in the tables)", false),
     def("duration", "s", "time the reference is moving (summed over the segments; per segment: segment K)", true),
@@ -79,6 +80,7 @@ pub const DEFINITIONS: &[MetricDef] = &[
     def("floor_failed_searches", "–", "floor only: descents that failed numerically (not used)", false),
     def("oracle_budget", "s", "oracle only: the cycle-time budget (the reference's cycle time or the file's `budget`)", false),
     def("oracle_tau_cap", "–", "oracle only: the largest torque ratio max_i abs(τ_i) / τ_max,i a schedule may reach (1, the URDF's effort limits, or the reference's own ratio when it is already above them); a schedule beyond it is infeasible", false),
+    def("oracle_qd_cap", "–", "oracle only: the same cap on max_i abs(q̇_i) / q̇_max,i (the URDF's velocity limits)", false),
     def("oracle_evaluations", "–", "oracle only: whole closed-loop runs the search spent", false),
     def("oracle_objective_start", "objective units", "oracle only: the objective of the start, the reference's own α command through the α filter (δ = 0) on the budget: the reference's objective when the budget is its cycle time", false),
     def("oracle_start_spread", "objective units", "oracle only: largest minus smallest best objective of the coarse level's searches (from the reference and from `random_starts` seeded random corrections; 0 with one start)", false),
@@ -148,6 +150,14 @@ pub fn along_path_lag(
 pub fn torque_fraction(model: &Model, tau: &DVector<f64>) -> f64 {
     (0..model.nv)
         .map(|i| tau[i].abs() / model.effort_limits[i])
+        .fold(0.0, f64::max)
+}
+
+/// max_i |q̇_i| / q̇_max,i [-] (0 for joints without a velocity limit).
+pub fn velocity_fraction(model: &Model, qd: &DVector<f64>) -> f64 {
+    (0..model.nv)
+        .map(|i| qd[i].abs() / model.velocity_limits[i])
+        .filter(|r| r.is_finite())
         .fold(0.0, f64::max)
 }
 
@@ -236,6 +246,10 @@ pub fn compute_metrics(
         samples.iter().map(|x| x.tau_frac).fold(0.0, f64::max),
     );
     whole.insert(
+        "qd_limit_ratio_max".into(),
+        samples.iter().map(|x| x.qd_frac).fold(0.0, f64::max),
+    );
+    whole.insert(
         "joint_limit_margin_min".into(),
         samples
             .iter()
@@ -305,6 +319,7 @@ fn window_metrics(s: &[&Sample], dt: f64, alpha_min: f64) -> BTreeMap<String, f6
             .fold(0.0, f64::max),
     );
     m.insert("tau_limit_ratio_max".into(), fold_max(&|x| x.tau_frac));
+    m.insert("qd_limit_ratio_max".into(), fold_max(&|x| x.qd_frac));
     m.insert(
         "joint_limit_margin_min".into(),
         s.iter().map(|x| x.qmargin).fold(f64::INFINITY, f64::min),

@@ -34,7 +34,7 @@ use crate::scaling::{AlphaFilter, CurvatureProbe, HessProbe, ScalingParams};
 use crate::sim::{SimSettings, Simulator};
 use metrics::{
     along_path_lag, compute_metrics, level_metrics, limit_margin, task_diff, task_distance,
-    torque_fraction, LevelRecord,
+    torque_fraction, velocity_fraction, LevelRecord,
 };
 use nalgebra::{DVector, Vector6};
 use stack::{SearchCounts, Stack};
@@ -382,6 +382,7 @@ fn sample(
         track_err: task_diff(task, &(d.reference.position - pose.translation)),
         lag: along_path_lag(task, seg, r.point.sigma, &pose.translation),
         tau_frac: torque_fraction(model, tau),
+        qd_frac: velocity_fraction(model, qd),
         qmargin: limit_margin(model, q),
         h2,
         hd2,

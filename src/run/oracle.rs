@@ -16,14 +16,14 @@ use std::ops::Range;
 use std::sync::{Arc, Mutex};
 
 /// The objective of one schedule: one whole run (H_d searches off unless the objective needs them); a run
-/// whose largest torque ratio max_i |τ_i| / τ_max,i exceeds `tau_cap` is infeasible (`f64::MAX`), as is a run
-/// that fails.
+/// whose largest torque ratio max_i |τ_i| / τ_max,i or velocity ratio max_i |q̇_i| / q̇_max,i exceeds its cap
+/// in `caps` is infeasible (`f64::MAX`), as is a run that fails.
 fn evaluate(
     model: &Model,
     case: &Case,
     schedule: Schedule,
     objective: OracleObjective,
-    tau_cap: f64,
+    caps: (f64, f64),
 ) -> f64 {
     let driver = Driver::Schedule(Arc::new(schedule));
     let Ok(runner) = Runner::new(model, case, &driver) else {
@@ -43,7 +43,10 @@ fn evaluate(
     match runner.finish(None) {
         Ok(r) => {
             let j = r.metric(objective.metric());
-            if j.is_finite() && r.metric("tau_limit_ratio_max") <= tau_cap {
+            if j.is_finite()
+                && r.metric("tau_limit_ratio_max") <= caps.0
+                && r.metric("qd_limit_ratio_max") <= caps.1
+            {
                 j
             } else {
                 f64::MAX
@@ -335,7 +338,10 @@ pub fn run_oracle(
     let reference_time = reference_run.metrics["cycle_time"];
     // the URDF's effort limits bind the oracle as they flag every method; a reference already beyond them
     // sets the cap at its own ratio, so that its schedule stays a member of the family
-    let tau_cap = reference_run.metric("tau_limit_ratio_max").max(1.0);
+    let caps = (
+        reference_run.metric("tau_limit_ratio_max").max(1.0),
+        reference_run.metric("qd_limit_ratio_max").max(1.0),
+    );
     let budget = params
         .budget
         .unwrap_or(reference_time * (1.0 + params.budget_pct / 100.0));
@@ -367,7 +373,7 @@ pub fn run_oracle(
             best = base.delta.clone();
         }
         let objective = |raw: &[f64]| match base.equal_time(&clock, raw, target) {
-            Some(c) => evaluate(model, case, base.with(raw, c), params.objective, tau_cap),
+            Some(c) => evaluate(model, case, base.with(raw, c), params.objective, caps),
             None => f64::MAX,
         };
         let k = base.knots_per_segment();
@@ -455,7 +461,8 @@ pub fn run_oracle(
         });
     m.insert("oracle_start_spread".into(), hi - lo);
     m.insert("oracle_budget".into(), budget);
-    m.insert("oracle_tau_cap".into(), tau_cap);
+    m.insert("oracle_tau_cap".into(), caps.0);
+    m.insert("oracle_qd_cap".into(), caps.1);
     m.insert(
         "oracle_knots_per_segment".into(),
         base.knots_per_segment() as f64,

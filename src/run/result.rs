@@ -32,6 +32,8 @@ pub struct Sample {
     pub lag: f64,
     /// max_i |τ_i| / τ_max,i [-]
     pub tau_frac: f64,
+    /// max_i |q̇_i| / q̇_max,i [-]
+    pub qd_frac: f64,
     /// smallest distance of a joint to its position limit \[rad\]
     pub qmargin: f64,
     /// H_2 and H_{2,d} of a second priority level (None without one)

@@ -50,6 +50,11 @@ pub const COLUMNS: &[(&str, &str, &str)] = &[
         "max_i |τ_i| / τ_max,i (above 1: an effort limit is exceeded)",
     ),
     (
+        "qd_frac",
+        "–",
+        "max_i |q̇_i| / q̇_max,i (above 1: a velocity limit is exceeded)",
+    ),
+    (
         "qmargin",
         "rad or m",
         "smallest distance of a joint to its position limit",
@@ -113,7 +118,7 @@ pub fn csv(
     if let Some(note) = failed {
         let _ = writeln!(s, "# {}", note.replace('\n', " "));
     }
-    s.push_str("time,clock,segment,moving,sigma,alpha,h,hd,hdot,path_dev,orient_dev,track_err,lag,tau_frac,qmargin,ref_speed,h2,hd2,curvature,tank,ee_x,ee_y,ee_z");
+    s.push_str("time,clock,segment,moving,sigma,alpha,h,hd,hdot,path_dev,orient_dev,track_err,lag,tau_frac,qd_frac,qmargin,ref_speed,h2,hd2,curvature,tank,ee_x,ee_y,ee_z");
     let has_joints = n > 0 && joint_trace.len() == 3 * n * samples.len();
     if has_joints {
         for prefix in ["q", "qd", "tau"] {
@@ -128,7 +133,7 @@ pub fn csv(
     for (k, x) in samples.iter().enumerate() {
         let _ = write!(
             s,
-            "{:.4},{:.6},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3e},{:.3e},{:.3e},{:.3e},{:.4},{:.4},{:.4},{},{},{},{},{:.6},{:.6},{:.6}",
+            "{:.4},{:.6},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3e},{:.3e},{:.3e},{:.3e},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{:.6},{:.6},{:.6}",
             x.t,
             x.clock,
             x.segment + 1,
@@ -143,6 +148,7 @@ pub fn csv(
             x.track_err,
             x.lag,
             x.tau_frac,
+            x.qd_frac,
             x.qmargin,
             x.ref_speed,
             opt(x.h2),

@@ -15,10 +15,10 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// f64 fields of a sample: its values, then a bit mask of which optional ones are present.
-pub const FIELDS: usize = 25;
+pub const FIELDS: usize = 26;
 
 /// The layout of the samples file; a record of another layout reads as missing.
-const LAYOUT: u32 = 4;
+const LAYOUT: u32 = 5;
 
 /// The optional fields of a sample, in the order of their mask bits.
 fn optional(s: &Sample) -> [Option<f64>; 5] {
@@ -51,6 +51,7 @@ fn to_row(s: &Sample) -> [f64; FIELDS] {
         s.ee[0],
         s.ee[1],
         s.ee[2],
+        s.qd_frac,
         optional(s)
             .iter()
             .enumerate()
@@ -60,7 +61,7 @@ fn to_row(s: &Sample) -> [f64; FIELDS] {
 }
 
 fn from_row(r: &[f64]) -> Sample {
-    let mask = r[24] as u32;
+    let mask = r[25] as u32;
     let present = |bit: u32, v: f64| (mask & (1 << bit) != 0).then_some(v);
     Sample {
         t: r[0],
@@ -85,6 +86,7 @@ fn from_row(r: &[f64]) -> Sample {
         ref_speed: r[19],
         tank: present(4, r[20]),
         ee: [r[21], r[22], r[23]],
+        qd_frac: r[24],
     }
 }
 
