@@ -13,7 +13,9 @@
 
 pub mod constant;
 pub mod floor;
+pub mod floor_params;
 pub mod oracle;
+pub mod oracle_params;
 pub mod priority_switch;
 pub mod projector;
 pub mod qp_relax;

@@ -72,7 +72,7 @@ pub enum Driver {
     Floor {
         /// `scaling.alpha_min` [-]
         alpha_min: f64,
-        params: crate::methods::floor::FloorParams,
+        params: crate::methods::floor_params::FloorParams,
     },
     /// the offline optimum over schedules at a cycle-time budget (`crate::run::oracle`)
     Oracle {
@@ -80,7 +80,7 @@ pub enum Driver {
         /// the search's start
         reference: Box<Driver>,
         reference_name: String,
-        params: crate::methods::oracle::OracleParams,
+        params: crate::methods::oracle_params::OracleParams,
     },
 }
 

@@ -4,6 +4,7 @@
 //! stated in the claim text so that a reader can disagree with them; every verdict can be recomputed from
 //! `metrics.json` (and, for claims 4 and 5, the traces).
 
+use super::fronts;
 use crate::run::CaseResult;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -158,6 +159,22 @@ fn specs(set: ClaimSet) -> Vec<Spec> {
             run: |r, _| claim3(r),
         },
         Spec {
+            id: "3_2pct",
+            text: CLAIM3_TOLERANT,
+            evidence: Evidence::Outcome,
+            headline: "smallest share of the common cycle times where TS_Hd's gap is lower or within 2 % of NS's gap (higher supports)",
+            higher_is_better: true,
+            run: |r, _| claim3_within(r, 0.02),
+        },
+        Spec {
+            id: "3_5pct",
+            text: CLAIM3_TOLERANT,
+            evidence: Evidence::Outcome,
+            headline: "smallest share of the common cycle times where TS_Hd's gap is lower or within 5 % of NS's gap (higher supports)",
+            higher_is_better: true,
+            run: |r, _| claim3_within(r, 0.05),
+        },
+        Spec {
             id: "4",
             text: CLAIM4,
             evidence: Evidence::Outcome,
@@ -191,7 +208,7 @@ fn specs(set: ClaimSet) -> Vec<Spec> {
         },
     ];
     let ids: &[&str] = match set {
-        ClaimSet::SingleTask => &["1", "2", "3", "4", "5", "6"],
+        ClaimSet::SingleTask => &["1", "2", "3", "3_2pct", "3_5pct", "4", "5", "6"],
         ClaimSet::Hierarchy => &["5", "7"],
     };
     all.into_iter().filter(|s| ids.contains(&s.id)).collect()
@@ -431,71 +448,82 @@ fn claim2(r: &Runs) -> Eval {
     eval(nums.join("; "), Some(short.is_empty() && slower), least)
 }
 
-/// A gain sweep's front: (cycle time, gap) sorted by cycle time, the linear interpolant at `t`.
-fn front(cases: &[&CaseResult]) -> Vec<(f64, f64)> {
-    let mut pts: Vec<(f64, f64)> = cases
-        .iter()
-        .map(|c| (c.metric("cycle_time"), c.metric("hd_gap_mean_sigma")))
-        .filter(|p| p.0.is_finite() && p.1.is_finite())
-        .collect();
-    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    pts.dedup_by(|a, b| a.0 == b.0);
-    pts
-}
-
-fn interpolate(front: &[(f64, f64)], t: f64) -> f64 {
-    let i = front.partition_point(|p| p.0 < t).clamp(1, front.len() - 1);
-    let (a, b) = (front[i - 1], front[i]);
-    a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0)
-}
-
-/// Fraction of the cycle times both fronts cover at which `a`'s gap is below `b`'s (101 grid points), and the
-/// overlap; None if they do not overlap.
-pub fn lower_fraction(a: &[(f64, f64)], b: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
-    if a.len() < 2 || b.len() < 2 {
-        return None;
-    }
-    let lo = a[0].0.max(b[0].0);
-    let hi = a[a.len() - 1].0.min(b[b.len() - 1].0);
-    if hi.is_nan() || lo.is_nan() || hi <= lo {
-        return None;
-    }
-    let n = 101;
-    let below = (0..n)
-        .filter(|i| {
-            let t = lo + (hi - lo) * (*i as f64) / (n - 1) as f64;
-            interpolate(a, t) < interpolate(b, t)
-        })
-        .count();
-    Some((below as f64 / n as f64, lo, hi))
-}
-
 const CLAIM3: &str = "(3) TS_Hd keeps m_u closest to H_d at equal cycle time: over every cycle time both gain-sweep \
-                      fronts cover, its mean gap to H_d over σ is below TS_G's and TS_GH's (fronts linearly \
-                      interpolated)";
+                      fronts cover, its mean gap to H_d over σ is below TS_G's and TS_GH's (each front the lower \
+                      envelope of its sweep points, linear between them; also given within 2 % and 5 % of NS's \
+                      gap, and on the sweeps joined as they are)";
+
+const CLAIM3_TOLERANT: &str =
+    "(3) as above, with a tolerance: TS_Hd's envelope counts as lower where it is below the \
+                               other law's plus the stated fraction of NS's mean gap to H_d over σ";
+
+/// Claim (3) on the envelopes with a tolerance of `tol` × NS's gap.
+fn claim3_within(r: &Runs, tol: f64) -> Eval {
+    let ns_gap = r
+        .base("ns")
+        .map_or(f64::NAN, |c| c.metric("hd_gap_mean_sigma"));
+    let raw = |m: &str| fronts::lower_envelope(&fronts::front(&r.all(m), "hd_gap_mean_sigma"));
+    let hd = raw("ts_hd");
+    let mut nums = Vec::new();
+    let mut least = f64::INFINITY;
+    for m in ["ts_g", "ts_gh"] {
+        let Some((f, lo, hi)) = fronts::lower_fraction(&hd, &raw(m), tol * ns_gap) else {
+            return missing();
+        };
+        least = least.min(f);
+        nums.push(format!(
+            "vs {m}: lower or within {:.4} kg on {:.0} % of {lo:.2}–{hi:.2} s",
+            tol * ns_gap,
+            100.0 * f
+        ));
+    }
+    eval(nums.join("; "), Some(least == 1.0), least)
+}
 
 fn claim3(r: &Runs) -> Eval {
-    let hd = front(&r.all("ts_hd"));
+    let ns_gap = r
+        .base("ns")
+        .map_or(f64::NAN, |c| c.metric("hd_gap_mean_sigma"));
+    let raw = |m: &str| fronts::front(&r.all(m), "hd_gap_mean_sigma");
+    let hd = fronts::lower_envelope(&raw("ts_hd"));
     let mut nums = Vec::new();
     let mut holds = true;
     let mut least = f64::INFINITY;
     for m in ["ts_g", "ts_gh"] {
-        let other = front(&r.all(m));
-        match lower_fraction(&hd, &other) {
-            Some((f, lo, hi)) => {
-                holds &= f == 1.0;
-                least = least.min(f);
-                nums.push(format!(
-                    "vs {m}: lower on {:.0} % of {lo:.2}–{hi:.2} s",
-                    100.0 * f
-                ));
-            }
-            None => return missing(),
-        }
+        let other = fronts::lower_envelope(&raw(m));
+        let Some((f, lo, hi)) = fronts::lower_fraction(&hd, &other, 0.0) else {
+            return missing();
+        };
+        let within =
+            |tol: f64| fronts::lower_fraction(&hd, &other, tol * ns_gap).map_or(f64::NAN, |v| v.0);
+        let joined = fronts::lower_fraction(&raw("ts_hd"), &raw(m), 0.0).map_or(f64::NAN, |v| v.0);
+        holds &= f == 1.0;
+        least = least.min(f);
+        nums.push(format!(
+            "vs {m}: lower on {:.0} % of {lo:.2}–{hi:.2} s (within 2 % of NS's gap {:.0} %, 5 % {:.0} %; sweeps \
+             joined as they are {:.0} %)",
+            100.0 * f,
+            100.0 * within(0.02),
+            100.0 * within(0.05),
+            100.0 * joined
+        ));
     }
-    let widest = [&hd, &front(&r.all("ts_g")), &front(&r.all("ts_gh"))]
+    let rising: Vec<String> = ["ts_hd", "ts_g", "ts_gh"]
         .iter()
-        .flat_map(|f| f.windows(2).map(|w| w[1].0 - w[0].0))
+        .map(|m| format!("{m} {}", fronts::rising_points(&raw(m))))
+        .collect();
+    nums.push(format!(
+        "sweep points above the envelope (a front that rises with cycle time): {}",
+        rising.join(", ")
+    ));
+    let widest = ["ts_hd", "ts_g", "ts_gh"]
+        .iter()
+        .flat_map(|m| {
+            raw(m)
+                .windows(2)
+                .map(|w| w[1].0 - w[0].0)
+                .collect::<Vec<_>>()
+        })
         .fold(0.0, f64::max);
     nums.push(format!(
         "widest gap between neighbouring sweep points {widest:.2} s"
@@ -749,26 +777,6 @@ pub fn json(claims: &BTreeMap<String, Vec<Claim>>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn equal_time_comparison_interpolates_both_fronts_over_their_overlap() {
-        // a: gap 1/t, b: gap 1/t + 0.01 on [8, 12] and − 0.01 on (12, 16]: a is lower on the first half only
-        let a: Vec<(f64, f64)> = (6..=16).map(|t| (t as f64, 1.0 / t as f64)).collect();
-        let b: Vec<(f64, f64)> = (8..=18)
-            .map(|t| {
-                (
-                    t as f64,
-                    1.0 / t as f64 + if t <= 12 { 0.01 } else { -0.01 },
-                )
-            })
-            .collect();
-        let (f, lo, hi) = lower_fraction(&a, &b).unwrap();
-        assert_eq!((lo, hi), (8.0, 16.0));
-        assert!((0.45..0.6).contains(&f), "{f}");
-        assert_eq!(lower_fraction(&a, &a[..1]), None, "one point is no front");
-        assert_eq!(lower_fraction(&a[..3], &b), None, "no overlap");
-        assert!((interpolate(&a, 6.5) - 0.5 * (1.0 / 6.0 + 1.0 / 7.0)).abs() < 1e-15);
-    }
 
     #[test]
     fn wilson_interval_matches_the_closed_form_values() {

@@ -92,7 +92,7 @@ where
 }
 
 /// Legend entries of `cases` (one per method, in case order).
-fn method_entries(cases: &[&CaseResult], marker: bool) -> Vec<Entry> {
+pub(crate) fn method_entries(cases: &[&CaseResult], marker: bool) -> Vec<Entry> {
     let mut seen = std::collections::BTreeSet::new();
     cases
         .iter()
@@ -146,6 +146,8 @@ where
 {
     let xr = chart.plotting_area().get_x_range();
     let yr = chart.plotting_area().get_y_range();
+    // one x label per 70 px at most, so that a narrow panel's labels never run into each other
+    let width = chart.plotting_area().dim_in_pixel().0 as usize;
     let (fx, fy) = (
         super::ticks::tick_format(xr.start, xr.end),
         super::ticks::tick_format(yr.start, yr.end),
@@ -154,6 +156,7 @@ where
         .configure_mesh()
         .x_desc(x)
         .y_desc(y)
+        .x_labels((width / 70).clamp(3, 10))
         .x_label_formatter(&|v: &f64| fx(*v))
         .y_label_formatter(&|v: &f64| fy(*v))
         .axis_desc_style(("sans-serif", AXIS))
@@ -380,7 +383,7 @@ pub fn fig4(path: &Path, model: &Model, ee: usize, cases: &[&CaseResult], plane_
 }
 
 /// Axis title of a metric from its definition: "<what> [<unit>]".
-fn axis_title(key: &str, what: &str) -> String {
+pub(crate) fn axis_title(key: &str, what: &str) -> String {
     let unit = crate::run::metrics::definition_of(key)
         .map(|d| d.unit)
         .unwrap_or("–");
@@ -458,139 +461,6 @@ pub fn experiment_figures(
             &segs,
         )?;
     }
-    let (key, what) = match &settings.hierarchy {
-        Some(h) => (
-            format!("h{}_mean_sigma", h.levels.len() + 2),
-            "mean m_u over σ (last level)",
-        ),
-        None => ("h_mean_sigma".to_string(), "mean m_u over σ"),
-    };
-    let (what, unit) = if settings.criterion == "reflected_mass" {
-        (what.to_string(), "kg")
-    } else {
-        (what.replace("m_u", "H"), "units of H")
-    };
-    fronts(
-        &dir.join(format!("fronts_{name}.svg")),
-        cases,
-        &key,
-        &what,
-        unit,
-    )?;
-    Ok(())
-}
-
-/// Trade-off fronts of one experiment: the mean criterion over σ against cycle time and against geometric path
-/// deviation. Each method's cases (its base run and sweep points) form a line ordered by the x value, points
-/// marked; the Pareto front of all cases is a black step line.
-pub fn fronts(
-    path: &Path,
-    cases: &[&CaseResult],
-    criterion_key: &str,
-    criterion_what: &str,
-    criterion_unit: &str,
-) -> Res {
-    let root = SVGBackend::new(path, (WIDTH, 650)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let (plots, legend) = root.split_horizontally(WIDTH - LEGEND_WIDTH);
-    let areas = plots.split_evenly((1, 2));
-    let y_title = format!("{criterion_what} [{criterion_unit}]");
-    for (area, (xkey, xwhat)) in areas.iter().zip([
-        ("cycle_time", "cycle time"),
-        ("path_dev_max", "max path deviation"),
-    ]) {
-        let pts: Vec<(f64, f64)> = cases
-            .iter()
-            .map(|c| (c.metric(xkey), c.metric(criterion_key)))
-            .collect();
-        // the bounds of a `floor` case: the shortest cycle time along the H_d track, and the manifold floor
-        let floor = cases.iter().find(|c| c.key.method == "floor");
-        let left_end = floor
-            .map(|c| c.metric("min_cycle_time_hd_track"))
-            .filter(|t| t.is_finite() && xkey == "cycle_time");
-        let bottom = floor
-            .map(|c| c.metric("floor_h_mean_sigma"))
-            .filter(|v| v.is_finite() && criterion_key == "h_mean_sigma");
-        let (xlo, xhi) = range(pts.iter().map(|p| p.0).chain(left_end));
-        let (ylo, yhi) = range(pts.iter().map(|p| p.1).chain(bottom));
-        let x_title = axis_title(xkey, xwhat);
-        let mut chart = chart_on(
-            area,
-            format!("{criterion_what} vs {xwhat}"),
-            xlo..xhi,
-            ylo..yhi,
-        )?;
-        mesh(&mut chart, &x_title, &y_title)?;
-        let mut methods: Vec<&str> = cases.iter().map(|c| c.key.method.as_str()).collect();
-        methods.dedup();
-        let mut seen = std::collections::BTreeSet::new();
-        methods.retain(|m| seen.insert(*m));
-        for m in methods {
-            let mut mine: Vec<(f64, f64, RGBColor)> = cases
-                .iter()
-                .zip(&pts)
-                .filter(|(c, p)| c.key.method == m && p.0.is_finite() && p.1.is_finite())
-                .map(|(c, p)| (p.0, p.1, method_style(c).0))
-                .collect();
-            mine.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let Some(&(_, _, color)) = mine.first() else {
-                continue;
-            };
-            chart.draw_series(LineSeries::new(
-                mine.iter().map(|p| (p.0, p.1)),
-                color.stroke_width(2),
-            ))?;
-            chart.draw_series(
-                mine.iter()
-                    .map(|p| Circle::new((p.0, p.1), 5, color.filled())),
-            )?;
-        }
-        let mut front: Vec<(f64, f64)> = crate::report::tables::pareto(&pts)
-            .into_iter()
-            .map(|i| pts[i])
-            .collect();
-        front.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut steps = Vec::new();
-        for (k, p) in front.iter().enumerate() {
-            if k > 0 {
-                steps.push((p.0, front[k - 1].1));
-            }
-            steps.push(*p);
-        }
-        chart.draw_series(LineSeries::new(steps, BLACK.stroke_width(1)))?;
-        let bound = RGBColor(120, 120, 120);
-        if let Some(t) = left_end {
-            chart.draw_series(DashedLineSeries::new(
-                [(t, ylo), (t, yhi)],
-                6,
-                4,
-                bound.stroke_width(2),
-            ))?;
-        }
-        if let Some(v) = bottom {
-            chart.draw_series(DashedLineSeries::new(
-                [(xlo, v), (xhi, v)],
-                6,
-                4,
-                bound.stroke_width(2),
-            ))?;
-        }
-    }
-    let mut entries = method_entries(cases, true);
-    entries.push(Entry {
-        label: "Pareto front (all cases)".into(),
-        colour: BLACK,
-        marker: false,
-    });
-    if cases.iter().any(|c| c.key.method == "floor") {
-        entries.push(Entry {
-            label: "dashed: floor, shortest T on H_d track".into(),
-            colour: RGBColor(120, 120, 120),
-            marker: false,
-        });
-    }
-    draw_legend(&legend, &entries)?;
-    root.present()?;
     Ok(())
 }
 

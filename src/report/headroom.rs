@@ -139,11 +139,11 @@ impl ShareSummary {
 
 /// Mean (bootstrap interval) and median of `v`.
 fn summarise(v: &[f64]) -> ShareSummary {
-    let mut stream = crate::study::scenarios::Stream::new(super::comparisons::BOOTSTRAP_SEED, 0);
+    let mut stream = crate::study::scenarios::Stream::new(super::bootstrap::BOOTSTRAP_SEED, 0);
     let (mean, ci95) = if v.is_empty() {
         (f64::NAN, [f64::NAN; 2])
     } else {
-        super::comparisons::bootstrap_mean(v, &mut stream)
+        super::bootstrap::bootstrap_mean(v, &mut stream)
     };
     let mut sorted = v.to_vec();
     sorted.sort_by(f64::total_cmp);

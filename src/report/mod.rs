@@ -1,10 +1,13 @@
 //! Everything written from finished runs: metrics and traces, tables and README, figures, the paper's claims.
 
+pub mod bootstrap;
 pub mod claims;
 pub mod comparisons;
 pub mod convergence;
 pub mod fidelity;
 pub mod figures;
+pub mod front_figure;
+pub mod fronts;
 pub mod headroom;
 pub mod html;
 pub mod output;

@@ -287,6 +287,14 @@ fn write_figures(
             .filter(|c| c.key.experiment == l.base.name && !c.is_variant())
             .collect();
         crate::report::figures::experiment_figures(dir, &l.base.name, &l.settings, &l.model, &mine)
+            .and_then(|()| {
+                crate::report::front_figure::experiment_fronts(
+                    dir,
+                    &l.base.name,
+                    &l.settings,
+                    &mine,
+                )
+            })
             .map_err(|e| format!("figures of {}: {e}", l.base.name))?;
         let Some(h) = &l.settings.hierarchy else {
             continue;

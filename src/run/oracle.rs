@@ -2,7 +2,7 @@
 //! schedule, the search over whole closed-loop runs, and the best schedule rerun with every metric.
 
 use super::case::Case;
-use super::result::CaseResult;
+use super::result::{CaseResult, OracleLevel, OracleRecord};
 use super::{run_driver, RunError, Runner, StepStatus};
 use crate::methods::oracle::{OracleObjective, OracleParams, OracleSearch};
 use crate::methods::table::Driver;
@@ -481,35 +481,4 @@ pub fn run_oracle(
         search_seconds,
     });
     Ok(result)
-}
-
-/// One refinement level of an oracle search.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct OracleLevel {
-    /// knots a segment at this level
-    pub knots_per_segment: usize,
-    /// evaluations this level spent
-    pub evaluations: usize,
-    /// best objective at the end of this level
-    pub best_value: f64,
-}
-
-/// What an oracle case found besides its metrics: the best correction and the search's convergence.
-#[derive(Clone, Debug, serde::Serialize)]
-pub struct OracleRecord {
-    /// δ at the knots of the best schedule (finest level) [-]
-    pub knots_delta: Vec<f64>,
-    /// its equal-time shift c [-]
-    pub shift: f64,
-    /// the knots' clock times \[s\]
-    pub knot_times: Vec<f64>,
-    /// best objective after each evaluation, every level in order
-    pub history: Vec<f64>,
-    /// per refinement level: knots, evaluations, best objective
-    pub levels: Vec<OracleLevel>,
-    /// the best objective of the coarse level's search from each start: the reference's first, then the
-    /// seeded random corrections
-    pub start_bests: Vec<f64>,
-    /// wall-clock time of the search on this machine \[s\] (machine dependent: `timings.json` only)
-    pub search_seconds: f64,
 }

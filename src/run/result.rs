@@ -79,7 +79,7 @@ pub struct CaseResult {
     /// the energy bookkeeping of the run (`run::energy`); None for a result read back from a record
     pub energy: Option<super::energy::EnergyMonitor>,
     /// an oracle case's best knots and convergence (None otherwise and for a result read back from a record)
-    pub oracle: Option<super::oracle::OracleRecord>,
+    pub oracle: Option<OracleRecord>,
 }
 
 impl CaseResult {
@@ -105,4 +105,35 @@ pub fn percentiles(mut durations: Vec<f32>) -> [f64; 2] {
     durations.sort_by(|a, b| a.total_cmp(b));
     let at = |p: f64| durations[((durations.len() - 1) as f64 * p).round() as usize] as f64;
     [at(0.5), at(0.99)]
+}
+
+/// One refinement level of an oracle search.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct OracleLevel {
+    /// knots a segment at this level
+    pub knots_per_segment: usize,
+    /// evaluations this level spent
+    pub evaluations: usize,
+    /// best objective at the end of this level
+    pub best_value: f64,
+}
+
+/// What an oracle case found besides its metrics: the best correction and the search's convergence.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct OracleRecord {
+    /// δ at the knots of the best schedule (finest level) [-]
+    pub knots_delta: Vec<f64>,
+    /// its equal-time shift c [-]
+    pub shift: f64,
+    /// the knots' clock times \[s\]
+    pub knot_times: Vec<f64>,
+    /// best objective after each evaluation, every level in order
+    pub history: Vec<f64>,
+    /// per refinement level: knots, evaluations, best objective
+    pub levels: Vec<OracleLevel>,
+    /// the best objective of the coarse level's search from each start: the reference's first, then the
+    /// seeded random corrections
+    pub start_bests: Vec<f64>,
+    /// wall-clock time of the search on this machine \[s\] (machine dependent: `timings.json` only)
+    pub search_seconds: f64,
 }

@@ -116,7 +116,7 @@ struct Header {
     oracle: Option<OracleBits>,
 }
 
-/// [`crate::run::oracle::OracleRecord`] as bit patterns.
+/// [`crate::run::result::OracleRecord`] as bit patterns.
 #[derive(Serialize, Deserialize)]
 struct OracleBits {
     #[serde(default)]
@@ -275,14 +275,14 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
         step_cost_us: h.step_cost_us,
         wall_seconds: h.wall_seconds,
         energy: None,
-        oracle: h.oracle.map(|o| crate::run::oracle::OracleRecord {
+        oracle: h.oracle.map(|o| crate::run::result::OracleRecord {
             knots_delta: unbits(&o.knots_delta),
             shift: f64::from_bits(o.shift),
             start_bests: unbits(&o.start_bests),
             levels: o
                 .levels
                 .iter()
-                .map(|&(k, e, b)| crate::run::oracle::OracleLevel {
+                .map(|&(k, e, b)| crate::run::result::OracleLevel {
                     knots_per_segment: k,
                     evaluations: e,
                     best_value: f64::from_bits(b),

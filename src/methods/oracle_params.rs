@@ -1,0 +1,96 @@
+//! The `oracle` method's parameter table `[baselines.oracle]` (see `crate::methods::oracle` for the problem):
+//! apart from its resolver so that the driver enum can hold it without an import circle.
+
+use serde::{Deserialize, Serialize};
+
+/// What the oracle minimises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OracleObjective {
+    /// mean of H over σ (`h_mean_sigma`; the criterion level of a hierarchy)
+    HMeanSigma,
+    /// mean of H − H_d over σ (`hd_gap_mean_sigma`; needs the H_d searches in every evaluation)
+    HdGapMeanSigma,
+}
+
+impl OracleObjective {
+    /// The metric key of the objective.
+    pub fn metric(self) -> &'static str {
+        match self {
+            OracleObjective::HMeanSigma => "h_mean_sigma",
+            OracleObjective::HdGapMeanSigma => "hd_gap_mean_sigma",
+        }
+    }
+}
+
+/// How the oracle's search splits the knots.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OracleSearch {
+    /// block-coordinate: one block per segment's knots (`segments`, the default)
+    Segments,
+    /// one Nelder–Mead over every knot (`whole`)
+    Whole,
+}
+
+/// `[baselines.oracle]`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OracleParams {
+    /// knots of u = 1/α over each segment's nominal moving time, both ends included (default 8)
+    pub knots_per_segment: usize,
+    /// cycle-time budget \[s\]; absent: the cycle time of `reference` times 1 + `budget_pct`/100
+    pub budget: Option<f64>,
+    /// budget relative to the reference's cycle time [%] when `budget` is absent (default 0: equal time)
+    pub budget_pct: f64,
+    /// method whose cycle time is the budget (when `budget` is absent) and whose realized α(τ) starts the
+    /// search (default `ts_hd`)
+    pub reference: String,
+    /// "h_mean_sigma" (default) or "hd_gap_mean_sigma"
+    pub objective: OracleObjective,
+    /// whole closed-loop runs the search may spend (default 200)
+    pub max_evaluations: usize,
+    /// size of the start simplex's steps in δ, units of α (default 0.1)
+    pub initial_step: f64,
+    /// "segments" (default: block-coordinate over each segment's knots; one search, as "whole", on a path of one
+    /// segment) or "whole"
+    pub search: OracleSearch,
+    /// new evaluations one visit of a segment's block may spend with `search = "segments"` (default 25)
+    pub block_evaluations: usize,
+    /// most knot refinements m → 2m − 1 after the first search, each with `max_evaluations` (default 0)
+    pub refinements: usize,
+    /// a refinement that gains less than this fraction of the gain so far ends them (default 0.01)
+    pub refine_tol: f64,
+    /// a search (a level, a start) also ends when its best moved by at most `refine_tol` of its gain over the
+    /// last `plateau_evaluations` evaluations, checked after each block visit (default 0: off)
+    pub plateau_evaluations: usize,
+    /// searches of the coarse level from seeded random corrections besides the one from the reference, each
+    /// with `max_evaluations` (default 0); the spread of their best values is `oracle_start_spread`
+    pub random_starts: usize,
+    /// the random corrections are uniform in [−start_spread, start_spread], units of α (default 0.2)
+    pub start_spread: f64,
+    /// seed of the random corrections (default 1)
+    pub start_seed: u64,
+}
+
+impl Default for OracleParams {
+    fn default() -> Self {
+        Self {
+            knots_per_segment: 8,
+            budget: None,
+            budget_pct: 0.0,
+            reference: "ts_hd".into(),
+            objective: OracleObjective::HMeanSigma,
+            max_evaluations: 200,
+            initial_step: 0.1,
+            search: OracleSearch::Segments,
+            block_evaluations: 25,
+            refinements: 0,
+            refine_tol: 0.01,
+            plateau_evaluations: 0,
+            random_starts: 0,
+            start_spread: 0.2,
+            start_seed: 1,
+        }
+    }
+}
