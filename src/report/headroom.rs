@@ -12,6 +12,7 @@
 //! `floor_gap_closed` = (J_ns − J_m) / (J_ns − J_floor), the part of the null space's distance to the floor the
 //! method closes; neither depends on a search.
 
+use super::fronts::front;
 use crate::methods::table::Family;
 use crate::run::CaseResult;
 use serde::Serialize;
@@ -43,18 +44,6 @@ pub struct Headroom {
     pub gap_to_floor: f64,
     /// (J_ns − J_m) / (J_ns − J_floor): the fraction of the null space's distance to the floor the method closes
     pub floor_gap_closed: f64,
-}
-
-/// (cycle time, objective) of `cases`, sorted by cycle time, duplicates and non-finite points dropped.
-fn front(cases: &[&CaseResult], metric: &str) -> Vec<(f64, f64)> {
-    let mut pts: Vec<(f64, f64)> = cases
-        .iter()
-        .map(|c| (c.metric("cycle_time"), c.metric(metric)))
-        .filter(|p| p.0.is_finite() && p.1.is_finite())
-        .collect();
-    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    pts.dedup_by(|a, b| a.0 == b.0);
-    pts
 }
 
 /// How far beyond a front's end (relative to the cycle time) a time still takes the end's value: the matched
