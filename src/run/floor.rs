@@ -68,9 +68,9 @@ pub struct ManifoldFloor {
     pub per_segment: Vec<f64>,
     /// per segment, min H at each of its poses σ_j = j / `samples_per_segment` (∞ where no search converged)
     pub per_pose: Vec<Vec<f64>>,
-    /// starts tried, starts not brought onto their pose within the joint limits (not used), descents that
-    /// spent their iterations before the last barrier weight converged (their end point is used: it lies on
-    /// the manifold within the limits), descents that failed numerically (not used)
+    /// starts tried, starts inverse kinematics could not bring onto their pose (not used), descents that spent
+    /// their iterations (their end point is used: it lies on the manifold), descents that failed numerically
+    /// (not used)
     pub searches: usize,
     pub unreached: usize,
     pub unconverged: usize,
@@ -79,13 +79,10 @@ pub struct ManifoldFloor {
 
 /// One segment's floor and its bookkeeping.
 struct Tally {
-    /// ∫₀¹ min H dσ, and the same from the first half of the fresh starts alone
-    floor: f64,
-    /// min H at each pose
+    /// min H at each pose, and the same from the first half of the fresh starts alone
     at_poses: Vec<f64>,
-    half_starts: f64,
-    /// starts tried, starts inverse kinematics could not bring onto the pose within the limits, descents
-    /// that spent their iterations (their point counts: it lies on the manifold), descents that failed
+    at_poses_half: Vec<f64>,
+    /// as in [`ManifoldFloor`]
     searches: usize,
     unreached: usize,
     unconverged: usize,
@@ -143,10 +140,12 @@ fn segment_floor(
             }
             // carry each distinct minimiser once: most starts fall into the same few valleys
             let q = search.minimiser();
-            if !found
-                .iter()
-                .any(|p: &DVector<f64>| (p - q).amax() < DISTINCT)
-            {
+            let near = |p: &DVector<f64>| {
+                p.iter()
+                    .zip(q.iter())
+                    .all(|(a, b)| (a - b).abs() < DISTINCT)
+            };
+            if !found.iter().any(near) {
                 found.push(q.clone());
             }
             low = low.min(h);
@@ -158,16 +157,19 @@ fn segment_floor(
         best_half.push(low_half);
         previous = found;
     }
-    let trapezoid = |v: &[f64]| v.windows(2).map(|w| 0.5 * (w[0] + w[1])).sum::<f64>() / n as f64;
     Tally {
-        floor: trapezoid(&best),
-        at_poses: best.clone(),
-        half_starts: trapezoid(&best_half),
+        at_poses: best,
+        at_poses_half: best_half,
         searches,
         unreached,
         unconverged,
         failed,
     }
+}
+
+/// ∫₀¹ v dσ by the trapezoid over equally spaced samples σ_j = j / (len − 1).
+fn trapezoid(v: &[f64]) -> f64 {
+    v.windows(2).map(|w| 0.5 * (w[0] + w[1])).sum::<f64>() / (v.len() - 1) as f64
 }
 
 /// Newton steps of [`onto_pose`] at most.
@@ -250,9 +252,9 @@ pub fn manifold_floor(model: &Model, case: &Case, params: &FloorParams) -> Manif
         per.iter().zip(&lengths).map(|(p, l)| l * f(p)).sum::<f64>() / total
     };
     ManifoldFloor {
-        value: weighted(&|p| p.floor),
-        half_starts: weighted(&|p| p.half_starts),
-        per_segment: per.iter().map(|p| p.floor).collect(),
+        value: weighted(&|p| trapezoid(&p.at_poses)),
+        half_starts: weighted(&|p| trapezoid(&p.at_poses_half)),
+        per_segment: per.iter().map(|p| trapezoid(&p.at_poses)).collect(),
         per_pose: per.iter().map(|p| p.at_poses.clone()).collect(),
         searches: per.iter().map(|p| p.searches).sum(),
         unreached: per.iter().map(|p| p.unreached).sum(),
