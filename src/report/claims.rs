@@ -50,6 +50,9 @@ pub struct Claim {
     /// a family of geometries (`[scenarios]`): the share of geometries where the claim holds and its spread
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub family: Option<Family>,
+    /// the claim across the file's `[multiverse]` design (file rows of a family with a design)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub across: Option<super::multiverse::Across>,
 }
 
 /// A claim over a family of geometries.
@@ -82,9 +85,20 @@ const TS: [&str; 3] = ["ts_g", "ts_gh", "ts_hd"];
 /// The runs of one geometry of one variant of one experiment.
 struct Runs<'a> {
     cases: &'a [&'a CaseResult],
+    /// labels of the segments claims 1 and 4 judge (None: every segment)
+    segments: Option<&'a [String]>,
 }
 
 impl<'a> Runs<'a> {
+    /// The 1-based segments of `c` that claims 1 and 4 judge.
+    fn judged(&self, c: &CaseResult) -> Vec<usize> {
+        (1..=c.segment_labels.len())
+            .filter(|k| {
+                self.segments
+                    .is_none_or(|set| set.contains(&c.segment_labels[k - 1]))
+            })
+            .collect()
+    }
     /// The run of a method at the file's (or the variant's) own parameters.
     fn base(&self, method: &str) -> Option<&'a CaseResult> {
         self.cases
@@ -214,6 +228,14 @@ fn specs(set: ClaimSet) -> Vec<Spec> {
     all.into_iter().filter(|s| ids.contains(&s.id)).collect()
 }
 
+/// How claim `id` of `set` counts (an outcome when the id is unknown).
+pub fn evidence_of(set: ClaimSet, id: &str) -> Evidence {
+    specs(set)
+        .iter()
+        .find(|s| s.id == id)
+        .map_or(Evidence::Outcome, |s| s.evidence)
+}
+
 /// Wilson score interval (95 %) of `k` successes in `n` trials.
 pub fn wilson(k: usize, n: usize) -> [f64; 2] {
     if n == 0 {
@@ -227,55 +249,89 @@ pub fn wilson(k: usize, n: usize) -> [f64; 2] {
     [(centre - half).max(0.0), (centre + half).min(1.0)]
 }
 
+/// The cases a variant's claims are judged on, by geometry: the variant's own runs, and the file's own runs of
+/// the methods the variant did not run (`variant` None: the file's own runs).
+pub fn geometries<'a>(
+    cases: &[&'a CaseResult],
+    variant: Option<&str>,
+) -> Vec<(Option<usize>, Vec<&'a CaseResult>)> {
+    let own: Vec<&CaseResult> = cases.iter().copied().filter(|c| !c.is_variant()).collect();
+    let mine = match variant {
+        None => own,
+        Some(v) => {
+            let changed: Vec<&CaseResult> = cases
+                .iter()
+                .copied()
+                .filter(|c| c.key.variant.as_deref() == Some(v))
+                .collect();
+            let methods: Vec<&str> = changed.iter().map(|c| c.key.method.as_str()).collect();
+            let mut mine = changed.clone();
+            mine.extend(
+                own.iter()
+                    .copied()
+                    .filter(|c| !methods.contains(&c.key.method.as_str())),
+            );
+            mine
+        }
+    };
+    let mut scenarios: Vec<Option<usize>> = mine.iter().map(|c| c.key.scenario).collect();
+    scenarios.sort();
+    scenarios.dedup();
+    scenarios
+        .into_iter()
+        .map(|k| {
+            (
+                k,
+                mine.iter()
+                    .copied()
+                    .filter(|c| c.key.scenario == k)
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
+/// Per claim id of `set`, whether it holds on each geometry (`None`: not judged there), judging claims 1 and 4
+/// on `segments` only (None: every segment).
+pub fn verdicts(
+    set: ClaimSet,
+    alpha_min: f64,
+    groups: &[(Option<usize>, Vec<&CaseResult>)],
+    segments: Option<&[String]>,
+) -> Vec<(&'static str, Vec<Option<bool>>)> {
+    specs(set)
+        .iter()
+        .map(|spec| {
+            let holds = groups
+                .iter()
+                .map(|(_, g)| (spec.run)(&Runs { cases: g, segments }, alpha_min).holds)
+                .collect();
+            (spec.id, holds)
+        })
+        .collect()
+}
+
 /// Evaluate the claims `set` on the cases of one experiment: one row per claim for the file's own choices, then
 /// for each variant in `variants` (methods a variant did not run are taken from the file's own runs); an
-/// experiment with scenarios gets family rows.
+/// experiment with scenarios gets family rows. Claims 1 and 4 judge the segments labelled in `segments`
+/// (None: every segment).
 pub fn evaluate(
     set: ClaimSet,
     alpha_min: f64,
     cases: &[&CaseResult],
     variants: &[String],
+    segments: Option<&[String]>,
 ) -> Vec<Claim> {
     let mut rows = Vec::new();
-    let own: Vec<&CaseResult> = cases.iter().copied().filter(|c| !c.is_variant()).collect();
-    let mut all = vec![(None, own.clone())];
-    for v in variants {
-        let changed: Vec<&CaseResult> = cases
-            .iter()
-            .copied()
-            .filter(|c| c.key.variant.as_ref() == Some(v))
-            .collect();
-        let methods: Vec<&str> = changed.iter().map(|c| c.key.method.as_str()).collect();
-        let mut mine = changed.clone();
-        mine.extend(
-            own.iter()
-                .copied()
-                .filter(|c| !methods.contains(&c.key.method.as_str())),
-        );
-        all.push((Some(v.clone()), mine));
-    }
-    for (variant, mine) in all {
-        let mut scenarios: Vec<Option<usize>> = mine.iter().map(|c| c.key.scenario).collect();
-        scenarios.sort();
-        scenarios.dedup();
-        let groups: Vec<(Option<usize>, Vec<&CaseResult>)> = scenarios
-            .into_iter()
-            .map(|k| {
-                (
-                    k,
-                    mine.iter()
-                        .copied()
-                        .filter(|c| c.key.scenario == k)
-                        .collect(),
-                )
-            })
-            .collect();
+    let all = std::iter::once(None).chain(variants.iter().map(|v| Some(v.as_str())));
+    for variant in all {
+        let groups = geometries(cases, variant);
         for spec in specs(set) {
             let evals: Vec<(Option<usize>, Eval)> = groups
                 .iter()
-                .map(|(k, g)| (*k, (spec.run)(&Runs { cases: g }, alpha_min)))
+                .map(|(k, g)| (*k, (spec.run)(&Runs { cases: g, segments }, alpha_min)))
                 .collect();
-            rows.push(summarise(&spec, variant.clone(), evals));
+            rows.push(summarise(&spec, variant.map(String::from), evals));
         }
     }
     rows
@@ -292,6 +348,7 @@ fn summarise(spec: &Spec, variant: Option<String>, evals: Vec<(Option<usize>, Ev
         headline: spec.headline.into(),
         holds,
         family,
+        across: None,
     };
     if let [(None, e)] = evals.as_slice() {
         return row(e.numbers.clone(), e.holds, None);
@@ -360,7 +417,9 @@ fn claim1(r: &Runs) -> Eval {
     let Some(ns) = r.base("ns") else {
         return missing();
     };
-    let fracs: Vec<(String, f64)> = (1..=ns.segment_labels.len())
+    let fracs: Vec<(String, f64)> = r
+        .judged(ns)
+        .into_iter()
         .map(|k| {
             (
                 ns.segment_labels[k - 1].clone(),
@@ -547,7 +606,9 @@ fn claim4(r: &Runs) -> Eval {
         return missing();
     };
     let n = g.segment_labels.len();
-    let differing: Vec<usize> = (1..=n)
+    let differing: Vec<usize> = r
+        .judged(g)
+        .into_iter()
         .filter(|k| {
             let (a, b) = (
                 g.metric(&format!("duration@seg{k}")),
@@ -585,8 +646,11 @@ fn claim4(r: &Runs) -> Eval {
     )
 }
 
-const CLAIM5: &str = "(5) α stays in [α_min, 1] and is continuous (largest per-step change < 0.05) — by \
-                      construction: the command is clipped and filtered, so this is a check, not evidence";
+const CLAIM5: &str = "(5) α stays in [α_min, 1] and is continuous while the robot moves (largest per-step change \
+                      between moving samples < 0.05; the paper's path has no rests, and under \
+                      `scaling.in_rests = \"nominal\"` the clock steps between 1 and the law's α at a rest's ends, \
+                      where the reference stands still) — by construction: the command is clipped and filtered, so \
+                      this is a check, not evidence";
 
 fn claim5(r: &Runs, alpha_min: f64) -> Eval {
     let ts: Vec<&CaseResult> = r
@@ -606,6 +670,7 @@ fn claim5(r: &Runs, alpha_min: f64) -> Eval {
         .flat_map(|c| {
             c.samples
                 .windows(2)
+                .filter(|w| w[0].moving && w[1].moving)
                 .map(|w| (w[1].alpha - w[0].alpha).abs())
         })
         .fold(0.0, f64::max);

@@ -23,6 +23,8 @@ pub struct VariantInfo {
     pub paper: bool,
     /// claims are evaluated under the variant
     pub claims: bool,
+    /// the `[multiverse]` axis and value label it was generated for
+    pub axis: Option<(String, String)>,
 }
 
 /// Metrics a variant shows when it names none.

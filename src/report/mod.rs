@@ -10,6 +10,7 @@ pub mod front_figure;
 pub mod fronts;
 pub mod headroom;
 pub mod html;
+pub mod multiverse;
 pub mod output;
 pub mod summary;
 pub mod tables;

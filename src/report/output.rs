@@ -174,8 +174,10 @@ fn report_context<'a>(
                         show: v.show.clone(),
                         paper: v.paper,
                         claims: v.claims,
+                        axis: v.axis.clone(),
                     })
                     .collect(),
+                multiverse: l.base.multiverse.clone(),
             })
             .collect(),
     }
@@ -361,6 +363,17 @@ pub fn write_reports(
             }
         }
         write_file(dir, "claims.json", crate::report::claims::json(&claims))?;
+        for (name, rows) in &claims {
+            let across = crate::report::tables::across_of(rows);
+            if !across.is_empty() {
+                crate::report::multiverse::figure(
+                    &dir.join(format!("multiverse_{name}.svg")),
+                    &format!("{name}: the claims across the choices the paper leaves open"),
+                    &across,
+                )
+                .map_err(|e| format!("multiverse figure of {name}: {e}"))?;
+            }
+        }
         let across = crate::report::tables::across_robots(&ctx, &comparisons);
         let headroom = crate::report::tables::evaluate_study_headroom(&ctx, cases);
         write_file(

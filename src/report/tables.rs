@@ -271,6 +271,25 @@ pub struct ExperimentInfo {
     pub joints: Vec<String>,
     /// the movable URDF joints it holds still, with their values and why
     pub held: Vec<crate::robot::select::HeldJoint>,
+    /// its design over the choices the paper leaves open
+    pub multiverse: Option<crate::study::experiment::MultiverseConfig>,
+}
+
+/// The claims of a file row set that carry a design, by id.
+pub fn across_of(
+    rows: &[claims::Claim],
+) -> std::collections::BTreeMap<String, super::multiverse::Across> {
+    rows.iter()
+        .filter_map(|r| r.across.clone().map(|a| (r.id.clone(), a)))
+        .collect()
+}
+
+impl ExperimentInfo {
+    /// The segment labels claims 1 and 4 judge at the file's setting (None: every segment).
+    pub fn judged_segments(&self) -> Option<&[String]> {
+        let m = self.multiverse.as_ref()?;
+        m.segments.get(m.judged.as_ref()?).map(|v| v.as_slice())
+    }
 }
 
 /// What `reports/README.md` needs besides the cases.
@@ -366,13 +385,19 @@ pub fn evaluate_claims(
             let variants: Vec<String> = e
                 .variants
                 .iter()
-                .filter(|v| v.claims)
+                .filter(|v| v.claims && v.axis.is_none())
                 .map(|v| v.name.clone())
                 .collect();
-            Some((
-                e.name.clone(),
-                claims::evaluate(set, e.alpha_min, &mine, &variants),
-            ))
+            let mut rows =
+                claims::evaluate(set, e.alpha_min, &mine, &variants, e.judged_segments());
+            if let Some(cfg) = &e.multiverse {
+                let design = super::multiverse::design(cfg, &e.variants);
+                let across = super::multiverse::judge(set, e.alpha_min, &mine, &design);
+                for r in rows.iter_mut().filter(|r| r.variant.is_none()) {
+                    r.across = across.get(&r.id).cloned();
+                }
+            }
+            Some((e.name.clone(), rows))
         })
         .collect()
 }
@@ -514,6 +539,21 @@ fn claims_section(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]) {
         let _ = writeln!(s, "### `{name}`\n");
         s.push_str(&claims::markdown(&rows));
         s.push('\n');
+        let across = across_of(&rows);
+        if !across.is_empty() {
+            let _ = writeln!(
+                s,
+                "Across the choices the paper leaves open (`[multiverse]`, changed one at a time around the file's \
+                 setting; * marks the file's own value). Sensitivity: per axis value, the share of geometries where \
+                 the claim holds when only that choice changes (the start axis splits the family by its start). \
+                 Robustness: over geometries, the mean share of the design's settings under which it holds, with a \
+                 95 % bootstrap interval. Verdict: *holds* (≥ 80 % at the file's setting and no axis value below \
+                 50 %), *fails* (≤ 20 % and no axis value above 50 %), otherwise *depends on* the axes whose values \
+                 fall on both sides of 50 %.\n"
+            );
+            s.push_str(&super::multiverse::markdown(&across, &rows));
+            let _ = writeln!(s, "\n![claims across the design](multiverse_{name}.svg)\n");
+        }
     }
     for e in &ctx.experiments {
         for v in e

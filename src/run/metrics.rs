@@ -61,6 +61,7 @@ pub const DEFINITIONS: &[MetricDef] = &[
     def("qp_fail_count", "–", "QPs that did not return Solved", false),
     def("qp_fallback_count", "–", "steps at which a QP method held its previous decision (the shared fallback policy)", false),
     def("qp_iters_mean", "–", "mean interior-point iterations per QP solve (0 without QPs)", false),
+    def("scenario_start_random", "–", "scenario studies: 1 when the scenario starts at a random point of its start manifold, 0 when at the local minimum of H (the claims' start axis)", false),
     def("scenario_redraws", "–", "scenario studies: draws of this scenario rejected (too close, unreachable, near a limit) before it", false),
     def("cycle_time_budget", "s", "ts_deadline only: the cycle-time budget the law must meet", false),
     def("energy_injected_scaling", "J", "clock methods: energy the scaling's feed-forward Λα̇x′ injects into the robot, ∫ max(P_α, 0) dt with P_α = α̇ ẋᵀΛx′ (run::energy)", false),

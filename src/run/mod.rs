@@ -749,6 +749,10 @@ impl<'a> Runner<'a> {
         if let Some(r) = case.scenario_redraws {
             metrics.insert("scenario_redraws".into(), r as f64);
         }
+        if let Some(s) = &case.scenario {
+            let random = !s.start_at_minimum;
+            metrics.insert("scenario_start_random".into(), f64::from(u8::from(random)));
+        }
         if let Some(law) = &self.decider.law {
             for (k, v) in law.metrics() {
                 metrics.insert(k.into(), v);

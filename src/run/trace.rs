@@ -128,16 +128,21 @@ pub fn csv(
         }
     }
     s.push('\n');
-    // an empty cell: the column does not apply to this case or step
-    let opt = |v: Option<f64>| v.map(|x| format!("{x:.6e}")).unwrap_or_default();
+    // every real value as the shortest text that reads back as the f32 nearest it (about 7 significant
+    // digits: a trace is for plots and replay, metrics come from the f64 samples); an empty cell: the column
+    // does not apply to this case or step
+    let mut text = zmij::Buffer::new();
+    let mut put = |s: &mut String, v: Option<f64>| {
+        s.push(',');
+        if let Some(x) = v {
+            s.push_str(text.format(x as f32));
+        }
+    };
     for (k, x) in samples.iter().enumerate() {
-        let _ = write!(
-            s,
-            "{:.4},{:.6},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3e},{:.3e},{:.3e},{:.3e},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{:.6},{:.6},{:.6}",
-            x.t,
-            x.clock,
-            x.segment + 1,
-            x.moving as u8,
+        let _ = write!(s, "{}", x.t as f32);
+        put(&mut s, Some(x.clock));
+        let _ = write!(s, ",{},{}", x.segment + 1, x.moving as u8);
+        for v in [
             x.sigma,
             x.alpha,
             x.h,
@@ -151,17 +156,18 @@ pub fn csv(
             x.qd_frac,
             x.qmargin,
             x.ref_speed,
-            opt(x.h2),
-            opt(x.hd2),
-            opt(x.curvature),
-            opt(x.tank),
-            x.ee[0],
-            x.ee[1],
-            x.ee[2]
-        );
+        ] {
+            put(&mut s, Some(v));
+        }
+        for v in [x.h2, x.hd2, x.curvature, x.tank] {
+            put(&mut s, v);
+        }
+        for v in x.ee {
+            put(&mut s, Some(v));
+        }
         if has_joints {
             for v in &joint_trace[3 * n * k..3 * n * (k + 1)] {
-                let _ = write!(s, ",{v:.6e}");
+                put(&mut s, Some(*v as f64));
             }
         }
         s.push('\n');

@@ -86,6 +86,35 @@ pub struct ExperimentFile {
     /// front refinement of the sweeps with `refine = true`
     #[serde(default)]
     pub refine: RefineConfig,
+    /// the choices the paper leaves open, as axes of a design over which every claim is judged
+    #[serde(default)]
+    pub multiverse: Option<MultiverseConfig>,
+}
+
+/// `[multiverse]`: a one-at-a-time design around the file's own setting. Each value of a simulation axis other
+/// than the file's own runs as a generated variant (`mv_<key>_<value>`, claims evaluated, a fidelity row); the
+/// segment sets are judged on the runs as they are; the start rule (`scenarios.start = "either"`) and claim 3's
+/// tolerance are read from the family's own runs. `claims.json` reports, per claim, the share of geometries
+/// where it holds at the file's setting, its robustness over the design and its sensitivity per axis value.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MultiverseConfig {
+    /// `"dotted.key" = [values]`: each list holds the file's own value (the file must set the key) and the
+    /// alternatives, numbers or strings
+    pub axes: BTreeMap<String, Vec<toml::Value>>,
+    /// the axes whose generated variants also run the file's sweeps (claim 3 needs them; default none)
+    #[serde(default)]
+    pub sweeps: Vec<String>,
+    /// named sets of segment labels that claims 1 and 4 judge (e.g. `fig3 = ["1→2", "1→3", "3→4"]`); empty:
+    /// every segment
+    #[serde(default)]
+    pub segments: BTreeMap<String, Vec<String>>,
+    /// the set of `segments` judged at the file's setting (required when `segments` is given)
+    #[serde(default)]
+    pub judged: Option<String>,
+    /// the file's own value label per axis (filled when the design is expanded)
+    #[serde(skip)]
+    pub own: BTreeMap<String, String>,
 }
 
 /// A declared alternative to one of the file's choices: the same experiment with `set` applied, for `methods`.
@@ -119,10 +148,13 @@ pub struct VariantConfig {
     /// file's own runs, so `methods` must list every method the variant changes)
     #[serde(default)]
     pub claims: bool,
+    /// the `[multiverse]` axis and value label this variant was generated for (None: declared in the file)
+    #[serde(skip)]
+    pub axis: Option<(String, String)>,
 }
 
 /// Keys a variant may not set: they change the model, the case ids or the variant machinery itself.
-pub const VARIANT_FORBIDDEN_KEYS: [&str; 9] = [
+pub const VARIANT_FORBIDDEN_KEYS: [&str; 10] = [
     "name",
     "robot",
     "armature",
@@ -132,6 +164,7 @@ pub const VARIANT_FORBIDDEN_KEYS: [&str; 9] = [
     "methods",
     "sweeps",
     "variants",
+    "multiverse",
 ];
 
 /// A value per simulated joint: a list in the model's joint order, or a table by joint name.

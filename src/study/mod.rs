@@ -5,6 +5,7 @@
 
 pub mod experiment;
 pub mod golden;
+pub mod multiverse;
 pub mod progress;
 pub mod records;
 pub mod resolve;

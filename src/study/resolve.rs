@@ -293,28 +293,29 @@ pub fn parse_file(
     raw: &toml::Table,
     text: Option<&str>,
 ) -> Result<ExperimentFile, ExperimentError> {
-    serde_path_to_error::deserialize(toml::Value::Table(raw.clone())).map_err(
-        |e: serde_path_to_error::Error<toml::de::Error>| {
-            let at = match (e.inner().span(), text) {
-                (Some(s), Some(t)) => {
-                    let (line, col) = super::experiment::line_col(t, s.start);
-                    format!("line {line}, column {col}: ")
-                }
-                _ => String::new(),
-            };
-            // the dotted key of a value of the wrong type (serde's own message does not name it)
-            let key = e.path().to_string();
-            let key = if key.is_empty() || key == "." {
-                String::new()
-            } else {
-                format!("`{key}`: ")
-            };
-            ExperimentError::Parse {
-                path: path.to_path_buf(),
-                message: format!("{at}{key}{}", e.inner().message().trim()),
+    let mut f: ExperimentFile = serde_path_to_error::deserialize(toml::Value::Table(raw.clone()))
+        .map_err(|e: serde_path_to_error::Error<toml::de::Error>| {
+        let at = match (e.inner().span(), text) {
+            (Some(s), Some(t)) => {
+                let (line, col) = super::experiment::line_col(t, s.start);
+                format!("line {line}, column {col}: ")
             }
-        },
-    )
+            _ => String::new(),
+        };
+        // the dotted key of a value of the wrong type (serde's own message does not name it)
+        let key = e.path().to_string();
+        let key = if key.is_empty() || key == "." {
+            String::new()
+        } else {
+            format!("`{key}`: ")
+        };
+        ExperimentError::Parse {
+            path: path.to_path_buf(),
+            message: format!("{at}{key}{}", e.inner().message().trim()),
+        }
+    })?;
+    super::multiverse::expand(path, raw, &mut f)?;
+    Ok(f)
 }
 
 /// Expand a validated file into its cases on `model`: every listed method once, then every sweep point (in file
@@ -569,6 +570,7 @@ fn variant_cases(
         }
         let mut point = raw.clone();
         point.remove("variants");
+        point.remove("multiverse");
         for (k, value) in &v.set {
             let top = k.split('.').next().unwrap_or(k);
             if VARIANT_FORBIDDEN_KEYS.contains(&top) {

@@ -1,0 +1,184 @@
+//! `[multiverse]`: the choices the paper leaves open as axes of a one-at-a-time design around the file's own
+//! setting. Every value of a simulation axis other than the file's own becomes a generated variant
+//! (`mv_<key>_<value>`) whose claims are evaluated and which gets a fidelity row; the report
+//! (`crate::report::multiverse`) judges every claim across the design.
+
+use super::experiment::{ExperimentFile, VariantConfig, VARIANT_FORBIDDEN_KEYS};
+use super::validate::bad;
+use crate::error::ExperimentError;
+use std::path::Path;
+
+/// The value at `dotted` in `raw`, if the file sets it.
+fn get_dotted<'a>(raw: &'a toml::Table, dotted: &str) -> Option<&'a toml::Value> {
+    let mut parts = dotted.split('.').peekable();
+    let mut t = raw;
+    while let Some(p) = parts.next() {
+        let v = t.get(p)?;
+        if parts.peek().is_none() {
+            return Some(v);
+        }
+        t = v.as_table()?;
+    }
+    None
+}
+
+/// Two axis values are the same choice (an integer and a float of equal value are).
+fn same(a: &toml::Value, b: &toml::Value) -> bool {
+    match (number(a), number(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(x) => Some(*x),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+/// The label of an axis value in tables and figures: `10`, `0.5`, `nominal`.
+pub fn label(v: &toml::Value) -> String {
+    match (number(v), v) {
+        (Some(x), _) => format!("{x}"),
+        (None, toml::Value::String(s)) => s.clone(),
+        (None, other) => other.to_string(),
+    }
+}
+
+/// The generated variant name of `key = value`: letters, digits and `_` only.
+pub fn variant_name(key: &str, value: &toml::Value) -> String {
+    let clean = |s: &str| -> String {
+        s.chars()
+            .map(|c| match c {
+                '.' => 'p',
+                '-' => 'm',
+                c if c.is_ascii_alphanumeric() || c == '_' => c,
+                _ => '_',
+            })
+            .collect()
+    };
+    format!("mv_{}_{}", key.replace('.', "_"), clean(&label(value)))
+}
+
+/// Append the generated variants of `f.multiverse` to `f.variants` (validated against the file `raw`).
+pub fn expand(
+    path: &Path,
+    raw: &toml::Table,
+    f: &mut ExperimentFile,
+) -> Result<(), ExperimentError> {
+    let Some(mut mv) = f.multiverse.clone() else {
+        return Ok(());
+    };
+    if f.scenarios.is_none() {
+        return Err(bad(
+            path,
+            "multiverse",
+            "a design judges claims over a family: allowed only with [scenarios]".into(),
+        ));
+    }
+    if f.claims.is_none() {
+        return Err(bad(
+            path,
+            "multiverse",
+            "a design judges claims: allowed only with `claims`".into(),
+        ));
+    }
+    match (&mv.judged, mv.segments.is_empty()) {
+        (None, false) => {
+            return Err(bad(
+                path,
+                "multiverse.judged",
+                format!(
+                    "missing: allowed: one of the sets of `multiverse.segments` ({})",
+                    mv.segments.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            ))
+        }
+        (Some(j), _) if !mv.segments.contains_key(j) => {
+            return Err(bad(
+                path,
+                "multiverse.judged",
+                format!(
+                    "`{j}`: allowed: one of the sets of `multiverse.segments` ({})",
+                    mv.segments.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            ))
+        }
+        _ => {}
+    }
+    if let Some(k) = mv.sweeps.iter().find(|k| !mv.axes.contains_key(*k)) {
+        return Err(bad(
+            path,
+            "multiverse.sweeps",
+            format!(
+                "`{k}` is not an axis: allowed: keys of `multiverse.axes` ({})",
+                mv.axes.keys().cloned().collect::<Vec<_>>().join(", ")
+            ),
+        ));
+    }
+    for (key, values) in &mv.axes {
+        let at = format!("multiverse.axes.{key}");
+        let top = key.split('.').next().unwrap_or(key);
+        if VARIANT_FORBIDDEN_KEYS.contains(&top) || top == "scenarios" {
+            return Err(bad(
+                path,
+                &at,
+                format!(
+                    "an axis may not set `{top}`: allowed: any key a variant may set (not {}, scenarios)",
+                    VARIANT_FORBIDDEN_KEYS.join(", ")
+                ),
+            ));
+        }
+        let Some(own) = get_dotted(raw, key) else {
+            return Err(bad(
+                path,
+                &at,
+                format!("the file does not set `{key}`: allowed: a key the file sets (its value is the design's centre)"),
+            ));
+        };
+        if !values.iter().any(|v| same(v, own)) {
+            return Err(bad(
+                path,
+                &at,
+                format!(
+                    "{}: allowed: a list that holds the file's own value {}",
+                    values.iter().map(label).collect::<Vec<_>>().join(", "),
+                    label(own)
+                ),
+            ));
+        }
+        mv.own.insert(key.clone(), label(own));
+        for (i, v) in values.iter().enumerate() {
+            if values[..i].iter().any(|w| same(w, v)) {
+                return Err(bad(path, &at, format!("{} is listed twice", label(v))));
+            }
+            if same(v, own) {
+                continue;
+            }
+            let name = variant_name(key, v);
+            if f.variants.iter().any(|x| x.name == name) {
+                return Err(bad(
+                    path,
+                    &at,
+                    format!("the generated variant `{name}` is also declared in [[variants]]"),
+                ));
+            }
+            f.variants.push(VariantConfig {
+                name,
+                set: [(key.clone(), v.clone())].into_iter().collect(),
+                methods: None,
+                sweeps: mv.sweeps.contains(key),
+                deviation: format!("{key} = {} (multiverse axis)", label(own)),
+                why: "a choice the paper leaves open; the design varies it one at a time".into(),
+                show: Vec::new(),
+                paper: false,
+                claims: true,
+                axis: Some((key.clone(), label(v))),
+            });
+        }
+    }
+    f.multiverse = Some(mv);
+    Ok(())
+}

@@ -1,0 +1,204 @@
+//! `[multiverse]`: the design expands into generated variants deterministically, bad designs are refused with
+//! the key named, and a run's `claims.json` judges every claim across the design by the stated rule.
+
+mod common;
+
+use common::cli::{tmp, tsbench};
+use std::path::Path;
+use tsbench::study::{load_with, Override};
+
+fn family(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("experiments")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+#[test]
+fn the_design_expands_into_one_variant_per_changed_value() {
+    let overrides: Vec<Override> = ["scenarios.count=2"]
+        .iter()
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let loaded = load_with(
+        &[family("lwr_paper_family.toml").into()],
+        &Default::default(),
+        &overrides,
+    )
+    .unwrap();
+    let l = &loaded[0];
+    let generated: Vec<(&str, &(String, String))> = l
+        .base
+        .variants
+        .iter()
+        .filter_map(|v| v.axis.as_ref().map(|a| (v.name.as_str(), a)))
+        .collect();
+    let names: Vec<&str> = generated.iter().map(|g| g.0).collect();
+    assert_eq!(
+        names,
+        [
+            "mv_nullspace_d_ns_5",
+            "mv_nullspace_d_ns_20",
+            "mv_nullspace_k_ns_10",
+            "mv_nullspace_k_ns_60",
+            "mv_scaling_in_rests_nominal"
+        ]
+    );
+    // every generated variant runs every method on every scenario, claims on, no sweeps
+    for (name, (axis, value)) in &generated {
+        let v = l.base.variants.iter().find(|v| v.name == *name).unwrap();
+        assert!(v.claims && !v.sweeps && v.methods.is_none());
+        assert_eq!(v.set.keys().collect::<Vec<_>>(), [axis]);
+        let cases: Vec<_> = l
+            .cases
+            .iter()
+            .filter(|c| c.key.variant.as_deref() == Some(*name))
+            .collect();
+        assert_eq!(cases.len(), 2 * l.base.methods.len(), "{name}");
+        assert!(cases.iter().all(|c| c.key.sweep.is_empty()));
+        let id = cases[0].key.id();
+        assert!(id.contains(&format!("variant={name}")), "{id} {value}");
+    }
+    let mv = l.base.multiverse.as_ref().unwrap();
+    assert_eq!(mv.own["nullspace.k_ns"], "20");
+    assert_eq!(mv.own["scaling.in_rests"], "scale");
+}
+
+#[test]
+fn bad_designs_are_refused_naming_the_key() {
+    let file = family("lwr_paper_family.toml");
+    let out = tmp("multiverse", "refused");
+    let o = out.join("never").display().to_string();
+    for (set, key, says) in [
+        (
+            r#"multiverse.axes={"nullspace.k_ns"=[10.0,60.0]}"#,
+            "multiverse.axes.nullspace.k_ns",
+            "the file's own value 20",
+        ),
+        (
+            r#"multiverse.axes={"nullspace.not_a_key"=[1.0,2.0]}"#,
+            "multiverse.axes.nullspace.not_a_key",
+            "does not set",
+        ),
+        (
+            r#"multiverse.axes={"robot"=["lwr4","panda"]}"#,
+            "multiverse.axes.robot",
+            "may not set `robot`",
+        ),
+        (
+            r#"multiverse.judged="everything""#,
+            "multiverse.judged",
+            "fig3",
+        ),
+        (
+            r#"multiverse.axes={"nullspace.k_ns"=[20.0,10.0,10.0]}"#,
+            "multiverse.axes.nullspace.k_ns",
+            "listed twice",
+        ),
+        (
+            r#"multiverse.sweeps=["nullspace.zeta"]"#,
+            "multiverse.sweeps",
+            "not an axis",
+        ),
+        (r#"multiverse.unknown=1"#, "unknown", "unknown field"),
+    ] {
+        let (code, stdout, stderr) = tsbench(&["run", &file, "--set", set, "--out", &o, "--quiet"]);
+        assert_eq!(code, 2, "{set}: {stdout} {stderr}");
+        assert!(
+            stderr.contains(key) && stderr.contains(says),
+            "{set}: {stderr}"
+        );
+        assert!(stderr.contains("lwr_paper_family.toml"), "{stderr}");
+        assert!(!Path::new(&o).exists(), "{set}: nothing is written");
+    }
+}
+
+#[test]
+fn claims_are_judged_across_the_design_by_the_stated_rule() {
+    let out = tmp("multiverse", "run").join("r");
+    let o = out.display().to_string();
+    let file = family("planar4r_paper_family.toml");
+    let (code, _, stderr) = tsbench(&[
+        "run",
+        &file,
+        "--set",
+        "scenarios.count=3",
+        "--set",
+        "variants=[]",
+        "--out",
+        &o,
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let text = std::fs::read_to_string(out.join("claims.json")).unwrap();
+    let claims: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let rows = claims["planar4r_paper_family"].as_array().unwrap();
+    let seven = rows.iter().find(|r| r["id"] == "7").unwrap();
+    let across = &seven["across"];
+    let sens = across["sensitivity"].as_array().unwrap();
+    let cells: Vec<(String, String, bool)> = sens
+        .iter()
+        .map(|s| {
+            (
+                s["axis"].as_str().unwrap().to_string(),
+                s["value"].as_str().unwrap().to_string(),
+                s["own"].as_bool().unwrap(),
+            )
+        })
+        .collect();
+    let want = [
+        ("nullspace.d_ns", "5", true),
+        ("nullspace.d_ns", "2.5", false),
+        ("nullspace.d_ns", "10", false),
+        ("nullspace.k_ns", "0.5", true),
+        ("nullspace.k_ns", "0.25", false),
+        ("nullspace.k_ns", "1", false),
+    ];
+    assert_eq!(
+        cells,
+        want.map(|(a, v, o)| (a.to_string(), v.to_string(), o))
+    );
+    // the file's own values repeat the family row; every share is one of k/3
+    let at_file = seven["fraction"].as_f64().unwrap();
+    for s in sens {
+        let f = s["fraction"].as_f64().unwrap();
+        assert_eq!(s["n"], 3);
+        assert!([0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0]
+            .iter()
+            .any(|x| (x - f).abs() < 1e-12));
+        if s["own"].as_bool().unwrap() {
+            assert_eq!(f, at_file);
+        }
+    }
+    // robustness: the mean share over the five settings, inside its interval
+    assert_eq!(across["settings"], 5);
+    let r = across["robustness"].as_f64().unwrap();
+    let mean_of_cells = sens
+        .iter()
+        .filter(|s| !(s["own"].as_bool().unwrap() && s["axis"] == "nullspace.k_ns"))
+        .map(|s| s["fraction"].as_f64().unwrap())
+        .sum::<f64>()
+        / 5.0;
+    assert!((r - mean_of_cells).abs() < 1e-12, "{r} {mean_of_cells}");
+    let ci = across["robustness_ci95"].as_array().unwrap();
+    assert!(ci[0].as_f64().unwrap() <= r && r <= ci[1].as_f64().unwrap());
+    // the verdict word follows from the shares
+    let fractions: Vec<f64> = sens
+        .iter()
+        .map(|s| s["fraction"].as_f64().unwrap())
+        .collect();
+    let verdict = across["verdict"].as_str().unwrap();
+    if at_file >= 0.8 && fractions.iter().all(|f| *f >= 0.5) {
+        assert_eq!(verdict, "holds");
+    } else if at_file <= 0.2 && fractions.iter().all(|f| *f <= 0.5) {
+        assert_eq!(verdict, "fails");
+    } else {
+        assert!(verdict.starts_with("depends on"), "{verdict}");
+    }
+    let five = rows.iter().find(|r| r["id"] == "5").unwrap();
+    assert_eq!(five["across"]["verdict"], "by construction (checked)");
+    assert!(out.join("multiverse_planar4r_paper_family.svg").exists());
+    let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
+    assert!(readme.contains("![claims across the design](multiverse_planar4r_paper_family.svg)"));
+}
