@@ -191,6 +191,9 @@ struct StudyOptions {
     /// no progress bar and no summary
     #[arg(long)]
     quiet: bool,
+    /// write no traces/ (large studies: about 3 MB per case; metrics, claims and figures are unchanged)
+    #[arg(long)]
+    no_traces: bool,
 }
 
 /// Failure of a command: input errors exit 2, regressions exit 1.
@@ -253,6 +256,7 @@ fn run_and_report(
     let write = WriteOptions {
         force: options.force,
         command: Some(command.into()),
+        skip_traces: options.no_traces,
     };
     experiment.check_output(out, &run, &write)?;
     if !options.quiet {

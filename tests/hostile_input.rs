@@ -337,9 +337,14 @@ fn output_is_checked_locked_and_never_half_written() {
     );
     drop(lock);
     // a failure while staging leaves the previous output complete and removes the staging directory
-    let err =
-        tsbench::report::write::write_run(&out, &[], |_| Vec::new(), |_| Err("injected".into()))
-            .unwrap_err();
+    let err = tsbench::report::write::write_run(
+        &out,
+        &[],
+        |_| Vec::new(),
+        true,
+        |_| Err("injected".into()),
+    )
+    .unwrap_err();
     assert_eq!(err, "injected");
     assert_eq!(
         std::fs::read_to_string(out.join("keep.txt")).unwrap(),
@@ -355,6 +360,7 @@ fn output_is_checked_locked_and_never_half_written() {
         &out,
         &[],
         |_| Vec::new(),
+        true,
         |d| std::fs::write(d.join("new.txt"), "new").map_err(|e| e.to_string()),
     )
     .unwrap();

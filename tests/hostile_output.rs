@@ -74,7 +74,7 @@ fn a_symbolic_link_as_the_output_is_kept_and_its_target_written() {
         .is_symlink());
     assert!(target.join("metrics.json").exists());
     // the library's writer keeps the link too
-    tsbench::report::write::write_run(&link, &[], |_| Vec::new(), |_| Ok(())).unwrap();
+    tsbench::report::write::write_run(&link, &[], |_| Vec::new(), true, |_| Ok(())).unwrap();
     assert!(std::fs::symlink_metadata(&link)
         .unwrap()
         .file_type()

@@ -98,3 +98,24 @@ fn a_numerical_failure_names_its_cause_and_keeps_the_trace_up_to_it() {
     assert!(!out.join("failed").exists());
     assert!(out.join("metrics.json").exists());
 }
+
+#[test]
+fn no_traces_writes_the_same_metrics_and_no_trace_files() {
+    let with = tmp("traces", "with").join("out");
+    let without = tmp("traces", "without").join("out");
+    let (code, _, err) = run_r4(&with, &[]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = run_r4(&without, &["--no-traces"]);
+    assert_eq!(code, 0, "{err}");
+    let read = |d: &Path, f: &str| std::fs::read_to_string(d.join(f)).unwrap();
+    assert_eq!(read(&with, "metrics.json"), read(&without, "metrics.json"));
+    assert_eq!(read(&with, "claims.json"), read(&without, "claims.json"));
+    assert!(with.join("traces/planar4r_hierarchy__ns.csv").exists());
+    let traces: Vec<String> = std::fs::read_dir(without.join("traces"))
+        .map(|d| {
+            d.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    assert!(traces.iter().all(|f| f == "columns.csv"), "{traces:?}");
+}

@@ -470,6 +470,7 @@ impl Study {
         let options = tsbench::WriteOptions {
             force,
             command: Some("tsbench (Python)".into()),
+            skip_traces: false,
         };
         py.allow_threads(|| self.inner.write_reports(&directory, &options))
             .map_err(py_err)

@@ -87,6 +87,8 @@ pub struct WriteOptions {
     pub force: bool,
     /// the command recorded in `run.json` and the report (default `tsbench` library run)
     pub command: Option<String>,
+    /// write no `traces/` (a large study: about 3 MB per case; metrics, claims and figures are unchanged)
+    pub skip_traces: bool,
 }
 
 fn parse_overrides(overrides: &[&str]) -> Result<Vec<Override>, Error> {
@@ -376,6 +378,7 @@ impl Study {
             &self.results,
             &record,
             self.manifest.as_ref(),
+            options.skip_traces,
         )
     }
 

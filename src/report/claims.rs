@@ -444,7 +444,8 @@ const CLAIM2: &str = "(2) every TS law lowers m_u significantly on 1→3 and 3�
                       each law closes at least 25 % of NS's mean gap to H_d over σ on both segments \
                       ((h_NS − h_TS) / gap_NS with h the mean m_u over σ; a quarter of the way from NS to m_u,d is \
                       the least a reader of Fig. 3 would call a significant decrease, and a share does not \
-                      depend on how close NS already is to H_d) and takes longer than NS";
+                      depend on how close NS already is to H_d) and takes longer than NS (the decrease in grams, \
+                      and each law's share at matched extra time read off its sweep, shown beside)";
 
 fn claim2(r: &Runs) -> Eval {
     let (Some(ns), Some(ts)) = (
@@ -486,9 +487,10 @@ fn claim2(r: &Runs) -> Eval {
                 closed
             });
             parts.push(format!(
-                "{:.3} kg ({:.0} % closed)",
+                "{:.3} kg ({:.0} % closed, {:+.1} g)",
                 h(t, *k),
-                100.0 * closed
+                100.0 * closed,
+                1e3 * (h(t, *k) - h(ns, *k))
             ));
             if closed.is_nan() || closed < MIN_GAP_CLOSED {
                 short.push(format!("{m} on {label}"));
@@ -504,7 +506,45 @@ fn claim2(r: &Runs) -> Eval {
     if !short.is_empty() {
         nums.push(format!("below 25 %: {}", short.join(", ")));
     }
+    nums.push(matched_time(r, ns, &ts, &segs));
     eval(nums.join("; "), Some(short.is_empty() && slower), least)
+}
+
+/// Claim 2 at matched extra time: each law's share of NS's gap closed on `segs`, read off the lower envelope of
+/// its sweep (cycle time, mean m_u over σ on the segment) at the cycle time of the law whose own gains are the
+/// fastest, so every law is compared at the same extra time (not part of the verdict).
+fn matched_time(r: &Runs, ns: &CaseResult, ts: &[&CaseResult], segs: &[usize]) -> String {
+    let at = ts
+        .iter()
+        .map(|c| c.metric("cycle_time"))
+        .fold(f64::INFINITY, f64::min);
+    let extra = 100.0 * (at / ns.metric("cycle_time") - 1.0);
+    let mut parts = Vec::new();
+    for m in TS {
+        let mut each = Vec::new();
+        for k in segs {
+            let env =
+                fronts::lower_envelope(&fronts::front(&r.all(m), &format!("h_mean_sigma@seg{k}")));
+            let covered = env.len() >= 2 && env[0].0 <= at && at <= env[env.len() - 1].0;
+            let gap = ns.metric(&format!("hd_gap_mean_sigma@seg{k}"));
+            let h_ns = ns.metric(&format!("h_mean_sigma@seg{k}"));
+            each.push(if covered {
+                let h = fronts::interpolate(&env, at);
+                format!(
+                    "{:.0} % ({:+.1} g)",
+                    100.0 * (h_ns - h) / gap,
+                    1e3 * (h - h_ns)
+                )
+            } else {
+                "outside its front".into()
+            });
+        }
+        parts.push(format!("{m} {}", each.join(" / ")));
+    }
+    format!(
+        "at matched extra time +{extra:.0} % (sweep envelopes): {}",
+        parts.join(", ")
+    )
 }
 
 const CLAIM3: &str = "(3) TS_Hd keeps m_u closest to H_d at equal cycle time: over every cycle time both gain-sweep \

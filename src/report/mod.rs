@@ -1,6 +1,7 @@
 //! Everything written from finished runs: metrics and traces, tables and README, figures, the paper's claims.
 
 pub mod bootstrap;
+pub mod calibration;
 pub mod claims;
 pub mod comparisons;
 pub mod convergence;

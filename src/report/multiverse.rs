@@ -7,9 +7,12 @@
 //!   for claim 3, the tolerance (0, 2, 5 % of NS's gap);
 //! - **robustness**: over geometries, the mean share of the design's settings (the file's and each changed
 //!   one) under which it holds, with a 95 % percentile-bootstrap interval over geometries;
-//! - **verdict**: *holds* (≥ 80 % at the file's setting and no axis value below 50 %), *fails* (≤ 20 % and no
-//!   axis value above 50 %), otherwise *depends on* the axes whose values fall on both sides of 50 % (or
-//!   *depends on the geometry* when no axis moves it across 50 %).
+//! - **calibrated**: with `[calibration]`, the share of the out-of-sample geometries where it holds at the
+//!   calibrated setting (`report::calibration`);
+//! - **verdict**: *holds* (≥ 80 % at the calibrated setting, or the file's without a calibration or
+//!   out-of-sample geometries, and no axis value below 50 %), *fails* (≤ 20 % and no axis value above 50 %),
+//!   otherwise *depends on* the axes whose values fall on both sides of 50 % (or *depends on the geometry* when
+//!   no axis moves it across 50 %).
 
 use super::claims::{self, ClaimSet, Evidence};
 use crate::run::CaseResult;
@@ -59,6 +62,10 @@ pub struct Across {
     /// percentile-bootstrap 95 % interval of `robustness` over geometries
     pub robustness_ci95: [f64; 2],
     pub sensitivity: Vec<AxisValue>,
+    /// the calibrated setting (`[calibration]`) and the share of the out-of-sample geometries where the claim
+    /// holds at it (axis: "calibrated", value: the setting)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub calibrated: Option<AxisValue>,
 }
 
 type Verdicts = BTreeMap<Option<usize>, Option<bool>>;
@@ -135,6 +142,7 @@ pub fn judge(
     alpha_min: f64,
     cases: &[&CaseResult],
     design: &Design,
+    calibration: Option<&super::calibration::Calibration>,
 ) -> BTreeMap<String, Across> {
     let cfg = design.config;
     let judged_set: Option<&[String]> = cfg
@@ -152,12 +160,14 @@ pub fn judge(
     };
     // (axis, value, own, per-claim verdicts by geometry) of every changed setting
     let mut changed: Vec<(String, String, BTreeMap<&'static str, Verdicts>)> = Vec::new();
+    let mut by_variant: BTreeMap<&str, usize> = BTreeMap::new();
     for (axis, value, name) in &design.variants {
         let groups = claims::geometries(cases, Some(name));
         let v = claims::verdicts(set, alpha_min, &groups, judged_set)
             .into_iter()
             .map(|(id, h)| (id, by_geometry(&groups, &h)))
             .collect();
+        by_variant.insert(name, changed.len());
         changed.push((axis.clone(), value.clone(), v));
     }
     for (name, labels) in &cfg.segments {
@@ -226,7 +236,24 @@ pub fn judge(
             }
         }
         let evidence = claims::evidence_of(set, id);
-        let at_file = share("", "", true, &own).fraction;
+        let calibrated = calibration.map(|c| {
+            let at = match c.chosen_variant.as_deref() {
+                None => own.clone(),
+                Some(v) => by_variant
+                    .get(v)
+                    .and_then(|i| changed[*i].2.get(id).cloned())
+                    .unwrap_or_default(),
+            };
+            let out: Verdicts = at
+                .into_iter()
+                .filter(|(k, _)| k.is_some_and(|k| k >= c.out_of_sample_from))
+                .collect();
+            share("calibrated", &c.chosen, false, &out)
+        });
+        let at_file = match &calibrated {
+            Some(c) if c.n > 0 => c.fraction,
+            _ => share("", "", true, &own).fraction,
+        };
         let (robustness, robustness_ci95) = robustness(&own, &settings);
         out.insert(
             id.to_string(),
@@ -236,6 +263,7 @@ pub fn judge(
                 robustness,
                 robustness_ci95,
                 sensitivity: sens,
+                calibrated,
             },
         );
     }
@@ -285,7 +313,7 @@ pub fn design<'a>(
 /// Markdown table of the claims across the design.
 pub fn markdown(across: &BTreeMap<String, Across>, at_file: &[claims::Claim]) -> String {
     let mut s = String::from(
-        "| claim | at the file's setting (95 % interval) | robustness (95 % interval) | sensitivity: share holding per axis value | verdict |\n|---|---|---|---|---|\n",
+        "| claim | at the file's setting (95 % interval) | at the calibrated setting, out of sample | robustness (95 % interval) | sensitivity: share holding per axis value | verdict |\n|---|---|---|---|---|---|\n",
     );
     for (id, a) in across {
         let file = at_file
@@ -320,8 +348,20 @@ pub fn markdown(across: &BTreeMap<String, Across>, at_file: &[claims::Claim]) ->
             })
             .collect::<Vec<_>>()
             .join("; ");
+        let calibrated = match &a.calibrated {
+            Some(c) if c.n > 0 => format!(
+                "{}: {:.0} % of {} [{:.0}, {:.0} %]",
+                c.value,
+                100.0 * c.fraction,
+                c.n,
+                100.0 * c.ci95[0],
+                100.0 * c.ci95[1]
+            ),
+            Some(c) => format!("{}: no geometry out of sample", c.value),
+            None => "–".into(),
+        };
         s.push_str(&format!(
-            "| ({id}) | {file} | {:.0} % [{:.0}, {:.0} %] over {} settings | {sens} | **{}** |\n",
+            "| ({id}) | {file} | {calibrated} | {:.0} % [{:.0}, {:.0} %] over {} settings | {sens} | **{}** |\n",
             100.0 * a.robustness,
             100.0 * a.robustness_ci95[0],
             100.0 * a.robustness_ci95[1],
@@ -354,7 +394,12 @@ pub fn figure(
     use plotters::prelude::*;
     let mut columns: Vec<(String, String, bool)> = Vec::new();
     for a in across.values() {
-        for v in &a.sensitivity {
+        for v in a
+            .calibrated
+            .iter()
+            .filter(|c| c.n > 0)
+            .chain(&a.sensitivity)
+        {
             if !columns.iter().any(|c| c.0 == v.axis && c.1 == v.value) {
                 columns.push((v.axis.clone(), v.value.clone(), v.own));
             }
@@ -368,7 +413,9 @@ pub fn figure(
     let font = |size: f64| ("sans-serif", size).into_font();
     root.draw(&Text::new(title.to_string(), (10, 10), font(16.0)))?;
     root.draw(&Text::new(
-        "share of geometries where the claim holds when one choice changes (* the file's own value)".to_string(),
+        "share of geometries where the claim holds when one choice changes (* the file's own value; \
+         calibrated: at the calibrated setting, out of sample)"
+            .to_string(),
         (10, 32),
         font(12.0),
     ))?;
@@ -377,6 +424,7 @@ pub fn figure(
         let short = axis.rsplit('.').next().unwrap_or(axis).to_string();
         root.draw(&Text::new(short, (x, top - 38), font(12.0)))?;
         let star = if *own { "*" } else { "" };
+        let value = value.rsplit('.').next().unwrap_or(value);
         root.draw(&Text::new(
             format!("{value}{star}"),
             (x, top - 20),
@@ -393,8 +441,9 @@ pub fn figure(
         for (j, (axis, value, _)) in columns.iter().enumerate() {
             let x = left + cw * j as i32;
             let cell = a
-                .sensitivity
+                .calibrated
                 .iter()
+                .chain(&a.sensitivity)
                 .find(|v| &v.axis == axis && &v.value == value);
             let (fill, text) = match cell {
                 Some(v) if v.n > 0 => (colour(v.fraction), format!("{:.0} %", 100.0 * v.fraction)),

@@ -89,7 +89,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Error> {
     };
     check_overwrite(out, &record, force)?;
     let _lock = write::claim_output(out).map_err(|e| Error::io(out, e))?;
-    write_reports(out, &loaded, &cases, &record, None)
+    write_reports(out, &loaded, &cases, &record, None, false)
 }
 
 /// What produced an output directory, kept as `run.json` in it: a later run may replace the directory only if
@@ -178,6 +178,7 @@ fn report_context<'a>(
                     })
                     .collect(),
                 multiverse: l.base.multiverse.clone(),
+                calibration: l.base.calibration.clone(),
             })
             .collect(),
     }
@@ -333,6 +334,7 @@ pub fn write_reports(
     cases: &[CaseResult],
     record: &RunRecord,
     manifest: Option<&Manifest>,
+    skip_traces: bool,
 ) -> Result<(), Error> {
     let ctx = report_context(loaded, &record.command);
     let claims = crate::report::tables::evaluate_claims(&ctx, cases);
@@ -344,7 +346,7 @@ pub fn write_reports(
             .map(|l| l.model.joint_names.clone())
             .unwrap_or_default()
     };
-    write::write_run(out, cases, joint_names, |dir| {
+    write::write_run(out, cases, joint_names, !skip_traces, |dir| {
         write_file(
             dir,
             "metrics.csv",
@@ -363,6 +365,10 @@ pub fn write_reports(
             }
         }
         write_file(dir, "claims.json", crate::report::claims::json(&claims))?;
+        let calibrations = crate::report::tables::evaluate_calibrations(&ctx, cases);
+        if !calibrations.is_empty() {
+            write_file(dir, "calibration.json", pretty(&calibrations)?)?;
+        }
         for (name, rows) in &claims {
             let across = crate::report::tables::across_of(rows);
             if !across.is_empty() {

@@ -273,6 +273,35 @@ pub struct ExperimentInfo {
     pub held: Vec<crate::robot::select::HeldJoint>,
     /// its design over the choices the paper leaves open
     pub multiverse: Option<crate::study::experiment::MultiverseConfig>,
+    /// its predicates from the paper's description of its figures
+    pub calibration: Option<crate::study::experiment::CalibrationConfig>,
+}
+
+/// The calibration of one experiment's runs (None without `[calibration]` and `[multiverse]`).
+pub fn calibrate(
+    e: &ExperimentInfo,
+    mine: &[&CaseResult],
+) -> Option<super::calibration::Calibration> {
+    let (cal, mv) = (e.calibration.as_ref()?, e.multiverse.as_ref()?);
+    let design = super::multiverse::design(mv, &e.variants);
+    Some(super::calibration::calibrate(cal, mine, &design))
+}
+
+/// Every experiment's calibration, by name.
+pub fn evaluate_calibrations(
+    ctx: &ReportContext,
+    cases: &[CaseResult],
+) -> std::collections::BTreeMap<String, super::calibration::Calibration> {
+    ctx.experiments
+        .iter()
+        .filter_map(|e| {
+            let mine: Vec<&CaseResult> = cases
+                .iter()
+                .filter(|c| c.key.experiment == e.name)
+                .collect();
+            Some((e.name.clone(), calibrate(e, &mine)?))
+        })
+        .collect()
 }
 
 /// The claims of a file row set that carry a design, by id.
@@ -392,7 +421,14 @@ pub fn evaluate_claims(
                 claims::evaluate(set, e.alpha_min, &mine, &variants, e.judged_segments());
             if let Some(cfg) = &e.multiverse {
                 let design = super::multiverse::design(cfg, &e.variants);
-                let across = super::multiverse::judge(set, e.alpha_min, &mine, &design);
+                let calibration = calibrate(e, &mine);
+                let across = super::multiverse::judge(
+                    set,
+                    e.alpha_min,
+                    &mine,
+                    &design,
+                    calibration.as_ref(),
+                );
                 for r in rows.iter_mut().filter(|r| r.variant.is_none()) {
                     r.across = across.get(&r.id).cloned();
                 }
@@ -551,6 +587,21 @@ fn claims_section(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]) {
                  50 %), *fails* (≤ 20 % and no axis value above 50 %), otherwise *depends on* the axes whose values \
                  fall on both sides of 50 %.\n"
             );
+            if let Some(c) = ctx
+                .experiments
+                .iter()
+                .find(|e| e.name == name)
+                .and_then(|e| {
+                    let mine: Vec<&CaseResult> = cases
+                        .iter()
+                        .filter(|c| c.key.experiment == e.name)
+                        .collect();
+                    calibrate(e, &mine)
+                })
+            {
+                s.push_str(&super::calibration::markdown(&c));
+                s.push('\n');
+            }
             s.push_str(&super::multiverse::markdown(&across, &rows));
             let _ = writeln!(s, "\n![claims across the design](multiverse_{name}.svg)\n");
         }
@@ -619,6 +670,14 @@ fn experiment_sections(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]
             let _ = writeln!(s, "\n![Fig. 4: the paper's variants](fig4_{name}.svg)\n");
         } else {
             let _ = writeln!(s, "\n![Fig. 3: the paper's variants](fig3_{name}.svg)\n");
+            let cal = ctx
+                .experiments
+                .iter()
+                .find(|e| &e.name == name)
+                .and_then(|e| e.calibration.as_ref());
+            if let Some(cal) = cal {
+                let _ = writeln!(s, "{}\n", super::calibration::caption(cal, &mine));
+            }
         }
         let _ = writeln!(
             s,

@@ -245,6 +245,7 @@ pub fn write_run(
     out: &Path,
     cases: &[CaseResult],
     joint_names: impl Fn(&CaseResult) -> Vec<String> + Sync,
+    traces: bool,
     extra: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), String> {
     let resolved = resolve_output(out)?;
@@ -273,6 +274,7 @@ pub fn write_run(
     // traces in parallel (each file is independent; the first error in case order is reported)
     let written: Vec<std::io::Result<()>> = cases
         .par_iter()
+        .filter(|_| traces)
         .map(|c| {
             let file = c.id.replace('/', "__");
             std::fs::File::create(tmp.join("traces").join(format!("{file}.csv"))).and_then(

@@ -89,6 +89,76 @@ pub struct ExperimentFile {
     /// the choices the paper leaves open, as axes of a design over which every claim is judged
     #[serde(default)]
     pub multiverse: Option<MultiverseConfig>,
+    /// the paper's description of its figures as predicates; the design's setting that meets the most is the
+    /// calibrated one
+    #[serde(default)]
+    pub calibration: Option<CalibrationConfig>,
+}
+
+/// `[calibration]`: the paper's statements about its figures as checks on the runs. Each setting of the
+/// `[multiverse]` design (the file's and every changed one) is scored on the first `geometries` scenarios: a
+/// predicate is met when it holds on at least half of them. The setting that meets the most (ties: the file's
+/// own, then design order) is the calibrated setting, and the claims are judged at it on the other scenarios.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationConfig {
+    /// scenarios 0 … geometries − 1 calibrate; the rest judge the claims out of sample (a family only; a
+    /// file of one geometry evaluates its predicates for the Fig. 3 caption)
+    #[serde(default)]
+    pub geometries: usize,
+    pub predicates: Vec<Predicate>,
+}
+
+/// One statement of the paper as a check on one geometry's runs at the file's parameters.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Predicate {
+    /// letters, digits and `_`
+    pub id: String,
+    /// the sentence of the paper it encodes
+    pub cites: String,
+    pub test: PredicateTest,
+}
+
+/// The checks a predicate can make ("a law": every `ts_*` method of the file; segments by label, e.g. "1→2").
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum PredicateTest {
+    /// NS's mean gap to H_d over σ on `segment` is below its gap on each of `among`
+    NsGapSmallest { segment: String, among: Vec<String> },
+    /// every law's moving time on `segment` is at most `max` × NS's
+    DurationRatioAtMost { segment: String, max: f64 },
+    /// every law closes at least `min` of NS's mean gap to H_d over σ on each of `segments` (as claim 2)
+    GapClosedAtLeast { segments: Vec<String>, min: f64 },
+    /// every law's extra moving time over NS's is longer on each of `segments` than on `reference`
+    ExtraTimeExceeds {
+        segments: Vec<String>,
+        reference: String,
+    },
+    /// `method` first sees h′_n < 0 on `segment` at σ ≤ `sigma`
+    ConcaveFrom {
+        segment: String,
+        method: String,
+        sigma: f64,
+    },
+}
+
+impl PredicateTest {
+    /// The segment labels the predicate names.
+    pub fn segments(&self) -> Vec<&String> {
+        match self {
+            PredicateTest::NsGapSmallest { segment, among } => {
+                std::iter::once(segment).chain(among).collect()
+            }
+            PredicateTest::DurationRatioAtMost { segment, .. }
+            | PredicateTest::ConcaveFrom { segment, .. } => vec![segment],
+            PredicateTest::GapClosedAtLeast { segments, .. } => segments.iter().collect(),
+            PredicateTest::ExtraTimeExceeds {
+                segments,
+                reference,
+            } => segments.iter().chain(std::iter::once(reference)).collect(),
+        }
+    }
 }
 
 /// `[multiverse]`: a one-at-a-time design around the file's own setting. Each value of a simulation axis other
@@ -154,7 +224,7 @@ pub struct VariantConfig {
 }
 
 /// Keys a variant may not set: they change the model, the case ids or the variant machinery itself.
-pub const VARIANT_FORBIDDEN_KEYS: [&str; 10] = [
+pub const VARIANT_FORBIDDEN_KEYS: [&str; 11] = [
     "name",
     "robot",
     "armature",
@@ -165,6 +235,7 @@ pub const VARIANT_FORBIDDEN_KEYS: [&str; 10] = [
     "sweeps",
     "variants",
     "multiverse",
+    "calibration",
 ];
 
 /// A value per simulated joint: a list in the model's joint order, or a table by joint name.

@@ -62,15 +62,106 @@ pub fn variant_name(key: &str, value: &toml::Value) -> String {
     format!("mv_{}_{}", key.replace('.', "_"), clean(&label(value)))
 }
 
-/// Append the generated variants of `f.multiverse` to `f.variants` (validated against the file `raw`).
+/// The segment labels of the file's own path ("1→2", …).
+fn labels(f: &ExperimentFile) -> Vec<String> {
+    f.path
+        .sequence
+        .windows(2)
+        .map(|w| format!("{}→{}", w[0], w[1]))
+        .collect()
+}
+
+/// A segment label the file's path does not have, as an error at `key`.
+fn check_labels<'a>(
+    path: &Path,
+    key: &str,
+    f: &ExperimentFile,
+    named: impl IntoIterator<Item = &'a String>,
+) -> Result<(), ExperimentError> {
+    let have = labels(f);
+    match named.into_iter().find(|l| !have.contains(l)) {
+        Some(l) => Err(bad(
+            path,
+            key,
+            format!(
+                "segment `{l}`: allowed: a segment of the path ({})",
+                have.join(", ")
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Validate `[calibration]`: a family's design, unique ids, the path's segments, finite bounds (a predicate on
+/// a method the run lacks is reported as not judged).
+fn check_calibration(path: &Path, f: &ExperimentFile) -> Result<(), ExperimentError> {
+    use super::experiment::PredicateTest as T;
+    let Some(c) = &f.calibration else {
+        return Ok(());
+    };
+    let family = f.scenarios.is_some();
+    if family && (f.claims.is_none() || f.multiverse.is_none()) {
+        return Err(bad(
+            path,
+            "calibration",
+            "in a family, calibration scores the settings of its design: allowed only with `claims` and \
+             [multiverse]"
+                .into(),
+        ));
+    }
+    if (family && c.geometries == 0) || c.predicates.is_empty() {
+        return Err(bad(
+            path,
+            "calibration",
+            "allowed: geometries ≥ 1 (a family) and at least one predicate".into(),
+        ));
+    }
+    let mut ids = std::collections::BTreeSet::new();
+    for (i, p) in c.predicates.iter().enumerate() {
+        let key = format!("calibration.predicates[{i}]");
+        let ok = !p.id.is_empty() && p.id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !ok || !ids.insert(p.id.clone()) {
+            return Err(bad(
+                path,
+                &format!("{key}.id"),
+                format!(
+                    "`{}`: allowed: a unique name of letters, digits and `_`",
+                    p.id
+                ),
+            ));
+        }
+        check_labels(path, &format!("{key}.test"), f, p.test.segments())?;
+        let bound = match &p.test {
+            T::DurationRatioAtMost { max, .. } => Some(*max),
+            T::GapClosedAtLeast { min, .. } => Some(*min),
+            T::ConcaveFrom { sigma, .. } => Some(*sigma),
+            _ => None,
+        };
+        if bound.is_some_and(|b| !b.is_finite()) {
+            return Err(bad(
+                path,
+                &format!("{key}.test"),
+                "allowed: a finite bound".into(),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Append the generated variants of `f.multiverse` to `f.variants` (validated against the file `raw`) and
+/// validate `[calibration]`.
 pub fn expand(
     path: &Path,
     raw: &toml::Table,
     f: &mut ExperimentFile,
 ) -> Result<(), ExperimentError> {
+    check_calibration(path, f)?;
     let Some(mut mv) = f.multiverse.clone() else {
         return Ok(());
     };
+    for (name, set) in &mv.segments {
+        check_labels(path, &format!("multiverse.segments.{name}"), f, set)?;
+    }
     if f.scenarios.is_none() {
         return Err(bad(
             path,

@@ -571,6 +571,7 @@ fn variant_cases(
         let mut point = raw.clone();
         point.remove("variants");
         point.remove("multiverse");
+        point.remove("calibration");
         for (k, value) in &v.set {
             let top = k.split('.').next().unwrap_or(k);
             if VARIANT_FORBIDDEN_KEYS.contains(&top) {
