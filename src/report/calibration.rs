@@ -7,7 +7,6 @@
 //! Two predicates that no setting meets together are reported as a conflict: incompatible in this simulation,
 //! within the design.
 
-use super::multiverse::Design;
 use crate::run::CaseResult;
 use crate::study::experiment::{CalibrationConfig, Predicate, PredicateTest};
 use serde::Serialize;
@@ -146,12 +145,16 @@ fn share(p: &Predicate, geometries: &[(Option<usize>, Vec<&CaseResult>)]) -> f64
     judged.iter().filter(|h| **h).count() as f64 / judged.len() as f64
 }
 
-/// Score every setting of `design` on the calibration geometries and choose one.
-pub fn calibrate(cfg: &CalibrationConfig, cases: &[&CaseResult], design: &Design) -> Calibration {
+/// Score the file's setting and every generated variant, `(axis, value label, variant name)`, on the
+/// calibration geometries and choose one.
+pub fn calibrate(
+    cfg: &CalibrationConfig,
+    cases: &[&CaseResult],
+    variants: &[(String, String, String)],
+) -> Calibration {
     let mut settings: Vec<(String, Option<String>)> = vec![("file".into(), None)];
     settings.extend(
-        design
-            .variants
+        variants
             .iter()
             .map(|(a, v, name)| (format!("{a}={v}"), Some(name.clone()))),
     );

@@ -2,7 +2,10 @@
 
 pub mod bootstrap;
 pub mod calibration;
+pub mod claim_core;
 pub mod claims;
+pub mod claims_hierarchy;
+pub mod claims_single;
 pub mod comparisons;
 pub mod convergence;
 pub mod fidelity;

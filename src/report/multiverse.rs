@@ -17,7 +17,6 @@
 use super::claims::{self, ClaimSet, Evidence};
 use crate::run::CaseResult;
 use crate::study::experiment::MultiverseConfig;
-use serde::Serialize;
 use std::collections::BTreeMap;
 
 /// Share at the file's setting at or above which a claim can hold (and at or below which it can fail).
@@ -35,38 +34,7 @@ pub struct Design<'a> {
     pub variants: Vec<(String, String, String)>,
 }
 
-/// The share of geometries where a claim holds at one value of one axis.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct AxisValue {
-    pub axis: String,
-    pub value: String,
-    /// the file's own choice on this axis
-    pub own: bool,
-    /// geometries judged (0: the claim cannot be judged there, e.g. claim 3 without sweeps)
-    pub n: usize,
-    pub fraction: f64,
-    /// Wilson score interval, 95 %
-    pub ci95: [f64; 2],
-}
-
-/// A claim across the design.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Across {
-    /// "holds", "fails", "depends on <axes>", "depends on the geometry", "by construction (checked)" or
-    /// "by construction violated"
-    pub verdict: String,
-    /// settings of the design (the file's and each changed one) the claim is judged under
-    pub settings: usize,
-    /// mean over geometries of the share of settings under which the claim holds
-    pub robustness: f64,
-    /// percentile-bootstrap 95 % interval of `robustness` over geometries
-    pub robustness_ci95: [f64; 2],
-    pub sensitivity: Vec<AxisValue>,
-    /// the calibrated setting (`[calibration]`) and the share of the out-of-sample geometries where the claim
-    /// holds at it (axis: "calibrated", value: the setting)
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub calibrated: Option<AxisValue>,
-}
+pub use super::claim_core::{Across, AxisValue};
 
 type Verdicts = BTreeMap<Option<usize>, Option<bool>>;
 

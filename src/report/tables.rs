@@ -284,7 +284,7 @@ pub fn calibrate(
 ) -> Option<super::calibration::Calibration> {
     let (cal, mv) = (e.calibration.as_ref()?, e.multiverse.as_ref()?);
     let design = super::multiverse::design(mv, &e.variants);
-    Some(super::calibration::calibrate(cal, mine, &design))
+    Some(super::calibration::calibrate(cal, mine, &design.variants))
 }
 
 /// Every experiment's calibration, by name.
