@@ -191,7 +191,8 @@ struct StudyOptions {
     /// no progress bar and no summary
     #[arg(long)]
     quiet: bool,
-    /// write no traces/ (large studies: about 3 MB per case; metrics, claims and figures are unchanged)
+    /// write no traces/ and keep no samples of sweep points (large studies: metrics are unchanged, claim 5 is
+    /// checked on the runs at the file's parameters)
     #[arg(long)]
     no_traces: bool,
 }
@@ -241,6 +242,7 @@ fn run_options(o: &StudyOptions, only: &[String], shard: Option<tsbench::Shard>)
         cache: o.cache.clone(),
         allow_large: o.allow_large,
         cancel: None,
+        drop_joint_traces: o.no_traces,
     }
 }
 

@@ -148,6 +148,8 @@ fn claims_are_judged_across_the_design_by_the_stated_rule() {
         })
         .collect();
     let want = [
+        ("hierarchy.level_damping", "local", true),
+        ("hierarchy.level_damping", "task", false),
         ("nullspace.d_ns", "5", true),
         ("nullspace.d_ns", "2.5", false),
         ("nullspace.d_ns", "10", false),
@@ -172,14 +174,14 @@ fn claims_are_judged_across_the_design_by_the_stated_rule() {
         }
     }
     // robustness: the mean share over the five settings, inside its interval
-    assert_eq!(across["settings"], 5);
+    assert_eq!(across["settings"], 6);
     let r = across["robustness"].as_f64().unwrap();
     let mean_of_cells = sens
         .iter()
-        .filter(|s| !(s["own"].as_bool().unwrap() && s["axis"] == "nullspace.k_ns"))
+        .filter(|s| !(s["own"].as_bool().unwrap() && s["axis"] != "hierarchy.level_damping"))
         .map(|s| s["fraction"].as_f64().unwrap())
         .sum::<f64>()
-        / 5.0;
+        / 6.0;
     assert!((r - mean_of_cells).abs() < 1e-12, "{r} {mean_of_cells}");
     let ci = across["robustness_ci95"].as_array().unwrap();
     assert!(ci[0].as_f64().unwrap() <= r && r <= ci[1].as_f64().unwrap());
@@ -201,4 +203,30 @@ fn claims_are_judged_across_the_design_by_the_stated_rule() {
     assert!(out.join("multiverse_planar4r_paper_family.svg").exists());
     let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
     assert!(readme.contains("![claims across the design](multiverse_planar4r_paper_family.svg)"));
+}
+
+#[test]
+fn a_declared_variant_that_sets_exactly_an_axis_value_is_that_value() {
+    let loaded = load_with(
+        &[family("planar4r_paper_family.toml").into()],
+        &Default::default(),
+        &["scenarios.count=1".parse().unwrap()],
+    )
+    .unwrap();
+    let v = &loaded[0].base.variants;
+    let task = v.iter().find(|x| x.name == "task_damping").unwrap();
+    assert_eq!(
+        task.axis,
+        Some(("hierarchy.level_damping".to_string(), "task".to_string()))
+    );
+    assert!(!task.generated);
+    assert!(!v
+        .iter()
+        .any(|x| x.name.starts_with("mv_hierarchy_level_damping")));
+    // a declared variant that changes more than the axis stays a variant of its own
+    let both = v
+        .iter()
+        .find(|x| x.name == "distance_task_damping")
+        .unwrap();
+    assert_eq!(both.axis, None);
 }

@@ -70,6 +70,9 @@ pub struct RunOptions {
     /// set from another thread to stop the run: cases not started are skipped and the run returns
     /// [`Error::Cancelled`]
     pub cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    /// keep no joint traces in the results, and no samples of sweep points (their metrics stay): for a study
+    /// written without traces, whose report then checks claim 5 on the runs at the file's parameters
+    pub drop_joint_traces: bool,
 }
 
 /// The finished cases of a run, in case order.
@@ -87,7 +90,7 @@ pub struct WriteOptions {
     pub force: bool,
     /// the command recorded in `run.json` and the report (default `tsbench` library run)
     pub command: Option<String>,
-    /// write no `traces/` (a large study: about 3 MB per case; metrics, claims and figures are unchanged)
+    /// write no `traces/` (a large study: about 3 MB per case; metrics are unchanged)
     pub skip_traces: bool,
 }
 
@@ -261,6 +264,7 @@ impl Experiment {
                 options.cache.as_deref(),
                 whole,
                 options.cancel.as_ref(),
+                options.drop_joint_traces,
             )
         };
         let results = match options.threads {

@@ -291,7 +291,7 @@ pub fn claim5(r: &Runs, alpha_min: f64) -> Eval {
         .cases
         .iter()
         .copied()
-        .filter(|c| c.key.method.starts_with("ts_"))
+        .filter(|c| c.key.method.starts_with("ts_") && !c.samples.is_empty())
         .collect();
     if ts.is_empty() {
         return missing();

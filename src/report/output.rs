@@ -175,6 +175,7 @@ fn report_context<'a>(
                         paper: v.paper,
                         claims: v.claims,
                         axis: v.axis.clone(),
+                        generated: v.generated,
                     })
                     .collect(),
                 multiverse: l.base.multiverse.clone(),

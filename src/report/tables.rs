@@ -414,7 +414,7 @@ pub fn evaluate_claims(
             let variants: Vec<String> = e
                 .variants
                 .iter()
-                .filter(|v| v.claims && v.axis.is_none())
+                .filter(|v| v.claims && !v.generated)
                 .map(|v| v.name.clone())
                 .collect();
             let mut rows =

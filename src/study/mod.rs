@@ -410,17 +410,21 @@ pub fn run_cases_cached(
     cache: Option<&Path>,
     refine: bool,
 ) -> Result<Vec<CaseResult>, Error> {
-    run_cases_cancellable(loaded, progress, cache, refine, None)
+    run_cases_cancellable(loaded, progress, cache, refine, None, false)
 }
 
 /// [`run_cases_cached`] that another thread can stop by setting `cancel`: cases not started by then are not run,
-/// cases running stop at their next control step, and the study ends with [`Error::Cancelled`].
+/// cases running stop at their next control step, and the study ends with [`Error::Cancelled`]. With
+/// `drop_joint_traces` each result keeps no joint trace, and a sweep point no samples either (its metrics are
+/// kept; the report of a study written without traces reads samples only of the runs at the file's parameters,
+/// so claim 5 is checked on those): a sweep-heavy study then holds about a third of the memory.
 pub fn run_cases_cancellable(
     loaded: &[LoadedExperiment],
     progress: bool,
     cache: Option<&Path>,
     refine: bool,
     cancel: Option<&std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    drop_joint_traces: bool,
 ) -> Result<Vec<CaseResult>, Error> {
     // the first file's methods: a study's files are loaded with one table
     let table = loaded.first().map(|l| l.table.clone()).unwrap_or_default();
@@ -439,11 +443,22 @@ pub fn run_cases_cancellable(
         let cost = |i: usize| jobs[i].1.expected_cost();
         cost(b).total_cmp(&cost(a)).then(a.cmp(&b))
     });
-    let mut indexed = run_round(&jobs, &first, &[], cache, &table, &bar, cancel);
+    let run_one_round =
+        |jobs: &[Job], order: &[usize], done: &[(usize, Result<CaseResult, Error>)]| {
+            let mut out = run_round(jobs, order, done, cache, &table, &bar, cancel);
+            if drop_joint_traces {
+                for r in out.iter_mut().filter_map(|(_, r)| r.as_mut().ok()) {
+                    r.joint_trace = Vec::new();
+                    if !r.key.sweep.is_empty() {
+                        r.samples = Vec::new();
+                    }
+                }
+            }
+            out
+        };
+    let mut indexed = run_one_round(&jobs, &first, &[]);
     let second: Vec<usize> = (0..jobs.len()).filter(matched).collect();
-    indexed.extend(run_round(
-        &jobs, &second, &indexed, cache, &table, &bar, cancel,
-    ));
+    indexed.extend(run_one_round(&jobs, &second, &indexed));
     indexed.sort_by_key(|(i, _)| *i);
     let results: Vec<Result<CaseResult, Error>> = indexed.into_iter().map(|(_, r)| r).collect();
     let mut results: Vec<CaseResult> = results.into_iter().collect::<Result<_, _>>()?;
@@ -472,7 +487,7 @@ pub fn run_cases_cancellable(
                 let cost = |i: usize| round_jobs[i].1.expected_cost();
                 cost(b).total_cmp(&cost(a)).then(a.cmp(&b))
             });
-            let mut out = run_round(&round_jobs, &order, &[], cache, &table, &bar, cancel);
+            let mut out = run_one_round(&round_jobs, &order, &[]);
             out.sort_by_key(|(i, _)| *i);
             for (_, r) in out {
                 results.push(r?);

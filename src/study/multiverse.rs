@@ -248,6 +248,21 @@ pub fn expand(
             if same(v, own) {
                 continue;
             }
+            // a declared variant that sets exactly this value for every method, claims on, is this value
+            let methods = &f.methods;
+            if let Some(d) = f.variants.iter_mut().find(|d| {
+                d.axis.is_none()
+                    && d.claims
+                    && d.set.len() == 1
+                    && d.set.get(key).is_some_and(|x| same(x, v))
+                    && d.methods
+                        .as_ref()
+                        .is_none_or(|m| methods.iter().all(|x| m.contains(x)))
+                    && (d.sweeps || !mv.sweeps.contains(key))
+            }) {
+                d.axis = Some((key.clone(), label(v)));
+                continue;
+            }
             let name = variant_name(key, v);
             if f.variants.iter().any(|x| x.name == name) {
                 return Err(bad(
@@ -267,6 +282,7 @@ pub fn expand(
                 paper: false,
                 claims: true,
                 axis: Some((key.clone(), label(v))),
+                generated: true,
             });
         }
     }
