@@ -42,20 +42,30 @@ fn the_design_expands_into_one_variant_per_changed_value() {
             "mv_nullspace_d_ns_20",
             "mv_nullspace_k_ns_10",
             "mv_nullspace_k_ns_60",
-            "mv_scaling_in_rests_nominal"
+            "mv_scaling_in_rests_nominal",
+            "mv_scaling_laws_ts_g_k_hdot_2",
+            "mv_scaling_laws_ts_gh_k_hdot_2",
+            "mv_scaling_laws_ts_hd_k_hdot_2"
         ]
     );
-    // every generated variant runs every method on every scenario, claims on, no sweeps
+    // a generated variant runs every method (a law's gain: only that law) on every scenario, claims on, no
+    // sweeps
     for (name, (axis, value)) in &generated {
         let v = l.base.variants.iter().find(|v| v.name == *name).unwrap();
-        assert!(v.claims && !v.sweeps && v.methods.is_none());
+        assert!(v.claims && !v.sweeps && v.generated);
+        let law = axis.strip_prefix("scaling.laws.").map(|k| k.split('.').next().unwrap());
+        assert_eq!(v.methods, law.map(|m| vec![m.to_string()]), "{name}");
         assert_eq!(v.set.keys().collect::<Vec<_>>(), [axis]);
         let cases: Vec<_> = l
             .cases
             .iter()
             .filter(|c| c.key.variant.as_deref() == Some(*name))
             .collect();
-        assert_eq!(cases.len(), 2 * l.base.methods.len(), "{name}");
+        let methods = if law.is_some() { 1 } else { l.base.methods.len() };
+        assert_eq!(cases.len(), 2 * methods, "{name}");
+        if let Some(m) = law {
+            assert!(cases.iter().all(|c| c.key.method == m));
+        }
         assert!(cases.iter().all(|c| c.key.sweep.is_empty()));
         let id = cases[0].key.id();
         assert!(id.contains(&format!("variant={name}")), "{id} {value}");

@@ -9,7 +9,7 @@ use serde::Serialize;
 pub struct Eval {
     pub numbers: String,
     pub holds: Option<bool>,
-    /// the number the verdict turns on (its meaning is in [`Claim::headline`])
+    /// the number the verdict turns on (its meaning is in [`super::claims::Claim::headline`])
     pub headline: f64,
 }
 
@@ -95,7 +95,7 @@ pub struct AxisValue {
 /// A claim across the design.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Across {
-    /// "holds", "fails", "depends on <axes>", "depends on the geometry", "by construction (checked)" or
+    /// "holds", "fails", "depends on ⟨axes⟩", "depends on the geometry", "by construction (checked)" or
     /// "by construction violated"
     pub verdict: String,
     /// settings of the design (the file's and each changed one) the claim is judged under

@@ -1,6 +1,7 @@
 //! `[multiverse]`: the choices the paper leaves open as axes of a one-at-a-time design around the file's own
 //! setting. Every value of a simulation axis other than the file's own becomes a generated variant
-//! (`mv_<key>_<value>`) whose claims are evaluated and which gets a fidelity row; the report
+//! (`mv_<key>_<value>`; every method, or only the law whose gains a `scaling.laws.<law>.*` axis sets) whose
+//! claims are evaluated and which gets a fidelity row; the report
 //! (`crate::report::multiverse`) judges every claim across the design.
 
 use super::experiment::{ExperimentFile, VariantConfig, VARIANT_FORBIDDEN_KEYS};
@@ -60,6 +61,13 @@ pub fn variant_name(key: &str, value: &toml::Value) -> String {
             .collect()
     };
     format!("mv_{}_{}", key.replace('.', "_"), clean(&label(value)))
+}
+
+/// The law whose own gains `key` sets (`scaling.laws.<law>.<gain>`), when the file runs it: a variant of that axis
+/// runs only that law and takes every other method from the file's own runs.
+fn law_of(key: &str, methods: &[String]) -> Option<String> {
+    let law = key.strip_prefix("scaling.laws.")?.split('.').next()?;
+    methods.iter().find(|m| *m == law).cloned()
 }
 
 /// The segment labels of the file's own path ("1→2", …).
@@ -274,7 +282,7 @@ pub fn expand(
             f.variants.push(VariantConfig {
                 name,
                 set: [(key.clone(), v.clone())].into_iter().collect(),
-                methods: None,
+                methods: law_of(key, &f.methods).map(|m| vec![m]),
                 sweeps: mv.sweeps.contains(key),
                 deviation: format!("{key} = {} (multiverse axis)", label(own)),
                 why: "a choice the paper leaves open; the design varies it one at a time".into(),
