@@ -53,7 +53,9 @@ fn the_design_expands_into_one_variant_per_changed_value() {
     for (name, (axis, value)) in &generated {
         let v = l.base.variants.iter().find(|v| v.name == *name).unwrap();
         assert!(v.claims && !v.sweeps && v.generated);
-        let law = axis.strip_prefix("scaling.laws.").map(|k| k.split('.').next().unwrap());
+        let law = axis
+            .strip_prefix("scaling.laws.")
+            .map(|k| k.split('.').next().unwrap());
         assert_eq!(v.methods, law.map(|m| vec![m.to_string()]), "{name}");
         assert_eq!(v.set.keys().collect::<Vec<_>>(), [axis]);
         let cases: Vec<_> = l
@@ -61,7 +63,11 @@ fn the_design_expands_into_one_variant_per_changed_value() {
             .iter()
             .filter(|c| c.key.variant.as_deref() == Some(*name))
             .collect();
-        let methods = if law.is_some() { 1 } else { l.base.methods.len() };
+        let methods = if law.is_some() {
+            1
+        } else {
+            l.base.methods.len()
+        };
         assert_eq!(cases.len(), 2 * methods, "{name}");
         if let Some(m) = law {
             assert!(cases.iter().all(|c| c.key.method == m));
