@@ -117,11 +117,6 @@ fn predicates_match_the_metrics_and_the_best_setting_is_chosen() {
 fn bad_predicates_are_refused_naming_the_key() {
     for (set, key, says) in [
         (
-            r#"calibration.predicates=[{id="x",cites="s",test={ns_gap_smallest={segment="1→9",among=["1→3"]}}}]"#,
-            "calibration.predicates[0].test",
-            "segment `1→9`",
-        ),
-        (
             r#"calibration.predicates=[{id="x",cites="s",test={concave_from={segment="3→4",method="ts_gh",sigma=inf}}}]"#,
             "calibration.predicates[0].test",
             "a finite bound",
@@ -137,11 +132,6 @@ fn bad_predicates_are_refused_naming_the_key() {
             "letters, digits",
         ),
         ("calibration.geometries=0", "calibration", "geometries ≥ 1"),
-        (
-            "multiverse.segments.fig3=[\"1→7\"]",
-            "multiverse.segments.fig3",
-            "segment `1→7`",
-        ),
     ] {
         let (out, code, stderr) = run(&[set]);
         assert_eq!(code, 2, "{set}: {stderr}");

@@ -321,7 +321,7 @@ pub fn caption(cfg: &CalibrationConfig, cases: &[&CaseResult]) -> String {
     );
     if !unjudged.is_empty() {
         s.push_str(&format!(
-            "; not judged (a run is missing) {}",
+            "; not judged (a run or segment it names is missing) {}",
             list(&unjudged)
         ));
     }

@@ -70,38 +70,8 @@ fn law_of(key: &str, methods: &[String]) -> Option<String> {
     methods.iter().find(|m| *m == law).cloned()
 }
 
-/// The segment labels of the file's own path ("1→2", …).
-fn labels(f: &ExperimentFile) -> Vec<String> {
-    f.path
-        .sequence
-        .windows(2)
-        .map(|w| format!("{}→{}", w[0], w[1]))
-        .collect()
-}
-
-/// A segment label the file's path does not have, as an error at `key`.
-fn check_labels<'a>(
-    path: &Path,
-    key: &str,
-    f: &ExperimentFile,
-    named: impl IntoIterator<Item = &'a String>,
-) -> Result<(), ExperimentError> {
-    let have = labels(f);
-    match named.into_iter().find(|l| !have.contains(l)) {
-        Some(l) => Err(bad(
-            path,
-            key,
-            format!(
-                "segment `{l}`: allowed: a segment of the path ({})",
-                have.join(", ")
-            ),
-        )),
-        None => Ok(()),
-    }
-}
-
-/// Validate `[calibration]`: a family's design, unique ids, the path's segments, finite bounds (a predicate on
-/// a method the run lacks is reported as not judged).
+/// Validate `[calibration]`: a family's design, unique ids, finite bounds (a predicate on a method or segment
+/// the runs lack, e.g. after `--set` changed the path, is reported as not judged).
 fn check_calibration(path: &Path, f: &ExperimentFile) -> Result<(), ExperimentError> {
     use super::experiment::PredicateTest as T;
     let Some(c) = &f.calibration else {
@@ -138,7 +108,6 @@ fn check_calibration(path: &Path, f: &ExperimentFile) -> Result<(), ExperimentEr
                 ),
             ));
         }
-        check_labels(path, &format!("{key}.test"), f, p.test.segments())?;
         let bound = match &p.test {
             T::DurationRatioAtMost { max, .. } => Some(*max),
             T::GapClosedAtLeast { min, .. } => Some(*min),
@@ -167,9 +136,6 @@ pub fn expand(
     let Some(mut mv) = f.multiverse.clone() else {
         return Ok(());
     };
-    for (name, set) in &mv.segments {
-        check_labels(path, &format!("multiverse.segments.{name}"), f, set)?;
-    }
     if f.scenarios.is_none() {
         return Err(bad(
             path,
