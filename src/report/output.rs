@@ -338,7 +338,8 @@ pub fn write_reports(
     skip_traces: bool,
 ) -> Result<(), Error> {
     let ctx = report_context(loaded, &record.command);
-    let claims = crate::report::tables::evaluate_claims(&ctx, cases);
+    let calibrations = crate::report::tables::evaluate_calibrations(&ctx, cases);
+    let claims = crate::report::tables::evaluate_claims(&ctx, cases, &calibrations);
     let comparisons = crate::report::tables::evaluate_comparisons(&ctx, cases);
     let joint_names = |c: &CaseResult| {
         loaded
@@ -366,7 +367,6 @@ pub fn write_reports(
             }
         }
         write_file(dir, "claims.json", crate::report::claims::json(&claims))?;
-        let calibrations = crate::report::tables::evaluate_calibrations(&ctx, cases);
         if !calibrations.is_empty() {
             write_file(dir, "calibration.json", pretty(&calibrations)?)?;
         }
@@ -405,7 +405,7 @@ pub fn write_reports(
         write_file(
             dir,
             "README.md",
-            crate::report::tables::render_readme(&ctx, cases),
+            crate::report::tables::render_readme(&ctx, cases, &claims, &calibrations),
         )?;
         write_figures(dir, loaded, cases)?;
         // last: it embeds the figures written above

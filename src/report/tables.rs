@@ -398,10 +398,12 @@ pub fn across_robots(
     })
 }
 
-/// The claims of every experiment that declares some, by experiment name.
+/// The claims of every experiment that declares some, by experiment name (judged at the calibrated setting of
+/// `calibrations`, [`evaluate_calibrations`], where an experiment has one).
 pub fn evaluate_claims(
     ctx: &ReportContext,
     cases: &[CaseResult],
+    calibrations: &std::collections::BTreeMap<String, super::calibration::Calibration>,
 ) -> std::collections::BTreeMap<String, Vec<claims::Claim>> {
     ctx.experiments
         .iter()
@@ -421,13 +423,12 @@ pub fn evaluate_claims(
                 claims::evaluate(set, e.alpha_min, &mine, &variants, e.judged_segments());
             if let Some(cfg) = &e.multiverse {
                 let design = super::multiverse::design(cfg, &e.variants);
-                let calibration = calibrate(e, &mine);
                 let across = super::multiverse::judge(
                     set,
                     e.alpha_min,
                     &mine,
                     &design,
-                    calibration.as_ref(),
+                    calibrations.get(&e.name),
                 );
                 for r in rows.iter_mut().filter(|r| r.variant.is_none()) {
                     r.across = across.get(&r.id).cloned();
@@ -438,7 +439,14 @@ pub fn evaluate_claims(
         .collect()
 }
 
-pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
+/// `reports/README.md` from the cases and their claims and calibrations ([`evaluate_claims`],
+/// [`evaluate_calibrations`]).
+pub fn render_readme(
+    ctx: &ReportContext,
+    cases: &[CaseResult],
+    claims_by_experiment: &std::collections::BTreeMap<String, Vec<claims::Claim>>,
+    calibrations: &std::collections::BTreeMap<String, super::calibration::Calibration>,
+) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# tsbench reports\n");
     let _ = writeln!(
@@ -539,7 +547,7 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
         }
     }
     if ctx.experiments.iter().any(|e| e.claims.is_some()) {
-        claims_section(&mut s, ctx, cases);
+        claims_section(&mut s, ctx, claims_by_experiment, calibrations);
     }
     let with_variants: Vec<(String, Vec<super::fidelity::VariantInfo>)> = ctx
         .experiments
@@ -557,7 +565,12 @@ pub fn render_readme(ctx: &ReportContext, cases: &[CaseResult]) -> String {
 }
 
 /// The paper's claims of every experiment that declares them, and Fig. 4 under a variant marked `paper`.
-fn claims_section(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]) {
+fn claims_section(
+    s: &mut String,
+    ctx: &ReportContext,
+    claims_by_experiment: &std::collections::BTreeMap<String, Vec<claims::Claim>>,
+    calibrations: &std::collections::BTreeMap<String, super::calibration::Calibration>,
+) {
     let _ = writeln!(s, "## The paper's claims\n");
     let _ = writeln!(
         s,
@@ -571,11 +584,11 @@ fn claims_section(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]) {
          interval lies above ½, *fails* when it lies below ½, *undecided* otherwise. Claims true by construction \
          (5) are checked and never counted as evidence.\n"
     );
-    for (name, rows) in evaluate_claims(ctx, cases) {
+    for (name, rows) in claims_by_experiment {
         let _ = writeln!(s, "### `{name}`\n");
-        s.push_str(&claims::markdown(&rows));
+        s.push_str(&claims::markdown(rows));
         s.push('\n');
-        let across = across_of(&rows);
+        let across = across_of(rows);
         if !across.is_empty() {
             let _ = writeln!(
                 s,
@@ -583,26 +596,15 @@ fn claims_section(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]) {
                  setting; * marks the file's own value). Sensitivity: per axis value, the share of geometries where \
                  the claim holds when only that choice changes (the start axis splits the family by its start). \
                  Robustness: over geometries, the mean share of the design's settings under which it holds, with a \
-                 95 % bootstrap interval. Verdict: *holds* (≥ 80 % at the file's setting and no axis value below \
-                 50 %), *fails* (≤ 20 % and no axis value above 50 %), otherwise *depends on* the axes whose values \
-                 fall on both sides of 50 %.\n"
+                 95 % bootstrap interval. Verdict: *holds* (≥ 80 % at the calibrated setting out of sample, or at \
+                 the file's setting without a calibration, and no axis value below 50 %), *fails* (≤ 20 % and no \
+                 axis value above 50 %), otherwise *depends on* the axes whose values fall on both sides of 50 %.\n"
             );
-            if let Some(c) = ctx
-                .experiments
-                .iter()
-                .find(|e| e.name == name)
-                .and_then(|e| {
-                    let mine: Vec<&CaseResult> = cases
-                        .iter()
-                        .filter(|c| c.key.experiment == e.name)
-                        .collect();
-                    calibrate(e, &mine)
-                })
-            {
-                s.push_str(&super::calibration::markdown(&c));
+            if let Some(c) = calibrations.get(name) {
+                s.push_str(&super::calibration::markdown(c));
                 s.push('\n');
             }
-            s.push_str(&super::multiverse::markdown(&across, &rows));
+            s.push_str(&super::multiverse::markdown(&across, rows));
             let _ = writeln!(s, "\n![claims across the design](multiverse_{name}.svg)\n");
         }
     }

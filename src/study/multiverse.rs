@@ -150,28 +150,22 @@ pub fn expand(
             "a design judges claims: allowed only with `claims`".into(),
         ));
     }
-    match (&mv.judged, mv.segments.is_empty()) {
-        (None, false) => {
-            return Err(bad(
-                path,
-                "multiverse.judged",
-                format!(
-                    "missing: allowed: one of the sets of `multiverse.segments` ({})",
-                    mv.segments.keys().cloned().collect::<Vec<_>>().join(", ")
-                ),
-            ))
-        }
-        (Some(j), _) if !mv.segments.contains_key(j) => {
-            return Err(bad(
-                path,
-                "multiverse.judged",
-                format!(
-                    "`{j}`: allowed: one of the sets of `multiverse.segments` ({})",
-                    mv.segments.keys().cloned().collect::<Vec<_>>().join(", ")
-                ),
-            ))
-        }
-        _ => {}
+    let judged_ok = match &mv.judged {
+        None => mv.segments.is_empty(),
+        Some(j) => mv.segments.contains_key(j),
+    };
+    if !judged_ok {
+        return Err(bad(
+            path,
+            "multiverse.judged",
+            format!(
+                "{}: allowed: one of the sets of `multiverse.segments` ({})",
+                mv.judged
+                    .as_ref()
+                    .map_or("missing".into(), |j| format!("`{j}`")),
+                mv.segments.keys().cloned().collect::<Vec<_>>().join(", ")
+            ),
+        ));
     }
     if let Some(k) = mv.sweeps.iter().find(|k| !mv.axes.contains_key(*k)) {
         return Err(bad(
