@@ -79,7 +79,7 @@ fn the_search_finds_the_minimum_of_a_quadratic_in_the_oracles_dimension() {
             .map(|(i, (a, c))| (1.0 + i as f64) * (a - c).powi(2))
             .sum()
     };
-    let found = tsbench::run::oracle::minimise(&f, &[1.0; 8], 0.3, 1.0 / 0.3, 3000);
+    let found = tsbench::run::block_search::minimise(&f, &[1.0; 8], 0.3, 1.0 / 0.3, 3000);
     assert!(found.best_value <= found.start_value);
     assert!(found.best_value < 1e-8, "{}", found.best_value);
     for (a, c) in found.best.iter().zip(&centre) {
@@ -108,7 +108,7 @@ fn coupled_quadratic(x: &[f64]) -> f64 {
 
 #[test]
 fn the_segment_blocks_beat_one_whole_search_at_equal_evaluations() {
-    use tsbench::run::oracle::{minimise, minimise_in_blocks, Blocks};
+    use tsbench::run::block_search::{minimise, minimise_in_blocks, Blocks};
     let start = [1.0; 48];
     let blocks = Blocks {
         ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
@@ -307,7 +307,7 @@ fn random_starts_check_the_search_and_report_their_spread() {
 
 #[test]
 fn a_plateau_ends_the_search_before_its_budget() {
-    use tsbench::run::oracle::{minimise_in_blocks, Blocks};
+    use tsbench::run::block_search::{minimise_in_blocks, Blocks};
     let start = [1.0; 48];
     let blocks = |plateau| Blocks {
         ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),

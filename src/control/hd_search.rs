@@ -133,6 +133,7 @@ pub struct StartPoint<'a> {
 }
 
 /// Warm-started search workspace around one probe.
+#[derive(Clone)]
 pub struct ManifoldSearch<P: Probe> {
     pub settings: HdSettings,
     pub probe: P,
@@ -378,6 +379,7 @@ impl<P: Probe> ManifoldSearch<P> {
 }
 
 /// Probe of a single auxiliary criterion: descent −Zᵀh_n on null(J) of the primary task.
+#[derive(Clone)]
 pub struct PoseProbe {
     terms: TaskTerms,
     ns: NullSpace,

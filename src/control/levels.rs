@@ -68,6 +68,7 @@ impl LevelCriterion {
 
 /// All levels evaluated at one configuration. Level index l: 0 primary, 1..=A auxiliary task levels,
 /// A+1 the criterion level.
+#[derive(Clone)]
 pub struct Levels {
     pub terms: TaskTerms,
     pub hier: Hierarchy,
@@ -173,6 +174,7 @@ impl Levels {
 /// Probe of one level l ≥ 1 of a hierarchy for [`crate::control::hd_search::ManifoldSearch`]: descent
 /// d = −J̄_l^{M+} h_{n,l}, stationarity |d|, projection onto the primary pose and the task values of the
 /// auxiliary levels above l.
+#[derive(Clone)]
 pub struct LevelProbe {
     level: usize,
     levels: Levels,

@@ -2,17 +2,20 @@
 //! of every clock method (family clock, offline).
 //!
 //! Problem: minimise J (the mean of H over σ, or of H − H_d) over the α commands
-//! a(τ) = a_ref(τ) + δ(τ) + c (`crate::scaling::schedule`): a_ref is the reference method's own command,
-//! recorded at each of its control steps; δ is piecewise linear between `knots_per_segment` knots over each
-//! segment's nominal moving time; c is one shift. The command reaches the clock exactly as a law's does, through
-//! the same α filter, bounds [α_min, 1] and rest rule (`scaling.in_rests`), so every schedule of the family is
+//! a(τ) = a_ref(τ) + δ(τ) + c + o_k(τ) (`crate::scaling::schedule`): a_ref is the reference method's own
+//! command, recorded at each of its control steps; δ is piecewise linear between `knots_per_segment` knots over
+//! each segment's nominal moving time; c is one shift and o_k one offset per segment (from its rest's
+//! start). The command reaches the clock exactly as a law's does, through the same α filter, bounds [α_min, 1] and rest rule (`scaling.in_rests`), so every schedule of the family is
 //! one a law could produce, and the reference's own (δ = 0, c = 0) is a member: the search starts there, keeps
 //! the best point seen, and never returns worse than the reference. The constraint T(a) = T_budget is met by
-//! the equal-time map (c by bisection on the cycle time of the clock alone, which does not depend on the robot),
-//! so the optimiser sees an unconstrained problem in δ. The URDF's effort and velocity limits are constraints:
-//! a schedule whose run's largest max_i |τ_i| / τ_max,i or max_i |q̇_i| / q̇_max,i exceeds max(1, the
-//! reference's own) is infeasible (`oracle_tau_cap`, `oracle_qd_cap`). Each evaluation of J is one whole closed-loop run
-//! through the shared `Runner` with the schedule as the method's one input (the clock); with `h_mean_sigma`
+//! the equal-time map, by bisection on the cycle time of the clock alone (which does not depend on the robot):
+//! a search's start by c; a candidate of segment b's block by one amount added to the offsets of segments ≥ b,
+//! so the optimiser sees an unconstrained problem in δ and every candidate of a visit commands what the visit's
+//! base commands before segment b starts. Each is therefore simulated from a checkpoint of that prefix
+//! (`Runner::resumed_with`, bit for bit the whole run) instead of from t = 0.
+//! The URDF's effort and velocity limits are constraints: a schedule whose run's largest max_i |τ_i| / τ_max,i or max_i |q̇_i| / q̇_max,i exceeds max(1, the
+//! reference's own) is infeasible (`oracle_tau_cap`, `oracle_qd_cap`). Each evaluation of J is one closed-loop run
+//! (from its checkpoint) through the shared `Runner` with the schedule as the method's one input (the clock); with `h_mean_sigma`
 //! the H_d searches are skipped inside the loop, and the best schedule is rerun once with every metric.
 //! Optimiser (`search`): block-coordinate Nelder–Mead of the `argmin` crate, one block per segment's knots,
 //! visited in path order round after round with `block_evaluations` new evaluations a visit (default), or one
@@ -25,7 +28,7 @@
 
 use super::spec::{parse, to_json, Driver, Family, ResolveInput, Resolved};
 
-pub use super::oracle_params::{OracleObjective, OracleParams, OracleSearch};
+pub use super::oracle_params::{OracleEqualTime, OracleObjective, OracleParams, OracleSearch};
 
 pub fn resolve(r: &ResolveInput) -> Result<Resolved, String> {
     let p: OracleParams = parse(r.table)?;

@@ -33,6 +33,19 @@ pub enum OracleSearch {
     Whole,
 }
 
+/// How a block's candidates meet the budget.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OracleEqualTime {
+    /// one amount added to the offsets of the block's segment and the ones after it (`later_segments`, the
+    /// default): every candidate runs from a checkpoint at its segment's start, and each round ends with a
+    /// visit of the offsets (the time each segment gets), whose candidates run from t = 0
+    LaterSegments,
+    /// one amount added to every segment's offset (`all_segments`): time moves between the block and the whole
+    /// path; every candidate runs from t = 0
+    AllSegments,
+}
+
 /// `[baselines.oracle]`.
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
@@ -55,6 +68,8 @@ pub struct OracleParams {
     /// "segments" (default: block-coordinate over each segment's knots; one search, as "whole", on a path of one
     /// segment) or "whole"
     pub search: OracleSearch,
+    /// "later_segments" (default) or "all_segments": what a block's candidates move to meet the budget
+    pub equal_time: OracleEqualTime,
     /// new evaluations one visit of a segment's block may spend with `search = "segments"` (default 25)
     pub block_evaluations: usize,
     /// most knot refinements m → 2m − 1 after the first search, each with `max_evaluations` (default 0)
@@ -84,6 +99,7 @@ impl Default for OracleParams {
             max_evaluations: 200,
             initial_step: 0.1,
             search: OracleSearch::Segments,
+            equal_time: OracleEqualTime::LaterSegments,
             block_evaluations: 25,
             refinements: 0,
             refine_tol: 0.01,

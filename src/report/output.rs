@@ -245,6 +245,7 @@ fn write_oracles(
                         "knot_times": o.knot_times,
                         "knots_delta": o.knots_delta,
                         "shift": o.shift,
+                        "segment_offsets": o.segment_offsets,
                         "levels": o.levels,
                         "start_bests": o.start_bests,
                         "history": o.history,

@@ -4,8 +4,10 @@
 //! A single auxiliary task is the hierarchy with no auxiliary task levels ([`stack::Stack`]); every law and
 //! every baseline goes through this loop on every experiment the method table allows.
 
+pub mod block_search;
 pub mod cancel;
 pub mod case;
+mod checkpoint;
 pub mod diagnose;
 pub mod energy;
 pub mod floor;
@@ -425,7 +427,7 @@ pub enum StepStatus {
 pub struct Runner<'a> {
     model: &'a Model,
     case: &'a Case,
-    crit: Box<dyn Criterion>,
+    crit: std::sync::Arc<dyn Criterion>,
     path: Path,
     stack: Stack,
     decider: Decider,
@@ -461,7 +463,9 @@ impl<'a> Runner<'a> {
     pub fn new(model: &'a Model, case: &'a Case, driver: &Driver) -> Result<Self, RunError> {
         let st = &case.settings;
         let n = model.nv;
-        let crit: Box<dyn Criterion> = criterion_by_name(&st.criterion).expect("validated at load");
+        let crit: std::sync::Arc<dyn Criterion> = criterion_by_name(&st.criterion)
+            .expect("validated at load")
+            .into();
         let path = setup::build_path(st, model);
         let stack = Stack::new(model, st);
         let q0 =

@@ -1,285 +1,146 @@
 //! The `oracle` method's run (see `crate::methods::oracle` for the problem): the reference run, the start
 //! schedule, the search over whole closed-loop runs, and the best schedule rerun with every metric.
 
+use super::block_search::{search_blocks, BlockObjective, Blocks, SearchOutcome};
 use super::case::Case;
 use super::result::{CaseResult, OracleLevel, OracleRecord};
 use super::{run_driver, RunError, Runner, StepStatus};
-use crate::methods::oracle::{OracleObjective, OracleParams, OracleSearch};
+use crate::methods::oracle::{OracleEqualTime, OracleObjective, OracleParams, OracleSearch};
 use crate::methods::table::Driver;
 use crate::robot::model::Model;
-use crate::scaling::schedule::{RecordedCommand, Schedule};
-use argmin::core::{CostFunction, Error, Executor};
-use argmin::solver::neldermead::NelderMead;
-use rayon::prelude::*;
-use std::collections::HashMap;
+use crate::scaling::schedule::{ClockModel, RecordedCommand, Schedule};
 use std::ops::Range;
 use std::sync::{Arc, Mutex};
 
-/// The objective of one schedule: one whole run (H_d searches off unless the objective needs them); a run
-/// whose largest torque ratio max_i |τ_i| / τ_max,i or velocity ratio max_i |q̇_i| / q̇_max,i exceeds its cap
-/// in `caps` is infeasible (`f64::MAX`), as is a run that fails.
-fn evaluate(
-    model: &Model,
-    case: &Case,
-    schedule: Schedule,
+/// The oracle's search problem at one level and start. A point is x = (δ at every knot, one offset per
+/// segment); the shift c of `base` is fixed. A visit of segment b's knots meets the budget by moving the
+/// offsets of segments ≥ b together (`Schedule::equal_time_from`), so its candidates command what the
+/// visit's base commands before segment b starts, and each is simulated from a checkpoint of that prefix.
+struct OracleProblem<'a> {
+    model: &'a Model,
+    case: &'a Case,
+    clock: &'a ClockModel,
+    /// knots, offsets ignored (taken from the point), shift fixed
+    base: Schedule,
+    /// the budget on the continuous clock \[s\]
+    target: f64,
     objective: OracleObjective,
+    equal_time: OracleEqualTime,
+    /// largest torque and velocity ratios a feasible run may reach
     caps: (f64, f64),
-) -> f64 {
-    let driver = Driver::Schedule(Arc::new(schedule));
-    let Ok(runner) = Runner::new(model, case, &driver) else {
-        return f64::MAX;
-    };
-    let mut runner = match objective {
-        OracleObjective::HMeanSigma => runner.without_hd_search(),
-        OracleObjective::HdGapMeanSigma => runner,
-    };
-    loop {
-        match runner.step() {
-            Ok(StepStatus::Running) => {}
-            Ok(StepStatus::Finished) => break,
-            Err(_) => return f64::MAX,
+    /// the last prefix run: (its key, the run before its first step at segment b's start)
+    checkpoint: Mutex<Option<(Vec<u64>, Runner<'a>)>>,
+}
+
+impl<'a> OracleProblem<'a> {
+    fn knots(&self) -> usize {
+        self.base.len()
+    }
+
+    /// The first segment whose offsets a candidate of `block` moves: the block's own under
+    /// `equal_time = "later_segments"`, else (and for the block of the offsets) 0: every segment.
+    fn segment_of(&self, block: &Range<usize>) -> usize {
+        match self.equal_time {
+            OracleEqualTime::LaterSegments if block.start < self.knots() => {
+                block.start / self.base.knots_per_segment()
+            }
+            _ => 0,
         }
     }
-    match runner.finish(None) {
-        Ok(r) => {
-            let j = r.metric(objective.metric());
-            if j.is_finite()
-                && r.metric("tau_limit_ratio_max") <= caps.0
-                && r.metric("qd_limit_ratio_max") <= caps.1
-            {
-                j
-            } else {
-                f64::MAX
+
+    fn schedule(&self, x: &[f64]) -> Schedule {
+        let n = self.knots();
+        self.base
+            .with(&x[..n], self.base.shift)
+            .with_offsets(&x[n..])
+    }
+
+    /// What the run before segment b's start depends on: the knots and offsets of the segments before b.
+    fn prefix_key(&self, x: &[f64], b: usize) -> Vec<u64> {
+        let (n, k) = (self.knots(), self.base.knots_per_segment());
+        x[..b * k]
+            .iter()
+            .chain(&x[n..n + b])
+            .map(|v| v.to_bits())
+            .collect()
+    }
+
+    /// A run of `schedule` positioned before its first step at segment b's start: a copy of the checkpoint when
+    /// its prefix is this one's, else a new prefix run (which becomes the checkpoint). None if it fails.
+    fn resumed(&self, x: &[f64], b: usize, schedule: Arc<Schedule>) -> Option<Runner<'a>> {
+        let key = self.prefix_key(x, b);
+        let mut slot = self.checkpoint.lock().expect("checkpoint");
+        if let Some((k, runner)) = slot.as_ref() {
+            if *k == key {
+                return runner.resumed_with(schedule);
             }
         }
-        Err(_) => f64::MAX,
-    }
-}
-
-/// What [`minimise`] found.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SearchOutcome {
-    /// the best point seen and its objective
-    pub best: Vec<f64>,
-    pub best_value: f64,
-    /// the objective at the start point
-    pub start_value: f64,
-    /// best objective after each evaluation, in evaluation order
-    pub history: Vec<f64>,
-}
-
-/// The evaluations of a search: every one is counted and remembered (by the bits of its whole point), and the
-/// best one is kept (the first on ties, in evaluation order).
-#[derive(Default)]
-struct Log {
-    seen: HashMap<Vec<u64>, f64>,
-    history: Vec<f64>,
-    best: Option<(f64, Vec<f64>)>,
-}
-
-impl Log {
-    fn record(&mut self, x: &[f64], j: f64) {
-        self.seen.insert(bits(x), j);
-        if self.best.as_ref().is_none_or(|(b, _)| j < *b) {
-            self.best = Some((j, x.to_vec()));
-        }
-        let best = self.best.as_ref().map(|b| b.0).unwrap_or(j);
-        self.history.push(best);
-    }
-}
-
-fn bits(x: &[f64]) -> Vec<u64> {
-    x.iter().map(|v| v.to_bits()).collect()
-}
-
-/// The search ran out of its evaluation budget (ends the optimiser; the best point seen is kept).
-#[derive(Debug, thiserror::Error)]
-#[error("evaluation budget spent")]
-struct BudgetSpent;
-
-/// One block's view of the objective as the optimiser owns it: the block's coordinates are the optimiser's
-/// point, the others stay at `base`; evaluations go into the shared log, up to `end` evaluations in all.
-struct BlockProblem<'a> {
-    objective: &'a (dyn Fn(&[f64]) -> f64 + Sync),
-    base: &'a [f64],
-    block: Range<usize>,
-    end: usize,
-    log: &'a Mutex<Log>,
-}
-
-impl BlockProblem<'_> {
-    fn whole(&self, y: &[f64]) -> Vec<f64> {
-        let mut x = self.base.to_vec();
-        x[self.block.clone()].copy_from_slice(y);
-        x
-    }
-}
-
-impl CostFunction for BlockProblem<'_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-
-    fn cost(&self, y: &Self::Param) -> Result<f64, Error> {
-        let x = self.whole(y);
-        {
-            let log = self.log.lock().expect("log");
-            if let Some(j) = log.seen.get(&bits(&x)) {
-                return Ok(*j);
-            }
-            if log.history.len() >= self.end {
-                return Err(BudgetSpent.into());
+        let driver = Driver::Schedule(schedule.clone());
+        let runner = Runner::new(self.model, self.case, &driver).ok()?;
+        let mut runner = match self.objective {
+            OracleObjective::HMeanSigma => runner.without_hd_search(),
+            OracleObjective::HdGapMeanSigma => runner,
+        };
+        let from = self.base.segment_start(b);
+        while runner.clock() < from {
+            match runner.step() {
+                Ok(StepStatus::Running) => {}
+                _ => return None,
             }
         }
-        let j = (self.objective)(&x);
-        self.log.lock().expect("log").record(&x, j);
-        Ok(j)
+        let copy = runner.resumed_with(schedule);
+        *slot = Some((key, runner));
+        copy
     }
-}
 
-/// How the search is split (see [`minimise_in_blocks`]).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Blocks {
-    /// coordinate ranges, visited in order, round after round
-    pub ranges: Vec<Range<usize>>,
-    /// evaluations one visit of a block may spend
-    pub evaluations_per_visit: usize,
-    /// (window, fraction): end the search after a visit when the best moved by at most `fraction` of its gain
-    /// since the start over the last `window` evaluations (a plateau); None: only the budget ends it
-    pub plateau: Option<(usize, f64)>,
-}
-
-/// Minimise `objective` from `start` with at most `max_evaluations` evaluations: Nelder–Mead (`argmin`) over
-/// the whole point, from the axis simplex {start, start + step·e_i} (a step goes down instead where
-/// start_i + step > `upper`), whose n + 1 points are evaluated first, in parallel over rayon and recorded in
-/// vertex order. The best point seen is returned, so never one worse than the start. Deterministic for any
-/// thread count.
-pub fn minimise(
-    objective: &(dyn Fn(&[f64]) -> f64 + Sync),
-    start: &[f64],
-    step: f64,
-    upper: f64,
-    max_evaluations: usize,
-) -> SearchOutcome {
-    let blocks = Blocks {
-        ranges: std::iter::once(0..start.len()).collect(),
-        evaluations_per_visit: max_evaluations,
-        plateau: None,
-    };
-    minimise_in_blocks(objective, start, &blocks, step, upper, max_evaluations)
-}
-
-/// Block-coordinate Nelder–Mead: visit the blocks in order, round after round; a visit runs [`minimise`]'s
-/// search over that block's coordinates only (the others held at the best point so far) with at most
-/// `evaluations_per_visit` new evaluations, and the next visit starts from the best point seen. Points already
-/// evaluated are looked up, not rerun or counted; the search ends when `max_evaluations` are spent or a whole
-/// round finds nothing new to evaluate. Never worse than the start; deterministic for any thread count.
-pub fn minimise_in_blocks(
-    objective: &(dyn Fn(&[f64]) -> f64 + Sync),
-    start: &[f64],
-    blocks: &Blocks,
-    step: f64,
-    upper: f64,
-    max_evaluations: usize,
-) -> SearchOutcome {
-    let log = Mutex::new(Log::default());
-    let mut x = start.to_vec();
-    'rounds: loop {
-        let round_start = log.lock().expect("log").history.len();
-        for block in &blocks.ranges {
-            let spent = log.lock().expect("log").history.len();
-            if spent >= max_evaluations {
-                break 'rounds;
+    /// J of a finished run: its objective metric, or `f64::MAX` when it failed or broke a cap.
+    fn value(&self, mut runner: Runner) -> f64 {
+        loop {
+            match runner.step() {
+                Ok(StepStatus::Running) => {}
+                Ok(StepStatus::Finished) => break,
+                Err(_) => return f64::MAX,
             }
-            let end = (spent + blocks.evaluations_per_visit).min(max_evaluations);
-            visit(objective, &x, block.clone(), step, upper, end, &log);
-            let l = log.lock().expect("log");
-            if let Some((_, best)) = &l.best {
-                x.clone_from(best);
-            }
-            if let Some((window, fraction)) = blocks.plateau {
-                let h = &l.history;
-                if window > 0 && h.len() > window {
-                    let (first, then, now) = (h[0], h[h.len() - 1 - window], h[h.len() - 1]);
-                    if then - now <= fraction * (first - now) {
-                        break 'rounds;
-                    }
+        }
+        match runner.finish(None) {
+            Ok(r) => {
+                let j = r.metric(self.objective.metric());
+                if j.is_finite()
+                    && r.metric("tau_limit_ratio_max") <= self.caps.0
+                    && r.metric("qd_limit_ratio_max") <= self.caps.1
+                {
+                    j
+                } else {
+                    f64::MAX
                 }
             }
+            Err(_) => f64::MAX,
         }
-        if log.lock().expect("log").history.len() == round_start {
-            break;
-        }
-    }
-    let log = log.into_inner().expect("log");
-    let start_value = log.seen.get(&bits(start)).copied().unwrap_or(f64::NAN);
-    let (best_value, best) = log.best.unwrap_or((start_value, start.to_vec()));
-    SearchOutcome {
-        best,
-        best_value,
-        start_value,
-        history: log.history,
     }
 }
 
-/// One visit of `block` from `x`: the axis simplex's points not seen yet evaluated in parallel (as many as the
-/// budget `end` leaves, recorded in vertex order), then Nelder–Mead until the budget or its tolerance.
-fn visit(
-    objective: &(dyn Fn(&[f64]) -> f64 + Sync),
-    x: &[f64],
-    block: Range<usize>,
-    step: f64,
-    upper: f64,
-    end: usize,
-    log: &Mutex<Log>,
-) {
-    let problem = BlockProblem {
-        objective,
-        base: x,
-        block: block.clone(),
-        end,
-        log,
-    };
-    let y0 = x[block].to_vec();
-    let mut simplex = vec![y0.clone()];
-    for i in 0..y0.len() {
-        let mut p = y0.clone();
-        p[i] += if p[i] + step <= upper { step } else { -step };
-        simplex.push(p);
+impl BlockObjective for OracleProblem<'_> {
+    fn complete(&self, x: &[f64], block: &Range<usize>) -> Option<Vec<f64>> {
+        let n = self.knots();
+        let b = self.segment_of(block);
+        let offsets =
+            self.base
+                .with_offsets(&x[n..])
+                .equal_time_from(self.clock, &x[..n], b, self.target)?;
+        let mut whole = x[..n].to_vec();
+        whole.extend(offsets);
+        Some(whole)
     }
-    let fresh: Vec<Vec<f64>> = {
-        let l = log.lock().expect("log");
-        let mut fresh: Vec<Vec<f64>> = Vec::new();
-        for p in &simplex {
-            let w = problem.whole(p);
-            if !l.seen.contains_key(&bits(&w)) && !fresh.contains(&w) {
-                fresh.push(w);
-            }
-        }
-        fresh.truncate(end.saturating_sub(l.history.len()));
-        fresh
-    };
-    // the case's cancellation flag goes with the evaluations to the threads that run them
-    let flag = super::cancel::current();
-    let values: Vec<f64> = fresh
-        .par_iter()
-        .map(|w| super::cancel::with_flag(flag.clone(), || objective(w)))
-        .collect();
-    let complete = {
-        let mut l = log.lock().expect("log");
-        for (w, j) in fresh.iter().zip(values) {
-            l.record(w, j);
-        }
-        simplex
-            .iter()
-            .all(|p| l.seen.contains_key(&bits(&problem.whole(p))))
-            && l.history.len() < end
-    };
-    if complete {
-        // the budget error and a collapsed simplex both end the search; the log has its outcome
-        if let Ok(solver) = NelderMead::new(simplex).with_sd_tolerance(1e-12) {
-            let _ = Executor::new(problem, solver)
-                .configure(|s| s.max_iters(end as u64))
-                .run();
+
+    /// The objective of one schedule: its closed-loop run (H_d searches off unless the objective needs them)
+    /// from the checkpoint before segment b; a run whose largest torque ratio max_i |τ_i| / τ_max,i or
+    /// velocity ratio max_i |q̇_i| / q̇_max,i exceeds its cap in `caps` is infeasible (`f64::MAX`), as is a run
+    /// that fails.
+    fn cost(&self, x: &[f64], block: &Range<usize>) -> f64 {
+        let schedule = Arc::new(self.schedule(x));
+        match self.resumed(x, self.segment_of(block), schedule) {
+            Some(runner) => self.value(runner),
+            None => f64::MAX,
         }
     }
 }
@@ -363,50 +224,84 @@ pub fn run_oracle(
     let search_start = std::time::Instant::now();
     let mut history = Vec::new();
     let mut levels: Vec<OracleLevel> = Vec::new();
-    let mut best = base.delta.clone();
+    // the best point so far: knots δ, offsets and the shift of the search it came from
+    let (mut best_delta, mut best_offsets, mut best_shift) =
+        (base.delta.clone(), base.offsets.clone(), 0.0);
     let mut start_value = f64::NAN;
     let mut best_value = f64::NAN;
     let mut start_bests = Vec::new();
     for level in 0..=params.refinements {
         if level > 0 {
-            base = base.with(&best, 0.0).refined();
-            best = base.delta.clone();
+            base = base
+                .with(&best_delta, best_shift)
+                .with_offsets(&best_offsets)
+                .refined();
+            best_delta = base.delta.clone();
         }
-        let objective = |raw: &[f64]| match base.equal_time(&clock, raw, target) {
-            Some(c) => evaluate(model, case, base.with(raw, c), params.objective, caps),
-            None => f64::MAX,
-        };
-        let k = base.knots_per_segment();
+        let (n, k) = (base.len(), base.knots_per_segment());
         let plateau = (params.plateau_evaluations > 0)
             .then_some((params.plateau_evaluations, params.refine_tol));
         let blocks = match params.search {
             // one segment is one block: a restart would only throw its simplex away
-            OracleSearch::Segments if best.len() > k => Blocks {
-                ranges: (0..best.len() / k).map(|b| b * k..(b + 1) * k).collect(),
+            OracleSearch::Segments if n > k => Blocks {
+                // under "later_segments" a visit cannot move time to earlier segments: each round ends with a
+                // visit of the offsets themselves (the time each segment gets), met by all of them together
+                ranges: (0..n / k)
+                    .map(|b| b * k..(b + 1) * k)
+                    .chain(
+                        (params.equal_time == OracleEqualTime::LaterSegments)
+                            .then_some(n..n + n / k),
+                    )
+                    .collect(),
                 evaluations_per_visit: params.block_evaluations,
                 plateau,
             },
             OracleSearch::Segments | OracleSearch::Whole => Blocks {
-                ranges: std::iter::once(0..best.len()).collect(),
+                ranges: std::iter::once(0..n).collect(),
                 evaluations_per_visit: params.max_evaluations,
                 plateau,
             },
         };
-        // the coarse level also searches from seeded random corrections: a check that the search from the
-        // reference is not stuck in a local minimum (their spread is reported)
-        let mut points = vec![best.clone()];
+        // (δ, offsets, shift) of each start: the best so far (the reference's own schedule at level 0, its
+        // shift set by the equal-time map), then at the coarse level seeded random corrections, a check that
+        // the search from the reference is not stuck in a local minimum (their spread is reported)
+        let mut starts = vec![(
+            best_delta.clone(),
+            best_offsets.clone(),
+            (level > 0).then_some(best_shift),
+        )];
         if level == 0 {
-            points.extend(
-                (0..params.random_starts).map(|s| {
-                    random_correction(best.len(), params.start_spread, params.start_seed, s)
-                }),
-            );
+            starts.extend((0..params.random_starts).map(|s| {
+                (
+                    random_correction(n, params.start_spread, params.start_seed, s),
+                    vec![0.0; base.segments()],
+                    None,
+                )
+            }));
         }
-        let mut found: Option<SearchOutcome> = None;
-        for from in &points {
-            let this = minimise_in_blocks(
-                &objective,
-                from,
+        let mut found: Option<(SearchOutcome, f64)> = None;
+        for (delta, offsets, shift) in starts {
+            let at = base.with_offsets(&offsets);
+            let Some(shift) = shift.or_else(|| at.equal_time(&clock, &delta, target)) else {
+                continue;
+            };
+            let problem = OracleProblem {
+                model,
+                case,
+                clock: &clock,
+                // each search holds its start's cycle time exactly (within a fraction of a step of the budget)
+                target: at.cycle_time_of(&clock, &delta, shift),
+                base: at.with(&delta, shift),
+                objective: params.objective,
+                equal_time: params.equal_time,
+                caps,
+                checkpoint: Mutex::new(None),
+            };
+            let mut x0 = delta;
+            x0.extend(offsets);
+            let this = search_blocks(
+                &problem,
+                &x0,
                 &blocks,
                 params.initial_step,
                 f64::INFINITY,
@@ -421,15 +316,20 @@ pub fn run_oracle(
             }
             if found
                 .as_ref()
-                .is_none_or(|f| this.best_value < f.best_value)
+                .is_none_or(|f| this.best_value < f.0.best_value)
             {
-                found = Some(this);
+                found = Some((this, shift));
             }
         }
-        let found = found.expect("at least the reference's start");
+        let (found, shift) = found.ok_or_else(|| RunError::Setup {
+            key: "baselines.oracle",
+            message: "no schedule meets the budget".into(),
+        })?;
         let gained = best_value - found.best_value;
         best_value = found.best_value;
-        best = found.best;
+        best_delta = found.best[..n].to_vec();
+        best_offsets = found.best[n..].to_vec();
+        best_shift = shift;
         levels.push(OracleLevel {
             knots_per_segment: k,
             evaluations: history.len() - levels.iter().map(|l| l.evaluations).sum::<usize>(),
@@ -441,13 +341,9 @@ pub fn run_oracle(
             break;
         }
     }
-    let shift = base
-        .equal_time(&clock, &best, target)
-        .ok_or_else(|| RunError::Setup {
-            key: "baselines.oracle",
-            message: "no schedule meets the budget".into(),
-        })?;
-    let schedule = base.with(&best, shift);
+    let schedule = base
+        .with(&best_delta, best_shift)
+        .with_offsets(&best_offsets);
     let search_seconds = search_start.elapsed().as_secs_f64();
     let mut result = run_driver(model, case, &Driver::Schedule(Arc::new(schedule)), None)?;
     let m = &mut result.metrics;
@@ -473,8 +369,9 @@ pub fn run_oracle(
     );
     result.oracle = Some(OracleRecord {
         start_bests,
-        knots_delta: best,
-        shift,
+        knots_delta: best_delta,
+        shift: best_shift,
+        segment_offsets: best_offsets,
         knot_times: base.knot_times(),
         history,
         levels,

@@ -123,8 +123,10 @@ pub struct OracleLevel {
 pub struct OracleRecord {
     /// δ at the knots of the best schedule (finest level) [-]
     pub knots_delta: Vec<f64>,
-    /// its equal-time shift c [-]
+    /// its shift c [-]
     pub shift: f64,
+    /// its offset o_k of each segment [-]
+    pub segment_offsets: Vec<f64>,
     /// the knots' clock times \[s\]
     pub knot_times: Vec<f64>,
     /// best objective after each evaluation, every level in order

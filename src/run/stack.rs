@@ -51,6 +51,7 @@ pub struct LevelGains {
 }
 
 /// One auxiliary task (criterion on the primary task's null space).
+#[derive(Clone)]
 pub struct SingleStack {
     pub terms: TaskTerms,
     ns: NullSpace,
@@ -75,6 +76,7 @@ pub struct SingleStack {
 }
 
 /// A hierarchy with auxiliary task levels between the primary task and the criterion.
+#[derive(Clone)]
 pub struct LevelStack {
     pub levels: Levels,
     searches: Vec<ManifoldSearch<LevelProbe>>,
@@ -109,6 +111,7 @@ pub struct LevelStack {
 /// Joint-space length of the central difference that gives J̄̇_l q̇ [rad].
 const COUPLING_PROBE: f64 = 1e-6;
 
+#[derive(Clone)]
 pub enum Stack {
     Single(Box<SingleStack>),
     Levels(Box<LevelStack>),

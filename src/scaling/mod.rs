@@ -90,6 +90,7 @@ pub fn sync_error(hdot_x: f64, hdot_ns: f64) -> f64 {
 
 /// h′_n of eq. 13–15: the second difference of H along the self-motion manifold around q. Owns its probe
 /// workspace.
+#[derive(Clone)]
 pub struct MinimalCurvature {
     probe: TaskTerms,
     q: [DVector<f64>; 2],

@@ -76,29 +76,81 @@ impl ClockModel {
     /// nominal end, interpolated linearly within the control step that crosses it (the simulated cycle time is
     /// the end of that step). `f64::INFINITY` if the clock does not get there within 1/α_min of nominal.
     pub fn cycle_time(&self, command: impl Fn(f64) -> f64) -> f64 {
+        self.cycle_time_from(self.start(), command)
+    }
+
+    /// The clock at t = 0.
+    pub fn start(&self) -> ClockState {
+        ClockState {
+            filter: super::AlphaFilter::new(self.filter_time_constant),
+            clock: 0.0,
+            t: 0.0,
+            steps: 0,
+        }
+    }
+
+    /// The clock of `state` stepped by `command(τ)` up to its first step at τ ≥ `until` (not taken): what
+    /// every command that agrees with this one before `until` shares.
+    pub fn advance(
+        &self,
+        mut state: ClockState,
+        command: impl Fn(f64) -> f64,
+        until: f64,
+    ) -> ClockState {
+        let max_steps = self.max_steps();
+        while state.clock < until && state.clock < self.nominal() && state.steps < max_steps {
+            let alpha = self.alpha(&mut state, &command);
+            state.clock += alpha * self.dt;
+            state.t += self.dt;
+            state.steps += 1;
+        }
+        state
+    }
+
+    /// [`ClockModel::cycle_time`] from `state` on.
+    pub fn cycle_time_from(&self, mut state: ClockState, command: impl Fn(f64) -> f64) -> f64 {
         let end = self.nominal();
-        let mut filter = super::AlphaFilter::new(self.filter_time_constant);
-        let (mut clock, mut t) = (0.0_f64, 0.0_f64);
-        let max_steps = (end / (self.alpha_min * self.dt)).ceil() as usize + 2;
-        for _ in 0..max_steps {
-            if clock >= end {
-                return t;
+        let max_steps = self.max_steps();
+        while state.steps < max_steps {
+            if state.clock >= end {
+                return state.t;
             }
-            let (filtered, _) = filter.step(command(clock), self.dt, self.alpha_min, 1.0);
-            let alpha = if self.in_rests == RestClock::Nominal && self.resting(clock) {
-                1.0
-            } else {
-                filtered
-            };
-            let next = clock + alpha * self.dt;
+            let alpha = self.alpha(&mut state, &command);
+            let next = state.clock + alpha * self.dt;
             if next >= end {
-                return t + self.dt * (end - clock) / (next - clock);
+                return state.t + self.dt * (end - state.clock) / (next - state.clock);
             }
-            clock = next;
-            t += self.dt;
+            state.clock = next;
+            state.t += self.dt;
+            state.steps += 1;
         }
         f64::INFINITY
     }
+
+    fn max_steps(&self) -> usize {
+        (self.nominal() / (self.alpha_min * self.dt)).ceil() as usize + 2
+    }
+
+    /// The α of one step: the command through the filter, 1 in a rest under the nominal rule.
+    fn alpha(&self, state: &mut ClockState, command: &impl Fn(f64) -> f64) -> f64 {
+        let (filtered, _) = state
+            .filter
+            .step(command(state.clock), self.dt, self.alpha_min, 1.0);
+        if self.in_rests == RestClock::Nominal && self.resting(state.clock) {
+            1.0
+        } else {
+            filtered
+        }
+    }
+}
+
+/// The clock alone between control steps: α filter, τ \[s\], t \[s\] and the steps taken.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClockState {
+    filter: super::AlphaFilter,
+    clock: f64,
+    t: f64,
+    steps: usize,
 }
 
 /// A reference command recorded per control step: clocks (non-decreasing) and commands.
@@ -120,7 +172,25 @@ impl RecordedCommand {
     /// a_ref(τ): linear between the recorded steps, held before the first and after the last. At a recorded
     /// clock it is that step's command exactly.
     pub fn at(&self, tau: f64) -> f64 {
-        let k = self.clock.partition_point(|c| *c <= tau);
+        self.interpolate(self.clock.partition_point(|c| *c <= tau), tau)
+    }
+
+    /// [`RecordedCommand::at`] for clocks that mostly increase from call to call: `cursor` keeps the count of
+    /// recorded clocks ≤ the last τ, so a pass over a run costs O(1) a call (same value, bit for bit).
+    pub fn at_from(&self, tau: f64, cursor: &std::cell::Cell<usize>) -> f64 {
+        let mut k = cursor.get().min(self.clock.len());
+        if k > 0 && self.clock[k - 1] > tau {
+            k = self.clock.partition_point(|c| *c <= tau);
+        }
+        while k < self.clock.len() && self.clock[k] <= tau {
+            k += 1;
+        }
+        cursor.set(k);
+        self.interpolate(k, tau)
+    }
+
+    /// The command at τ given k, the count of recorded clocks ≤ τ.
+    fn interpolate(&self, k: usize, tau: f64) -> f64 {
         if k == 0 {
             return self.command[0];
         }
@@ -144,11 +214,16 @@ pub struct Schedule {
     reference: std::sync::Arc<RecordedCommand>,
     /// per segment: (clock at the start of its motion \[s\], its nominal moving duration \[s\])
     motions: Vec<(f64, f64)>,
+    /// per segment: clock at the start of its rest \[s\] (where its offset begins)
+    starts: Vec<f64>,
     knots_per_segment: usize,
     /// δ at the knots, segment after segment (`knots_per_segment` each) [-]
     pub delta: Vec<f64>,
     /// the equal-time shift c [-]
     pub shift: f64,
+    /// per segment: an offset o_k added to the command from the start of segment k's rest to the start of the
+    /// next one's (the last also after the path's end) [-]; the block search meets the budget with them
+    pub offsets: Vec<f64>,
     /// α_min, the command's lower bound [-]
     alpha_min: f64,
 }
@@ -161,8 +236,9 @@ impl Schedule {
         reference: std::sync::Arc<RecordedCommand>,
     ) -> Self {
         let mut t = 0.0;
-        let mut motions = Vec::new();
+        let (mut motions, mut starts) = (Vec::new(), Vec::new());
         for &(rest, duration) in &clock.segments {
+            starts.push(t);
             t += rest;
             motions.push((t, duration));
             t += duration;
@@ -170,7 +246,9 @@ impl Schedule {
         Self {
             reference,
             delta: vec![0.0; motions.len() * knots_per_segment],
+            offsets: vec![0.0; motions.len()],
             motions,
+            starts,
             knots_per_segment: knots_per_segment.max(2),
             shift: 0.0,
             alpha_min: clock.alpha_min,
@@ -218,20 +296,73 @@ impl Schedule {
         0.0
     }
 
-    /// The α command clip(a_ref(τ) + δ(τ) + c, α_min, 1) of knots `delta` and shift `shift` (clipped as the
-    /// laws clip theirs).
-    fn command_of(&self, delta: &[f64], shift: f64, tau: f64) -> f64 {
-        (self.reference.at(tau) + self.correction(delta, tau) + shift).clamp(self.alpha_min, 1.0)
+    /// Index of the segment whose offset applies at clock τ (the last whose rest has started; the first before
+    /// the path starts).
+    fn offset_segment(&self, tau: f64) -> usize {
+        self.starts.partition_point(|s| *s <= tau).saturating_sub(1)
+    }
+
+    /// Clock at the start of segment k's rest \[s\]: a schedule that differs from another only in the knots of
+    /// segments ≥ k and their offsets commands the same before it.
+    pub fn segment_start(&self, k: usize) -> f64 {
+        self.starts[k]
+    }
+
+    /// The α command clip(a_ref(τ) + δ(τ) + c + o_k(τ), α_min, 1) of knots `delta`, shift `shift` and offsets
+    /// `offsets` (clipped as the laws clip theirs).
+    fn command_of(&self, delta: &[f64], shift: f64, offsets: &[f64], tau: f64) -> f64 {
+        self.command_from(delta, shift, offsets, tau, self.reference.at(tau))
+    }
+
+    /// [`Schedule::command_of`] given a_ref(τ).
+    fn command_from(
+        &self,
+        delta: &[f64],
+        shift: f64,
+        offsets: &[f64],
+        tau: f64,
+        reference: f64,
+    ) -> f64 {
+        (reference + self.correction(delta, tau) + shift + offsets[self.offset_segment(tau)])
+            .clamp(self.alpha_min, 1.0)
+    }
+
+    /// Cycle time of knots `delta`, shift `shift` and offsets `offsets` \[s\] (see [`ClockModel::cycle_time`]).
+    fn cycle_time_with(
+        &self,
+        clock: &ClockModel,
+        delta: &[f64],
+        shift: f64,
+        offsets: &[f64],
+    ) -> f64 {
+        self.cycle_time_after(clock, clock.start(), delta, shift, offsets)
+    }
+
+    /// [`Schedule::cycle_time_with`] from clock state `state` on.
+    fn cycle_time_after(
+        &self,
+        clock: &ClockModel,
+        state: ClockState,
+        delta: &[f64],
+        shift: f64,
+        offsets: &[f64],
+    ) -> f64 {
+        let cursor = std::cell::Cell::new(0);
+        clock.cycle_time_from(state, |tau| {
+            let reference = self.reference.at_from(tau, &cursor);
+            self.command_from(delta, shift, offsets, tau, reference)
+        })
     }
 
     /// This schedule's α command at clock τ (before the α filter).
     pub fn command(&self, tau: f64) -> f64 {
-        self.command_of(&self.delta, self.shift, tau)
+        self.command_of(&self.delta, self.shift, &self.offsets, tau)
     }
 
-    /// Cycle time of knots `delta` with shift `shift` \[s\] (see [`ClockModel::cycle_time`]).
+    /// Cycle time of knots `delta` with shift `shift` (and this schedule's offsets) \[s\] (see
+    /// [`ClockModel::cycle_time`]).
     pub fn cycle_time_of(&self, clock: &ClockModel, delta: &[f64], shift: f64) -> f64 {
-        clock.cycle_time(|tau| self.command_of(delta, shift, tau))
+        self.cycle_time_with(clock, delta, shift, &self.offsets)
     }
 
     /// Shortest and longest cycle time of the family (every command at 1, every command at α_min) \[s\].
@@ -243,58 +374,96 @@ impl Schedule {
     }
 
     /// The equal-time map: the shift c that gives knots `delta` the cycle time `budget` (bisection on c to
-    /// 1e-13; the cycle time is met to within a fraction of a control step, see below; c = 0 when that already meets it exactly, so the reference's own
-    /// schedule keeps c = 0). None if `delta` is not finite or the budget is outside [`Schedule::cycle_time_range`].
+    /// 1e-13; the cycle time is met to within a fraction of a control step, see `bisect_budget`; c = 0 when
+    /// that already meets it exactly, so the reference's own schedule keeps c = 0). None if `delta` is not
+    /// finite or the budget is outside [`Schedule::cycle_time_range`].
     pub fn equal_time(&self, clock: &ClockModel, delta: &[f64], budget: f64) -> Option<f64> {
         if delta.len() != self.delta.len() || !delta.iter().all(|d| d.is_finite()) {
             return None;
-        }
-        if self.cycle_time_of(clock, delta, 0.0) == budget {
-            return Some(0.0);
         }
         let (shortest, longest) = Self::cycle_time_range(clock);
         if !(budget >= shortest && budget <= longest) {
             return None;
         }
-        // at c = a every command clips to α_min, at c = b to 1
-        let spread = self
-            .reference
-            .command
-            .iter()
-            .chain(delta)
-            .fold(0.0_f64, |m, v| m.max(v.abs()));
-        let (mut a, mut b) = (-2.0 - 2.0 * spread, 2.0 + 2.0 * spread);
-        for _ in 0..200 {
-            let c = 0.5 * (a + b);
-            if self.cycle_time_of(clock, delta, c) > budget {
-                a = c;
-            } else {
-                b = c;
-            }
-            if b - a < 1e-13 {
-                break;
-            }
-        }
-        // the clock samples the command once a control step, so where a step's clock crosses a jump of the
-        // command (a segment's end) the cycle time jumps by a fraction of a step: take the closer side
-        let (ta, tb) = (
-            self.cycle_time_of(clock, delta, a),
-            self.cycle_time_of(clock, delta, b),
-        );
-        Some(if (ta - budget).abs() < (tb - budget).abs() {
-            a
-        } else {
-            b
-        })
+        bisect_budget(
+            |c| self.cycle_time_of(clock, delta, c),
+            self.bracket(delta),
+            budget,
+        )
     }
 
-    /// A copy with knots `delta` and shift `shift`.
+    /// The equal-time map of a block: the offsets that give knots `delta` the cycle time `budget` by one
+    /// amount o added to this schedule's offsets of segments `from` onwards (bisection on o as in
+    /// [`Schedule::equal_time`]; o = 0 when that already meets it exactly), so the command before
+    /// [`Schedule::segment_start`]`(from)` is untouched. None if `delta` is not finite or no such o reaches the
+    /// budget.
+    pub fn equal_time_from(
+        &self,
+        clock: &ClockModel,
+        delta: &[f64],
+        from: usize,
+        budget: f64,
+    ) -> Option<Vec<f64>> {
+        if delta.len() != self.delta.len()
+            || from >= self.offsets.len()
+            || !delta.iter().all(|d| d.is_finite())
+        {
+            return None;
+        }
+        let moved = |o: f64| -> Vec<f64> {
+            let mut offsets = self.offsets.clone();
+            offsets[from..].iter_mut().for_each(|v| *v += o);
+            offsets
+        };
+        // the clock before segment `from` starts is the same for every o
+        let cursor = std::cell::Cell::new(0);
+        let prefix = clock.advance(
+            clock.start(),
+            |tau| {
+                let reference = self.reference.at_from(tau, &cursor);
+                self.command_from(delta, self.shift, &self.offsets, tau, reference)
+            },
+            self.starts[from],
+        );
+        let time = |o: f64| self.cycle_time_after(clock, prefix, delta, self.shift, &moved(o));
+        let (low, high) = self.bracket(delta);
+        // at o = low every command from `from` on clips to α_min, at o = high to 1
+        if !(budget >= time(high) && budget <= time(low)) {
+            return None;
+        }
+        bisect_budget(time, (low, high), budget).map(moved)
+    }
+
+    /// A shift range wide enough that every command clips to α_min at its low end and to 1 at its high end.
+    fn bracket(&self, delta: &[f64]) -> (f64, f64) {
+        let largest = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        let total = largest(&self.reference.command)
+            + largest(delta)
+            + largest(&self.offsets)
+            + self.shift.abs();
+        (-2.0 - 2.0 * total, 2.0 + 2.0 * total)
+    }
+
+    /// A copy with knots `delta` and shift `shift` (and these offsets).
     pub fn with(&self, delta: &[f64], shift: f64) -> Self {
         Self {
             delta: delta.to_vec(),
             shift,
             ..self.clone()
         }
+    }
+
+    /// A copy with offsets `offsets` (one per segment).
+    pub fn with_offsets(&self, offsets: &[f64]) -> Self {
+        Self {
+            offsets: offsets.to_vec(),
+            ..self.clone()
+        }
+    }
+
+    /// Number of segments (of offsets).
+    pub fn segments(&self) -> usize {
+        self.offsets.len()
     }
 
     /// The same correction on 2m − 1 knots a segment (every old knot kept, a new one halfway between each
@@ -318,6 +487,34 @@ impl Schedule {
             ..self.clone()
         }
     }
+}
+
+/// The shift c in `bracket` whose cycle time `time(c)` (decreasing in c) meets `budget`: c = 0 when that
+/// already meets it exactly; else bisection to 1e-13, and of the bracket's last two ends the one closer to the
+/// budget (the clock samples the command once a control step, so where a step's clock crosses a jump of the
+/// command, at a segment's end, the cycle time jumps by a fraction of a step).
+fn bisect_budget(time: impl Fn(f64) -> f64, bracket: (f64, f64), budget: f64) -> Option<f64> {
+    if time(0.0) == budget {
+        return Some(0.0);
+    }
+    let (mut a, mut b) = bracket;
+    for _ in 0..200 {
+        let c = 0.5 * (a + b);
+        if time(c) > budget {
+            a = c;
+        } else {
+            b = c;
+        }
+        if b - a < 1e-13 {
+            break;
+        }
+    }
+    let (ta, tb) = (time(a), time(b));
+    Some(if (ta - budget).abs() < (tb - budget).abs() {
+        a
+    } else {
+        b
+    })
 }
 
 #[cfg(test)]
@@ -382,6 +579,17 @@ mod tests {
             assert_eq!(r.at(*c).to_bits(), a.to_bits());
         }
         assert!((r.at(0.0005) - 0.95).abs() < 1e-12);
+        // the cursor's pass gives the same bits, forwards, backwards and off both ends
+        let cursor = std::cell::Cell::new(0);
+        for tau in [
+            -1.0, 0.0, 0.0004, 0.001, 0.0019, 0.0025, 0.0005, 0.0031, 0.004, 0.0001,
+        ] {
+            assert_eq!(
+                r.at_from(tau, &cursor).to_bits(),
+                r.at(tau).to_bits(),
+                "{tau}"
+            );
+        }
         assert_eq!(r.at(1.0), 0.4);
         assert_eq!(r.at(-1.0), 1.0);
     }

@@ -53,6 +53,7 @@ pub struct State {
 }
 
 /// The plant: owns its own `Data` so that the controller's workspace never aliases it.
+#[derive(Clone)]
 pub struct Simulator<'m> {
     pub model: &'m Model,
     pub settings: SimSettings,

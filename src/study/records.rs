@@ -123,6 +123,8 @@ struct OracleBits {
     knots_delta: Vec<u64>,
     #[serde(default)]
     shift: u64,
+    #[serde(default)]
+    segment_offsets: Vec<u64>,
     knot_times: Vec<u64>,
     history: Vec<u64>,
     #[serde(default)]
@@ -193,6 +195,7 @@ pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
         oracle: r.oracle.as_ref().map(|o| OracleBits {
             knots_delta: bits(&o.knots_delta),
             shift: o.shift.to_bits(),
+            segment_offsets: bits(&o.segment_offsets),
             start_bests: bits(&o.start_bests),
             levels: o
                 .levels
@@ -278,6 +281,7 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
         oracle: h.oracle.map(|o| crate::run::result::OracleRecord {
             knots_delta: unbits(&o.knots_delta),
             shift: f64::from_bits(o.shift),
+            segment_offsets: unbits(&o.segment_offsets),
             start_bests: unbits(&o.start_bests),
             levels: o
                 .levels

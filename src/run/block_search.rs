@@ -1,0 +1,292 @@
+//! Block-coordinate Nelder–Mead (`argmin`) with an evaluation log: the oracle's optimiser, generic over the
+//! objective ([`BlockObjective`]) so that it is tested on closed forms.
+
+use argmin::core::{CostFunction, Error, Executor};
+use argmin::solver::neldermead::NelderMead;
+use rayon::prelude::*;
+use std::collections::HashMap;
+use std::ops::Range;
+use std::sync::Mutex;
+
+/// What [`minimise`] found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchOutcome {
+    /// the best point seen and its objective
+    pub best: Vec<f64>,
+    pub best_value: f64,
+    /// the objective at the start point
+    pub start_value: f64,
+    /// best objective after each evaluation, in evaluation order
+    pub history: Vec<f64>,
+}
+
+/// The evaluations of a search: every one is counted and remembered (by the bits of its whole point), and the
+/// best one is kept (the first on ties, in evaluation order).
+#[derive(Default)]
+struct Log {
+    seen: HashMap<Vec<u64>, f64>,
+    history: Vec<f64>,
+    best: Option<(f64, Vec<f64>)>,
+}
+
+impl Log {
+    fn record(&mut self, x: &[f64], j: f64) {
+        self.seen.insert(bits(x), j);
+        if self.best.as_ref().is_none_or(|(b, _)| j < *b) {
+            self.best = Some((j, x.to_vec()));
+        }
+        let best = self.best.as_ref().map(|b| b.0).unwrap_or(j);
+        self.history.push(best);
+    }
+}
+
+fn bits(x: &[f64]) -> Vec<u64> {
+    x.iter().map(|v| v.to_bits()).collect()
+}
+
+/// The search ran out of its evaluation budget (ends the optimiser; the best point seen is kept).
+#[derive(Debug, thiserror::Error)]
+#[error("evaluation budget spent")]
+struct BudgetSpent;
+
+/// What a block search minimises: the objective of a whole point and the map that completes a candidate to a
+/// feasible whole point, both told the block the candidate's visit changes.
+pub trait BlockObjective: Sync {
+    /// The feasible whole point of `x`, whose coordinates in `block` the search has just set (None: there is
+    /// none; the candidate costs `f64::MAX`). The default keeps `x`.
+    fn complete(&self, x: &[f64], block: &Range<usize>) -> Option<Vec<f64>> {
+        let _ = block;
+        Some(x.to_vec())
+    }
+    /// J(x) of a completed point of a visit of `block`.
+    fn cost(&self, x: &[f64], block: &Range<usize>) -> f64;
+}
+
+/// A plain function of the whole point as a [`BlockObjective`].
+struct Plain<'a>(&'a (dyn Fn(&[f64]) -> f64 + Sync));
+
+impl BlockObjective for Plain<'_> {
+    fn cost(&self, x: &[f64], _: &Range<usize>) -> f64 {
+        (self.0)(x)
+    }
+}
+
+/// One block's view of the objective as the optimiser owns it: the block's coordinates are the optimiser's
+/// point, the others stay at `base` (up to what the completion moves); evaluations go into the shared log, up
+/// to `end` evaluations in all.
+struct BlockProblem<'a> {
+    objective: &'a dyn BlockObjective,
+    base: &'a [f64],
+    block: Range<usize>,
+    end: usize,
+    log: &'a Mutex<Log>,
+}
+
+impl BlockProblem<'_> {
+    /// The candidate of block coordinates `y`: the key it is logged under (its completed point, or the raw
+    /// point when it has none) and whether it has one.
+    fn candidate(&self, y: &[f64]) -> (Vec<f64>, bool) {
+        let mut x = self.base.to_vec();
+        x[self.block.clone()].copy_from_slice(y);
+        match self.objective.complete(&x, &self.block) {
+            Some(c) => (c, true),
+            None => (x, false),
+        }
+    }
+
+    fn evaluate(&self, x: &[f64], feasible: bool) -> f64 {
+        if feasible {
+            self.objective.cost(x, &self.block)
+        } else {
+            f64::MAX
+        }
+    }
+}
+
+impl CostFunction for BlockProblem<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, y: &Self::Param) -> Result<f64, Error> {
+        let (x, feasible) = self.candidate(y);
+        {
+            let log = self.log.lock().expect("log");
+            if let Some(j) = log.seen.get(&bits(&x)) {
+                return Ok(*j);
+            }
+            if log.history.len() >= self.end {
+                return Err(BudgetSpent.into());
+            }
+        }
+        let j = self.evaluate(&x, feasible);
+        self.log.lock().expect("log").record(&x, j);
+        Ok(j)
+    }
+}
+
+/// How the search is split (see [`minimise_in_blocks`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Blocks {
+    /// coordinate ranges, visited in order, round after round
+    pub ranges: Vec<Range<usize>>,
+    /// evaluations one visit of a block may spend
+    pub evaluations_per_visit: usize,
+    /// (window, fraction): end the search after a visit when the best moved by at most `fraction` of its gain
+    /// since the start over the last `window` evaluations (a plateau); None: only the budget ends it
+    pub plateau: Option<(usize, f64)>,
+}
+
+/// Minimise `objective` from `start` with at most `max_evaluations` evaluations: Nelder–Mead (`argmin`) over
+/// the whole point, from the axis simplex {start, start + step·e_i} (a step goes down instead where
+/// start_i + step > `upper`), whose n + 1 points are evaluated first, in parallel over rayon and recorded in
+/// vertex order. The best point seen is returned, so never one worse than the start. Deterministic for any
+/// thread count.
+pub fn minimise(
+    objective: &(dyn Fn(&[f64]) -> f64 + Sync),
+    start: &[f64],
+    step: f64,
+    upper: f64,
+    max_evaluations: usize,
+) -> SearchOutcome {
+    let blocks = Blocks {
+        ranges: std::iter::once(0..start.len()).collect(),
+        evaluations_per_visit: max_evaluations,
+        plateau: None,
+    };
+    minimise_in_blocks(objective, start, &blocks, step, upper, max_evaluations)
+}
+
+/// Block-coordinate Nelder–Mead: visit the blocks in order, round after round; a visit runs [`minimise`]'s
+/// search over that block's coordinates only (the others held at the best point so far) with at most
+/// `evaluations_per_visit` new evaluations, and the next visit starts from the best point seen. Points already
+/// evaluated are looked up, not rerun or counted; the search ends when `max_evaluations` are spent or a whole
+/// round finds nothing new to evaluate. Never worse than the start; deterministic for any thread count.
+pub fn minimise_in_blocks(
+    objective: &(dyn Fn(&[f64]) -> f64 + Sync),
+    start: &[f64],
+    blocks: &Blocks,
+    step: f64,
+    upper: f64,
+    max_evaluations: usize,
+) -> SearchOutcome {
+    search_blocks(
+        &Plain(objective),
+        start,
+        blocks,
+        step,
+        upper,
+        max_evaluations,
+    )
+}
+
+/// [`minimise_in_blocks`] of a [`BlockObjective`]: each candidate is completed before it is evaluated and
+/// logged (`start` must be feasible as it is).
+pub fn search_blocks(
+    objective: &dyn BlockObjective,
+    start: &[f64],
+    blocks: &Blocks,
+    step: f64,
+    upper: f64,
+    max_evaluations: usize,
+) -> SearchOutcome {
+    let log = Mutex::new(Log::default());
+    let mut x = start.to_vec();
+    'rounds: loop {
+        let round_start = log.lock().expect("log").history.len();
+        for block in &blocks.ranges {
+            let spent = log.lock().expect("log").history.len();
+            if spent >= max_evaluations {
+                break 'rounds;
+            }
+            let end = (spent + blocks.evaluations_per_visit).min(max_evaluations);
+            visit(objective, &x, block.clone(), step, upper, end, &log);
+            let l = log.lock().expect("log");
+            if let Some((_, best)) = &l.best {
+                x.clone_from(best);
+            }
+            if let Some((window, fraction)) = blocks.plateau {
+                let h = &l.history;
+                if window > 0 && h.len() > window {
+                    let (first, then, now) = (h[0], h[h.len() - 1 - window], h[h.len() - 1]);
+                    if then - now <= fraction * (first - now) {
+                        break 'rounds;
+                    }
+                }
+            }
+        }
+        if log.lock().expect("log").history.len() == round_start {
+            break;
+        }
+    }
+    let log = log.into_inner().expect("log");
+    let start_value = log.seen.get(&bits(start)).copied().unwrap_or(f64::NAN);
+    let (best_value, best) = log.best.unwrap_or((start_value, start.to_vec()));
+    SearchOutcome {
+        best,
+        best_value,
+        start_value,
+        history: log.history,
+    }
+}
+
+/// One visit of `block` from `x`: the axis simplex's points not seen yet evaluated in parallel (as many as the
+/// budget `end` leaves, recorded in vertex order), then Nelder–Mead until the budget or its tolerance.
+fn visit(
+    objective: &dyn BlockObjective,
+    x: &[f64],
+    block: Range<usize>,
+    step: f64,
+    upper: f64,
+    end: usize,
+    log: &Mutex<Log>,
+) {
+    let problem = BlockProblem {
+        objective,
+        base: x,
+        block: block.clone(),
+        end,
+        log,
+    };
+    let y0 = x[block].to_vec();
+    let mut simplex = vec![y0.clone()];
+    for i in 0..y0.len() {
+        let mut p = y0.clone();
+        p[i] += if p[i] + step <= upper { step } else { -step };
+        simplex.push(p);
+    }
+    let candidates: Vec<(Vec<f64>, bool)> = simplex.iter().map(|p| problem.candidate(p)).collect();
+    let fresh: Vec<&(Vec<f64>, bool)> = {
+        let l = log.lock().expect("log");
+        let mut fresh: Vec<&(Vec<f64>, bool)> = Vec::new();
+        for c in &candidates {
+            if !l.seen.contains_key(&bits(&c.0)) && !fresh.iter().any(|f| f.0 == c.0) {
+                fresh.push(c);
+            }
+        }
+        fresh.truncate(end.saturating_sub(l.history.len()));
+        fresh
+    };
+    // the case's cancellation flag goes with the evaluations to the threads that run them
+    let flag = super::cancel::current();
+    let values: Vec<f64> = fresh
+        .par_iter()
+        .map(|(w, feasible)| {
+            super::cancel::with_flag(flag.clone(), || problem.evaluate(w, *feasible))
+        })
+        .collect();
+    let complete = {
+        let mut l = log.lock().expect("log");
+        for ((w, _), j) in fresh.iter().zip(values) {
+            l.record(w, j);
+        }
+        candidates.iter().all(|c| l.seen.contains_key(&bits(&c.0))) && l.history.len() < end
+    };
+    if complete {
+        // the budget error and a collapsed simplex both end the search; the log has its outcome
+        if let Ok(solver) = NelderMead::new(simplex).with_sd_tolerance(1e-12) {
+            let _ = Executor::new(problem, solver)
+                .configure(|s| s.max_iters(end as u64))
+                .run();
+        }
+    }
+}
