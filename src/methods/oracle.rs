@@ -13,8 +13,8 @@
 //! so the optimiser sees an unconstrained problem in δ and every candidate of a visit commands what the visit's
 //! base commands before segment b starts. Each is therefore simulated from a checkpoint of that prefix
 //! (`Runner::resumed_with`, bit for bit the whole run) instead of from t = 0.
-//! The URDF's effort and velocity limits are constraints: a schedule whose run's largest max_i |τ_i| / τ_max,i or max_i |q̇_i| / q̇_max,i exceeds max(1, the
-//! reference's own) is infeasible (`oracle_tau_cap`, `oracle_qd_cap`). Each evaluation of J is one closed-loop run
+//! The URDF's effort and velocity limits are constraints: a schedule whose run's largest max_i |τ_i| / τ_max,i or max_i |q̇_i| / q̇_max,i exceeds max(1, its
+//! start's own: the reference's schedule moved to the budget) is infeasible (`oracle_tau_cap`, `oracle_qd_cap`). Each evaluation of J is one closed-loop run
 //! (from its checkpoint) through the shared `Runner` with the schedule as the method's one input (the clock); with `h_mean_sigma`
 //! the H_d searches are skipped inside the loop, and the best schedule is rerun once with every metric.
 //! Optimiser (`search`): block-coordinate Nelder–Mead of the `argmin` crate, one block per segment's knots,

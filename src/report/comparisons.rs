@@ -487,6 +487,7 @@ mod tests {
             moving: crate::report::headroom::ShareSummary::empty(),
             gap_to_floor: crate::report::headroom::ShareSummary::empty(),
             floor_gap_closed: crate::report::headroom::ShareSummary::empty(),
+            sensitivity: std::array::from_fn(|_| crate::report::headroom::ShareSummary::empty()),
         };
         let headroom: BTreeMap<String, Vec<HeadroomSummary>> = [(
             "a_scenarios".to_string(),

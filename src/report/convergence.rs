@@ -31,7 +31,12 @@ pub fn oracle_convergence(path: &Path, cases: &[&CaseResult], objective: &str) -
     root.fill(&WHITE)?;
     let (plot, legend) = root.split_horizontally(WIDTH - LEGEND_WIDTH);
     let longest = runs.iter().map(|(_, h)| h.len()).max().unwrap_or(1) as f64;
-    let y = range(runs.iter().flat_map(|(_, h)| h.iter().copied()));
+    // an infeasible schedule's objective is f64::MAX: a search's history holds it until its first feasible one
+    let feasible = |v: &f64| v.is_finite() && *v < f64::MAX;
+    let y = range(
+        runs.iter()
+            .flat_map(|(_, h)| h.iter().copied().filter(feasible)),
+    );
     let mut chart = chart_on(
         &plot,
         "oracle: best objective after each evaluation (every start and level in order)".into(),
@@ -43,7 +48,10 @@ pub fn oracle_convergence(path: &Path, cases: &[&CaseResult], objective: &str) -
     for (i, (c, h)) in runs.iter().enumerate() {
         let colour = PALETTE[i % PALETTE.len()];
         chart.draw_series(LineSeries::new(
-            h.iter().enumerate().map(|(k, v)| ((k + 1) as f64, *v)),
+            h.iter()
+                .enumerate()
+                .filter(|(_, v)| feasible(v))
+                .map(|(k, v)| ((k + 1) as f64, *v)),
             colour.stroke_width(2),
         ))?;
         let label = c.id.split_once('/').map(|(_, r)| r).unwrap_or(&c.id);

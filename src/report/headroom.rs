@@ -13,6 +13,7 @@
 //! method closes; neither depends on a search.
 
 use super::fronts::front;
+use super::headroom_sensitivity::{self as sensitivity, OracleSensitivity};
 use crate::methods::table::Family;
 use crate::run::CaseResult;
 use serde::Serialize;
@@ -36,6 +37,9 @@ pub struct Headroom {
     pub headroom_captured_moving: f64,
     /// the largest spread of the oracle's best values over its starts (`oracle_start_spread`; 0 with one start)
     pub oracle_spread: f64,
+    /// `headroom_captured` with the oracle as its search would have left it at the coarse knots, after half of
+    /// its evaluations, or from its worst start (`crate::report::headroom_sensitivity`)
+    pub sensitivity: OracleSensitivity,
     /// the manifold floor of the geometry (`floor_h_mean_sigma`) and the objective of the run at α ≡ α_min;
     /// NaN without a `floor` case or when the objective is not `h_mean_sigma`
     pub floor: f64,
@@ -103,6 +107,9 @@ pub struct HeadroomSummary {
     pub gap_to_floor: ShareSummary,
     /// (J_ns − J_m) / (J_ns − J_floor) over the same scenarios
     pub floor_gap_closed: ShareSummary,
+    /// the share's mean over the scenarios under each alternative of the oracle's search (knots,
+    /// evaluations, start; n 0 where not measured)
+    pub sensitivity: [ShareSummary; 3],
 }
 
 /// A share over scenarios: how many, the mean with its 95 % bootstrap interval, the median.
@@ -154,7 +161,7 @@ pub fn evaluate_study(cases: &[&CaseResult]) -> Vec<HeadroomSummary> {
         .collect();
     scenarios.sort();
     scenarios.dedup();
-    let mut per: std::collections::BTreeMap<String, [Vec<f64>; 4]> = Default::default();
+    let mut per: std::collections::BTreeMap<String, [Vec<f64>; 7]> = Default::default();
     for k in scenarios {
         let group: Vec<&CaseResult> = cases
             .iter()
@@ -163,11 +170,15 @@ pub fn evaluate_study(cases: &[&CaseResult]) -> Vec<HeadroomSummary> {
             .collect();
         for h in of_geometry(&group) {
             let lists = per.entry(h.method.clone()).or_default();
+            let [knots, evaluations, start] = h.sensitivity.values();
             let values = [
                 h.headroom_captured,
                 h.headroom_captured_moving,
                 h.gap_to_floor,
                 h.floor_gap_closed,
+                knots,
+                evaluations,
+                start,
             ];
             for (list, v) in lists.iter_mut().zip(values) {
                 if v.is_finite() {
@@ -177,7 +188,7 @@ pub fn evaluate_study(cases: &[&CaseResult]) -> Vec<HeadroomSummary> {
         }
     }
     per.into_iter()
-        .map(|(method, [v, w, gap, closed])| {
+        .map(|(method, [v, w, gap, closed, knots, evaluations, start])| {
             let s = summarise(&v);
             HeadroomSummary {
                 method,
@@ -188,6 +199,11 @@ pub fn evaluate_study(cases: &[&CaseResult]) -> Vec<HeadroomSummary> {
                 moving: summarise(&w),
                 gap_to_floor: summarise(&gap),
                 floor_gap_closed: summarise(&closed),
+                sensitivity: [
+                    summarise(&knots),
+                    summarise(&evaluations),
+                    summarise(&start),
+                ],
             }
         })
         .collect()
@@ -231,9 +247,16 @@ fn of_geometry(own: &[&CaseResult]) -> Vec<Headroom> {
         .chain(ns.iter().copied())
         .collect();
     let oracle_front = front(
-        &oracle.iter().copied().chain(ns).collect::<Vec<_>>(),
+        &oracle
+            .iter()
+            .copied()
+            .chain(ns.iter().copied())
+            .collect::<Vec<_>>(),
         &metric,
     );
+    let alternative_fronts: Vec<Vec<(f64, f64)>> = (0..3)
+        .map(|k| sensitivity::front(&oracle, &ns, &metric, k))
+        .collect();
     let constant_front = front(&constant, &metric);
     let moving_front = front(
         &own.iter()
@@ -292,6 +315,16 @@ fn of_geometry(own: &[&CaseResult]) -> Vec<Headroom> {
                 constant_moving: jmove,
                 headroom_captured_moving: share(jmove, jm, jo),
                 oracle_spread: spread,
+                sensitivity: if oracle.is_empty() {
+                    OracleSensitivity::unmeasured()
+                } else {
+                    let alt = |k: usize| share(jc, jm, at(&alternative_fronts[k], t));
+                    OracleSensitivity {
+                        knots: alt(0),
+                        evaluations: alt(1),
+                        start: alt(2),
+                    }
+                },
                 floor,
                 slowest,
                 gap_to_floor: jm - floor,
@@ -308,7 +341,7 @@ fn of_geometry(own: &[&CaseResult]) -> Vec<Headroom> {
 /// The markdown table of one experiment's headroom.
 pub fn markdown(rows: &[Headroom]) -> String {
     let mut s = String::from(
-        "| method | cycle time [s] | J [objective units] | constant front at that time | oracle front at that time | headroom captured | constant while moving | headroom captured against it | J − floor (floor; α ≡ α_min run) | share of the null space's distance to the floor closed |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        "| method | cycle time [s] | J [objective units] | constant front at that time | oracle front at that time | headroom captured | the same with the oracle at coarse knots; half its evaluations; its worst start | constant while moving | headroom captured against it | J − floor (floor; α ≡ α_min run) | share of the null space's distance to the floor closed |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let share = |h: f64, jc: f64, jo: f64| {
         if h.is_finite() {
@@ -332,7 +365,7 @@ pub fn markdown(rows: &[Headroom]) -> String {
         };
         let _ = writeln!(
             s,
-            "| `{}` | {:.2} | {:.4} | {:.4} | {} | {}{soft} | {} | {} | {} | {} |",
+            "| `{}` | {:.2} | {:.4} | {:.4} | {} | {}{soft} | {} | {} | {} | {} | {} |",
             r.method,
             r.cycle_time,
             r.objective,
@@ -343,6 +376,7 @@ pub fn markdown(rows: &[Headroom]) -> String {
                 "–".into()
             },
             share(r.headroom_captured, r.constant, r.oracle),
+            sensitivity_cell(&r.sensitivity.values()),
             if r.constant_moving.is_finite() {
                 format!("{:.4}", r.constant_moving)
             } else {
@@ -368,10 +402,24 @@ pub fn markdown(rows: &[Headroom]) -> String {
     s
 }
 
+/// "a %; b %; c %" of three shares, "–" for one not measured.
+fn sensitivity_cell(v: &[f64; 3]) -> String {
+    v.iter()
+        .map(|x| {
+            if x.is_finite() {
+                format!("{:.0} %", 100.0 * x)
+            } else {
+                "–".into()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
 /// The markdown table of a study's headroom.
 pub fn study_markdown(rows: &[HeadroomSummary]) -> String {
     let mut s = String::from(
-        "| method | scenarios | mean headroom captured (95 % interval) | median | against the constant while moving: mean (95 % interval), median, n | J − floor: mean (95 % interval), n | share of the null space's distance to the floor closed: mean (95 % interval) |\n|---|---|---|---|---|---|---|\n",
+        "| method | scenarios | mean headroom captured (95 % interval) | median | mean with the oracle at coarse knots; half its evaluations; its worst start | against the constant while moving: mean (95 % interval), median, n | J − floor: mean (95 % interval), n | share of the null space's distance to the floor closed: mean (95 % interval) |\n|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let m = &r.moving;
@@ -406,13 +454,14 @@ pub fn study_markdown(rows: &[HeadroomSummary]) -> String {
         };
         let _ = writeln!(
             s,
-            "| `{}` | {} | {:.0} % [{:.0}, {:.0} %] | {:.0} % | {moving} | {gap} | {closed} |",
+            "| `{}` | {} | {:.0} % [{:.0}, {:.0} %] | {:.0} % | {} | {moving} | {gap} | {closed} |",
             r.method,
             r.n,
             100.0 * r.mean,
             100.0 * r.ci95[0],
             100.0 * r.ci95[1],
-            100.0 * r.median
+            100.0 * r.median,
+            sensitivity_cell(&r.sensitivity.each_ref().map(|x| x.mean)),
         );
     }
     s
@@ -455,6 +504,41 @@ mod tests {
             energy: None,
             oracle: None,
         }
+    }
+
+    #[test]
+    fn the_sensitivity_reads_the_levels_the_history_and_the_starts() {
+        use crate::report::headroom_sensitivity::alternatives;
+        use crate::run::result::{OracleLevel, OracleRecord};
+        let mut c = case("oracle", None, 6.0, 1.0);
+        let level = |knots_per_segment, evaluations, best_value| OracleLevel {
+            knots_per_segment,
+            evaluations,
+            best_value,
+        };
+        c.oracle = Some(OracleRecord {
+            knots_delta: vec![],
+            shift: 0.0,
+            segment_offsets: vec![],
+            knot_times: vec![],
+            history: vec![1.5, 1.4, 1.3, 1.2, 1.35, 1.1, 1.05, 1.0],
+            searches: vec![],
+            levels: vec![level(8, 6, 1.1), level(15, 2, 1.0)],
+            start_bests: vec![1.1, 1.15],
+            search_seconds: 0.0,
+        });
+        let a = alternatives(&c, "h_mean_sigma");
+        assert_eq!(a[..2], [1.1, 1.2]);
+        assert!((a[2] - 1.05).abs() < 1e-12);
+        // two searches of 6 and 2 evaluations, each cut to its first half: 1.5 … 1.3, then 1.05
+        c.oracle.as_mut().unwrap().searches = vec![6, 2];
+        assert_eq!(alternatives(&c, "h_mean_sigma")[1], 1.05);
+        let o = c.oracle.as_mut().unwrap();
+        o.searches.clear();
+        o.levels.truncate(1);
+        o.start_bests.truncate(1);
+        let a = alternatives(&c, "h_mean_sigma");
+        assert!(a[0].is_nan() && a[2].is_nan() && a[1] == 1.2);
     }
 
     #[test]

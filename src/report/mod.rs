@@ -13,6 +13,7 @@ pub mod figures;
 pub mod front_figure;
 pub mod fronts;
 pub mod headroom;
+pub mod headroom_sensitivity;
 pub mod html;
 pub mod multiverse;
 pub mod output;

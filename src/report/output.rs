@@ -249,6 +249,7 @@ fn write_oracles(
                         "levels": o.levels,
                         "start_bests": o.start_bests,
                         "history": o.history,
+                        "searches": o.searches,
                     })
                 })
             })

@@ -282,10 +282,14 @@ fn visit(
         candidates.iter().all(|c| l.seen.contains_key(&bits(&c.0))) && l.history.len() < end
     };
     if complete {
-        // the budget error and a collapsed simplex both end the search; the log has its outcome
+        // the budget error and a collapsed simplex both end the search; the log has its outcome. Points seen
+        // before are looked up without spending the budget, so the iterations are capped too: a few per new
+        // evaluation the visit may spend
+        let spent = log.lock().expect("log").history.len();
+        let iterations = 4 * (end.saturating_sub(spent) + candidates.len());
         if let Ok(solver) = NelderMead::new(simplex).with_sd_tolerance(1e-12) {
             let _ = Executor::new(problem, solver)
-                .configure(|s| s.max_iters(end as u64))
+                .configure(|s| s.max_iters(iterations as u64))
                 .run();
         }
     }

@@ -197,12 +197,6 @@ pub fn run_oracle(
     let clock = st.clock_model(&path);
     let (reference_run, recorded) = run_recording(model, case, reference)?;
     let reference_time = reference_run.metrics["cycle_time"];
-    // the URDF's effort limits bind the oracle as they flag every method; a reference already beyond them
-    // sets the cap at its own ratio, so that its schedule stays a member of the family
-    let caps = (
-        reference_run.metric("tau_limit_ratio_max").max(1.0),
-        reference_run.metric("qd_limit_ratio_max").max(1.0),
-    );
     let budget = params
         .budget
         .unwrap_or(reference_time * (1.0 + params.budget_pct / 100.0));
@@ -221,8 +215,31 @@ pub fn run_oracle(
             ),
         });
     }
+    // the URDF's effort and velocity limits bind the oracle as they flag every method; a start (the
+    // reference's own schedule moved to the budget) already beyond them sets the cap at its own ratio, so that
+    // it stays a member of the family (at the reference's cycle time the start is the reference's run)
+    let start_shift = base
+        .equal_time(&clock, &base.delta, target)
+        .ok_or_else(|| RunError::Setup {
+            key: "baselines.oracle",
+            message: "no schedule meets the budget".into(),
+        })?;
+    let start_run = if start_shift == 0.0 {
+        reference_run.clone()
+    } else {
+        let start = base.with(&base.delta, start_shift);
+        let mut runner =
+            Runner::new(model, case, &Driver::Schedule(Arc::new(start)))?.without_hd_search();
+        while runner.step()? == StepStatus::Running {}
+        runner.finish(None)?
+    };
+    let caps = (
+        start_run.metric("tau_limit_ratio_max").max(1.0),
+        start_run.metric("qd_limit_ratio_max").max(1.0),
+    );
     let search_start = std::time::Instant::now();
     let mut history = Vec::new();
+    let mut searches = Vec::new();
     let mut levels: Vec<OracleLevel> = Vec::new();
     // the best point so far: knots δ, offsets and the shift of the search it came from
     let (mut best_delta, mut best_offsets, mut best_shift) =
@@ -245,12 +262,13 @@ pub fn run_oracle(
             // one segment is one block: a restart would only throw its simplex away
             OracleSearch::Segments if n > k => Blocks {
                 // under "later_segments" a visit cannot move time to earlier segments: each round ends with a
-                // visit of the offsets themselves (the time each segment gets), met by all of them together
+                // visit of the offsets themselves (the time each segment gets), met by all of them together;
+                // the first segment's is left out of the block, since moving all alike is what the budget undoes
                 ranges: (0..n / k)
                     .map(|b| b * k..(b + 1) * k)
                     .chain(
                         (params.equal_time == OracleEqualTime::LaterSegments)
-                            .then_some(n..n + n / k),
+                            .then_some(n + 1..n + n / k),
                     )
                     .collect(),
                 evaluations_per_visit: params.block_evaluations,
@@ -308,6 +326,7 @@ pub fn run_oracle(
                 params.max_evaluations,
             );
             history.extend(&this.history);
+            searches.push(this.history.len());
             if level == 0 {
                 if start_bests.is_empty() {
                     start_value = this.start_value;
@@ -350,12 +369,22 @@ pub fn run_oracle(
     m.insert("oracle_evaluations".into(), history.len() as f64);
     m.insert("oracle_objective_start".into(), start_value);
     m.insert("oracle_objective_best".into(), best_value);
-    let (lo, hi) = start_bests
+    // a search that found no feasible schedule (a random start beyond the caps) is counted, not spread
+    let feasible: Vec<f64> = start_bests
+        .iter()
+        .copied()
+        .filter(|v| *v < f64::MAX)
+        .collect();
+    let (lo, hi) = feasible
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
             (a.min(v), b.max(v))
         });
     m.insert("oracle_start_spread".into(), hi - lo);
+    m.insert(
+        "oracle_starts_infeasible".into(),
+        (start_bests.len() - feasible.len()) as f64,
+    );
     m.insert("oracle_budget".into(), budget);
     m.insert("oracle_tau_cap".into(), caps.0);
     m.insert("oracle_qd_cap".into(), caps.1);
@@ -374,6 +403,7 @@ pub fn run_oracle(
         segment_offsets: best_offsets,
         knot_times: base.knot_times(),
         history,
+        searches,
         levels,
         search_seconds,
     });

@@ -131,6 +131,9 @@ pub struct OracleRecord {
     pub knot_times: Vec<f64>,
     /// best objective after each evaluation, every level in order
     pub history: Vec<f64>,
+    /// evaluations of each search (start and level) in the order of `history`
+    #[serde(default)]
+    pub searches: Vec<usize>,
     /// per refinement level: knots, evaluations, best objective
     pub levels: Vec<OracleLevel>,
     /// the best objective of the coarse level's search from each start: the reference's first, then the

@@ -128,6 +128,8 @@ struct OracleBits {
     knot_times: Vec<u64>,
     history: Vec<u64>,
     #[serde(default)]
+    searches: Vec<usize>,
+    #[serde(default)]
     levels: Vec<(usize, usize, u64)>,
     #[serde(default)]
     start_bests: Vec<u64>,
@@ -204,6 +206,7 @@ pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
                 .collect(),
             knot_times: bits(&o.knot_times),
             history: bits(&o.history),
+            searches: o.searches.clone(),
             search_seconds: o.search_seconds,
         }),
     };
@@ -294,6 +297,7 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
                 .collect(),
             knot_times: unbits(&o.knot_times),
             history: unbits(&o.history),
+            searches: o.searches,
             search_seconds: o.search_seconds,
         }),
     }))
