@@ -2,13 +2,14 @@
 //! flagged); the reflected mass can, also from a start at its null-space minimum.
 
 use nalgebra::{DVector, Vector3};
-use std::path::Path;
 use tsbench::control::criteria::{criterion_by_name, Criterion};
 use tsbench::control::TaskTerms;
 use tsbench::error::NumericError;
 use tsbench::robot::model::Model;
 use tsbench::run::setup::{null_space_mobility, IMMOBILE_CRITERION};
-use tsbench::study::{load_with, LoadedExperiment, Override};
+use tsbench::study::LoadedExperiment;
+
+mod common;
 
 /// H = ‖p‖², p the end-effector position (the task's first rows): a function of the task coordinates only.
 struct DistanceFromBase;
@@ -37,16 +38,7 @@ impl Criterion for DistanceFromBase {
 }
 
 fn load(file: &str) -> LoadedExperiment {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("experiments")
-        .join(file);
-    let overrides: Vec<Override> = [r#"methods=["ns"]"#, "sweeps=[]", "variants=[]"]
-        .iter()
-        .map(|s| s.parse().unwrap())
-        .collect();
-    load_with(&[path], &Default::default(), &overrides)
-        .unwrap()
-        .remove(0)
+    common::load_experiment_with_methods(file, r#"["ns"]"#)
 }
 
 #[test]

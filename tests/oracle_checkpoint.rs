@@ -2,24 +2,16 @@
 //! which commands what A commands before that start, gives B's whole run bit for bit (every sample and
 //! metric), on the 4R and the LWR; and a block's equal-time map leaves the command before its segment alone.
 
-use std::path::Path;
 use std::sync::Arc;
 use tsbench::methods::table::Driver;
 use tsbench::run::{run_driver, CaseResult, Runner, StepStatus};
 use tsbench::scaling::schedule::{RecordedCommand, Schedule};
-use tsbench::study::{load_with, LoadedExperiment, Override};
+use tsbench::study::LoadedExperiment;
+
+mod common;
 
 fn load(file: &str) -> LoadedExperiment {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("experiments")
-        .join(file);
-    let overrides: Vec<Override> = [r#"methods=["ts_hd"]"#, "sweeps=[]", "variants=[]"]
-        .iter()
-        .map(|s| s.parse().unwrap())
-        .collect();
-    load_with(&[path], &Default::default(), &overrides)
-        .unwrap()
-        .remove(0)
+    common::load_experiment_with_methods(file, r#"["ts_hd"]"#)
 }
 
 fn pseudo_random(n: usize, mut x: f64, spread: f64) -> Vec<f64> {

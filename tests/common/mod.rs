@@ -87,3 +87,21 @@ pub fn max_abs_diff(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max)
 }
+
+/// An experiment file of `experiments/` with only `methods` (a TOML list) and no sweeps or variants.
+pub fn load_experiment_with_methods(file: &str, methods: &str) -> tsbench::study::LoadedExperiment {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("experiments")
+        .join(file);
+    let overrides: Vec<tsbench::study::Override> = [
+        format!("methods={methods}"),
+        "sweeps=[]".into(),
+        "variants=[]".into(),
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect();
+    tsbench::study::load_with(&[path], &Default::default(), &overrides)
+        .unwrap()
+        .remove(0)
+}
