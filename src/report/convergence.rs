@@ -31,8 +31,8 @@ pub fn oracle_convergence(path: &Path, cases: &[&CaseResult], objective: &str) -
     root.fill(&WHITE)?;
     let (plot, legend) = root.split_horizontally(WIDTH - LEGEND_WIDTH);
     let longest = runs.iter().map(|(_, h)| h.len()).max().unwrap_or(1) as f64;
-    // an infeasible schedule's objective is f64::MAX: a search's history holds it until its first feasible one
-    let feasible = |v: &f64| v.is_finite() && *v < f64::MAX;
+    // a search's history holds the infeasible objective until its first feasible schedule
+    let feasible = |v: &f64| crate::run::block_search::feasible(*v);
     let y = range(
         runs.iter()
             .flat_map(|(_, h)| h.iter().copied().filter(feasible)),

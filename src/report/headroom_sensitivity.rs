@@ -8,6 +8,7 @@
 //! Each alternative value is at or above the oracle's best, so each alternative share is at or above the
 //! reported one; a share that moves little under all three does not hang on where the search stopped.
 
+use crate::run::block_search::feasible as is_feasible;
 use crate::run::CaseResult;
 use serde::Serialize;
 
@@ -38,8 +39,8 @@ pub fn alternatives(c: &CaseResult, metric: &str) -> [f64; 3] {
     let Some(o) = c.oracle.as_ref() else {
         return [f64::NAN; 3];
     };
-    // an infeasible schedule's objective is f64::MAX: no value to compare
-    let feasible = |v: f64| if v < f64::MAX { v } else { f64::NAN };
+    // an infeasible schedule's objective is no value to compare
+    let feasible = |v: f64| if is_feasible(v) { v } else { f64::NAN };
     let best = c.metric(metric);
     let knots = if o.levels.len() > 1 {
         o.levels[0].best_value
@@ -63,7 +64,7 @@ pub fn alternatives(c: &CaseResult, metric: &str) -> [f64; 3] {
         .start_bests
         .iter()
         .copied()
-        .filter(|v| *v < f64::MAX)
+        .filter(|v| is_feasible(*v))
         .collect();
     let start = if found.len() > 1 {
         let (lo, hi) = found

@@ -49,11 +49,19 @@ fn bits(x: &[f64]) -> Vec<u64> {
 #[error("evaluation budget spent")]
 struct BudgetSpent;
 
+/// The objective of a candidate that has no feasible point or whose evaluation failed.
+pub const INFEASIBLE: f64 = f64::MAX;
+
+/// Whether objective `j` is a value, not [`INFEASIBLE`] (or NaN).
+pub fn feasible(j: f64) -> bool {
+    j.is_finite() && j < INFEASIBLE
+}
+
 /// What a block search minimises: the objective of a whole point and the map that completes a candidate to a
 /// feasible whole point, both told the block the candidate's visit changes.
 pub trait BlockObjective: Sync {
     /// The feasible whole point of `x`, whose coordinates in `block` the search has just set (None: there is
-    /// none; the candidate costs `f64::MAX`). The default keeps `x`.
+    /// none; the candidate costs [`INFEASIBLE`]). The default keeps `x`.
     fn complete(&self, x: &[f64], block: &Range<usize>) -> Option<Vec<f64>> {
         let _ = block;
         Some(x.to_vec())
@@ -98,7 +106,7 @@ impl BlockProblem<'_> {
         if feasible {
             self.objective.cost(x, &self.block)
         } else {
-            f64::MAX
+            INFEASIBLE
         }
     }
 }

@@ -1,7 +1,9 @@
 //! The `oracle` method's run (see `crate::methods::oracle` for the problem): the reference run, the start
 //! schedule, the search over whole closed-loop runs, and the best schedule rerun with every metric.
 
-use super::block_search::{search_blocks, BlockObjective, Blocks, SearchOutcome};
+use super::block_search::{
+    feasible, search_blocks, BlockObjective, Blocks, SearchOutcome, INFEASIBLE,
+};
 use super::case::Case;
 use super::result::{CaseResult, OracleLevel, OracleRecord};
 use super::{run_driver, RunError, Runner, StepStatus};
@@ -93,13 +95,13 @@ impl<'a> OracleProblem<'a> {
         copy
     }
 
-    /// J of a finished run: its objective metric, or `f64::MAX` when it failed or broke a cap.
+    /// J of a finished run: its objective metric, or [`INFEASIBLE`] when it failed or broke a cap.
     fn value(&self, mut runner: Runner) -> f64 {
         loop {
             match runner.step() {
                 Ok(StepStatus::Running) => {}
                 Ok(StepStatus::Finished) => break,
-                Err(_) => return f64::MAX,
+                Err(_) => return INFEASIBLE,
             }
         }
         match runner.finish(None) {
@@ -111,10 +113,10 @@ impl<'a> OracleProblem<'a> {
                 {
                     j
                 } else {
-                    f64::MAX
+                    INFEASIBLE
                 }
             }
-            Err(_) => f64::MAX,
+            Err(_) => INFEASIBLE,
         }
     }
 }
@@ -134,13 +136,13 @@ impl BlockObjective for OracleProblem<'_> {
 
     /// The objective of one schedule: its closed-loop run (H_d searches off unless the objective needs them)
     /// from the checkpoint before segment b; a run whose largest torque ratio max_i |τ_i| / τ_max,i or
-    /// velocity ratio max_i |q̇_i| / q̇_max,i exceeds its cap in `caps` is infeasible (`f64::MAX`), as is a run
+    /// velocity ratio max_i |q̇_i| / q̇_max,i exceeds its cap in `caps` is infeasible ([`INFEASIBLE`]), as is a run
     /// that fails.
     fn cost(&self, x: &[f64], block: &Range<usize>) -> f64 {
         let schedule = Arc::new(self.schedule(x));
         match self.resumed(x, self.segment_of(block), schedule) {
             Some(runner) => self.value(runner),
-            None => f64::MAX,
+            None => INFEASIBLE,
         }
     }
 }
@@ -286,7 +288,7 @@ pub fn run_oracle(
         let mut starts = vec![(
             best_delta.clone(),
             best_offsets.clone(),
-            (level > 0).then_some(best_shift),
+            Some(if level > 0 { best_shift } else { start_shift }),
         )];
         if level == 0 {
             starts.extend((0..params.random_starts).map(|s| {
@@ -373,7 +375,7 @@ pub fn run_oracle(
     let feasible: Vec<f64> = start_bests
         .iter()
         .copied()
-        .filter(|v| *v < f64::MAX)
+        .filter(|v| feasible(*v))
         .collect();
     let (lo, hi) = feasible
         .iter()
