@@ -302,7 +302,18 @@ fn random_starts_check_the_search_and_report_their_spread() {
         r.metrics["oracle_objective_start"],
         r.metrics["oracle_reference_objective"]
     );
-    assert_eq!(o.start_bests, again.oracle.unwrap().start_bests);
+    // the starts search side by side: every evaluation, in start order, whatever the threads
+    let a = again.oracle.clone().unwrap();
+    assert_eq!(o.start_bests, a.start_bests);
+    assert_eq!(o.history, a.history);
+    assert_eq!(o.searches, a.searches);
+    let bits = |m: &tsbench::run::CaseResult| -> Vec<(String, u64)> {
+        m.metrics
+            .iter()
+            .map(|(k, v)| (k.clone(), v.to_bits()))
+            .collect()
+    };
+    assert_eq!(bits(&r), bits(&again));
 }
 
 #[test]

@@ -11,6 +11,7 @@ use crate::methods::oracle::{OracleEqualTime, OracleObjective, OracleParams, Ora
 use crate::methods::table::Driver;
 use crate::robot::model::Model;
 use crate::scaling::schedule::{ClockModel, RecordedCommand, Schedule};
+use rayon::prelude::*;
 use std::ops::Range;
 use std::sync::{Arc, Mutex};
 
@@ -299,34 +300,39 @@ pub fn run_oracle(
                 )
             }));
         }
+        // the starts' searches are independent: they run side by side, and are read back in start order
+        let searched: Vec<Option<(SearchOutcome, f64)>> = starts
+            .into_par_iter()
+            .map(|(delta, offsets, shift)| {
+                let at = base.with_offsets(&offsets);
+                let shift = shift.or_else(|| at.equal_time(&clock, &delta, target))?;
+                let problem = OracleProblem {
+                    model,
+                    case,
+                    clock: &clock,
+                    // each search holds its start's cycle time exactly (within a fraction of a step of the budget)
+                    target: at.cycle_time_of(&clock, &delta, shift),
+                    base: at.with(&delta, shift),
+                    objective: params.objective,
+                    equal_time: params.equal_time,
+                    caps,
+                    checkpoint: Mutex::new(None),
+                };
+                let mut x0 = delta;
+                x0.extend(offsets);
+                let this = search_blocks(
+                    &problem,
+                    &x0,
+                    &blocks,
+                    params.initial_step,
+                    f64::INFINITY,
+                    params.max_evaluations,
+                );
+                Some((this, shift))
+            })
+            .collect();
         let mut found: Option<(SearchOutcome, f64)> = None;
-        for (delta, offsets, shift) in starts {
-            let at = base.with_offsets(&offsets);
-            let Some(shift) = shift.or_else(|| at.equal_time(&clock, &delta, target)) else {
-                continue;
-            };
-            let problem = OracleProblem {
-                model,
-                case,
-                clock: &clock,
-                // each search holds its start's cycle time exactly (within a fraction of a step of the budget)
-                target: at.cycle_time_of(&clock, &delta, shift),
-                base: at.with(&delta, shift),
-                objective: params.objective,
-                equal_time: params.equal_time,
-                caps,
-                checkpoint: Mutex::new(None),
-            };
-            let mut x0 = delta;
-            x0.extend(offsets);
-            let this = search_blocks(
-                &problem,
-                &x0,
-                &blocks,
-                params.initial_step,
-                f64::INFINITY,
-                params.max_evaluations,
-            );
+        for (this, shift) in searched.into_iter().flatten() {
             history.extend(&this.history);
             searches.push(this.history.len());
             if level == 0 {

@@ -443,18 +443,16 @@ pub fn run_cases_cancellable(
         let cost = |i: usize| jobs[i].1.expected_cost();
         cost(b).total_cmp(&cost(a)).then(a.cmp(&b))
     });
+    let shared = Shared {
+        cache,
+        table: &table,
+        bar: &bar,
+        cancel,
+        drop_joint_traces,
+    };
     let run_one_round =
         |jobs: &[Job], order: &[usize], done: &[(usize, Result<CaseResult, Error>)]| {
-            let mut out = run_round(jobs, order, done, cache, &table, &bar, cancel);
-            if drop_joint_traces {
-                for r in out.iter_mut().filter_map(|(_, r)| r.as_mut().ok()) {
-                    r.joint_trace = Vec::new();
-                    if !r.key.sweep.is_empty() {
-                        r.samples = Vec::new();
-                    }
-                }
-            }
-            out
+            run_round(jobs, order, done, &shared)
         };
     let mut indexed = run_one_round(&jobs, &first, &[]);
     let second: Vec<usize> = (0..jobs.len()).filter(matched).collect();
@@ -579,17 +577,32 @@ fn refinement_points(
 
 type Job<'a> = (&'a LoadedExperiment, &'a Case);
 
+/// What every job of a run shares.
+struct Shared<'a> {
+    cache: Option<&'a Path>,
+    table: &'a MethodTable,
+    bar: &'a progress::Progress,
+    cancel: Option<&'a std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    /// drop each result's joint trace, and a sweep point's samples, as soon as it is stored (bounds the memory
+    /// of a large study)
+    drop_joint_traces: bool,
+}
+
 /// Run the jobs `order` (indices into `jobs`) in parallel; a matched constant looks for its reference among
 /// `done`.
 fn run_round(
     jobs: &[Job],
     order: &[usize],
     done: &[(usize, Result<CaseResult, Error>)],
-    cache: Option<&Path>,
-    table: &MethodTable,
-    bar: &progress::Progress,
-    cancel: Option<&std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    shared: &Shared,
 ) -> Vec<(usize, Result<CaseResult, Error>)> {
+    let Shared {
+        cache,
+        table,
+        bar,
+        cancel,
+        drop_joint_traces,
+    } = *shared;
     order
         .par_iter()
         .with_max_len(1)
@@ -652,6 +665,15 @@ fn run_round(
                 }),
             };
             bar.inc();
+            let r = r.map(|mut r| {
+                if drop_joint_traces {
+                    r.joint_trace = Vec::new();
+                    if !r.key.sweep.is_empty() {
+                        r.samples = Vec::new();
+                    }
+                }
+                r
+            });
             (i, r)
         })
         .collect()
