@@ -15,11 +15,12 @@ fn family() -> String {
         .to_string()
 }
 
-const SMALL: [&str; 5] = [
+const SMALL: [&str; 6] = [
     "scenarios.count=3",
     "sweeps=[]",
     "variants=[]",
     r#"multiverse.axes={"nullspace.k_ns"=[20.0,60.0]}"#,
+    "multiverse.pairs=[]",
     "calibration.geometries=2",
 ];
 
@@ -141,4 +142,68 @@ fn bad_predicates_are_refused_naming_the_key() {
         );
         assert!(!out.exists(), "{set}: nothing is written");
     }
+}
+
+#[test]
+fn the_fig4_predicates_match_the_metrics_on_the_4r() {
+    let out = tmp("calibration", "run4r").join("r");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("experiments/planar4r_paper_family.toml")
+        .display()
+        .to_string();
+    let o = out.display().to_string();
+    let (code, _, stderr) = tsbench(&[
+        "run",
+        &file,
+        "--out",
+        &o,
+        "--quiet",
+        "--set",
+        "scenarios.count=4",
+        "--set",
+        "variants=[]",
+        "--set",
+        r#"multiverse.axes={"nullspace.k_ns"=[0.5,1.0]}"#,
+        "--set",
+        "multiverse.pairs=[]",
+        "--set",
+        "calibration.geometries=4",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let cal: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("calibration.json")).unwrap())
+            .unwrap();
+    let metrics: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    for s in cal["planar4r_paper_family"]["settings"].as_array().unwrap() {
+        let variant = s["variant"]
+            .as_str()
+            .map(|v| format!("/variant={v}"))
+            .unwrap_or_default();
+        let m = |method: &str, k: usize, name: &str| -> f64 {
+            metrics[format!("planar4r_paper_family/{method}{variant}/scenario={k}")][name]
+                .as_f64()
+                .unwrap()
+        };
+        // better_with_ts: TS_Hd's mean gap over σ below NS's on levels 2 and 3
+        let better = (0..4)
+            .filter(|k| {
+                ["h2_gap_mean_sigma", "h3_gap_mean_sigma"]
+                    .iter()
+                    .all(|g| m("ts_hd", *k, g) < m("ns", *k, g))
+            })
+            .count() as f64
+            / 4.0;
+        assert_eq!(
+            s["shares"]["better_with_ts"].as_f64().unwrap(),
+            better,
+            "{s}"
+        );
+        for id in ["levels_converge", "faster_with_ts"] {
+            let x = s["shares"][id].as_f64().unwrap();
+            assert!([0.0, 0.25, 0.5, 0.75, 1.0].contains(&x), "{id}: {x}");
+        }
+    }
+    let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
+    assert!(readme.contains("Calibrated setting: **"), "{readme}");
 }

@@ -45,7 +45,11 @@ fn the_design_expands_into_one_variant_per_changed_value() {
             "mv_scaling_in_rests_nominal",
             "mv_scaling_laws_ts_g_k_hdot_2",
             "mv_scaling_laws_ts_gh_k_hdot_2",
-            "mv_scaling_laws_ts_hd_k_hdot_2"
+            "mv_scaling_laws_ts_hd_k_hdot_2",
+            "mv_nullspace_k_ns_10__nullspace_d_ns_5",
+            "mv_nullspace_k_ns_10__nullspace_d_ns_20",
+            "mv_nullspace_k_ns_60__nullspace_d_ns_5",
+            "mv_nullspace_k_ns_60__nullspace_d_ns_20"
         ]
     );
     // a generated variant runs every method (a law's gain: only that law) on every scenario, claims on, no
@@ -57,7 +61,18 @@ fn the_design_expands_into_one_variant_per_changed_value() {
             .strip_prefix("scaling.laws.")
             .map(|k| k.split('.').next().unwrap());
         assert_eq!(v.methods, law.map(|m| vec![m.to_string()]), "{name}");
-        assert_eq!(v.set.keys().collect::<Vec<_>>(), [axis]);
+        // a pair `a × b` sets both keys to the values its label lists
+        let keys: Vec<&str> = axis.split(" × ").collect();
+        assert_eq!(v.set.keys().map(String::as_str).collect::<Vec<_>>(), {
+            let mut k = keys.clone();
+            k.sort();
+            k
+        });
+        let labels: Vec<String> = keys
+            .iter()
+            .map(|k| tsbench::study::multiverse::label(&v.set[*k]))
+            .collect();
+        assert_eq!(&labels.join(", "), value, "{name}");
         let cases: Vec<_> = l
             .cases
             .iter()
@@ -79,6 +94,7 @@ fn the_design_expands_into_one_variant_per_changed_value() {
     let mv = l.base.multiverse.as_ref().unwrap();
     assert_eq!(mv.own["nullspace.k_ns"], "20");
     assert_eq!(mv.own["scaling.in_rests"], "scale");
+    assert_eq!(mv.own["nullspace.k_ns × nullspace.d_ns"], "20, 10");
 }
 
 #[test]
@@ -116,6 +132,16 @@ fn bad_designs_are_refused_naming_the_key() {
             r#"multiverse.sweeps=["nullspace.zeta"]"#,
             "multiverse.sweeps",
             "not an axis",
+        ),
+        (
+            r#"multiverse.pairs=[["nullspace.k_ns","nullspace.zeta"]]"#,
+            "multiverse.pairs[0]",
+            "two keys of `multiverse.axes`",
+        ),
+        (
+            r#"multiverse.pairs=[["nullspace.k_ns","nullspace.k_ns"]]"#,
+            "multiverse.pairs[0]",
+            "two different axes",
         ),
         (r#"multiverse.unknown=1"#, "unknown", "unknown field"),
     ] {
@@ -172,6 +198,11 @@ fn claims_are_judged_across_the_design_by_the_stated_rule() {
         ("nullspace.k_ns", "0.5", true),
         ("nullspace.k_ns", "0.25", false),
         ("nullspace.k_ns", "1", false),
+        ("nullspace.k_ns × nullspace.d_ns", "0.5, 5", true),
+        ("nullspace.k_ns × nullspace.d_ns", "0.25, 2.5", false),
+        ("nullspace.k_ns × nullspace.d_ns", "0.25, 10", false),
+        ("nullspace.k_ns × nullspace.d_ns", "1, 2.5", false),
+        ("nullspace.k_ns × nullspace.d_ns", "1, 10", false),
     ];
     assert_eq!(
         cells,
@@ -189,15 +220,15 @@ fn claims_are_judged_across_the_design_by_the_stated_rule() {
             assert_eq!(f, at_file);
         }
     }
-    // robustness: the mean share over the five settings, inside its interval
-    assert_eq!(across["settings"], 6);
+    // robustness: the mean share over the ten settings, inside its interval
+    assert_eq!(across["settings"], 10);
     let r = across["robustness"].as_f64().unwrap();
     let mean_of_cells = sens
         .iter()
         .filter(|s| !(s["own"].as_bool().unwrap() && s["axis"] != "hierarchy.level_damping"))
         .map(|s| s["fraction"].as_f64().unwrap())
         .sum::<f64>()
-        / 6.0;
+        / 10.0;
     assert!((r - mean_of_cells).abs() < 1e-12, "{r} {mean_of_cells}");
     let ci = across["robustness_ci95"].as_array().unwrap();
     assert!(ci[0].as_f64().unwrap() <= r && r <= ci[1].as_f64().unwrap());

@@ -21,6 +21,7 @@ fn pick_place_scenarios_keep_the_papers_moves_and_draw_the_rest_within_their_ran
         "sweeps=[]",
         "variants=[]",
         "multiverse.axes={}",
+        "multiverse.pairs=[]",
     ];
     let l = load("lwr_paper_family.toml", &sets);
     let again = load("lwr_paper_family.toml", &sets);
@@ -79,7 +80,12 @@ fn pick_place_scenarios_keep_the_papers_moves_and_draw_the_rest_within_their_ran
 fn file_path_scenarios_draw_speed_and_plane_and_keep_the_papers_path() {
     let l = load(
         "planar4r_paper_family.toml",
-        &["scenarios.count=8", "variants=[]", "multiverse.axes={}"],
+        &[
+            "scenarios.count=8",
+            "variants=[]",
+            "multiverse.axes={}",
+            "multiverse.pairs=[]",
+        ],
     );
     for c in &l.cases {
         let st = &c.settings;

@@ -7,6 +7,7 @@
 //! Two predicates that no setting meets together are reported as a conflict: incompatible in this simulation,
 //! within the design.
 
+use super::claims_hierarchy::{ends_within, settles};
 use crate::run::CaseResult;
 use crate::study::experiment::{CalibrationConfig, Predicate, PredicateTest};
 use serde::Serialize;
@@ -129,6 +130,28 @@ pub fn holds(test: &PredicateTest, cases: &[&CaseResult]) -> Option<bool> {
                 .find(|s| s.segment == seg && s.curvature.is_some_and(|h| h < 0.0))
                 .map(|s| s.sigma);
             Some(first.is_some_and(|s| s <= *sigma))
+        }
+        PredicateTest::LevelsConverge { methods } => methods
+            .iter()
+            .map(|m| base(cases, m).map(ends_within))
+            .collect::<Option<Vec<bool>>>()
+            .map(|v| v.iter().all(|x| *x)),
+        PredicateTest::GapBelow { method, than } => {
+            let (a, b) = (base(cases, method)?, base(cases, than)?);
+            let gap = |c: &CaseResult, l: u8| c.metric(&format!("h{l}_gap_mean_sigma"));
+            Some([2, 3].iter().all(|l| gap(a, *l) < gap(b, *l)))
+        }
+        PredicateTest::SettlesSooner { method, than } => {
+            let (a, b) = (base(cases, method)?, base(cases, than)?);
+            Some([true, false].iter().all(|second| {
+                let eps = b.metric(if *second {
+                    "h2_converge_eps"
+                } else {
+                    "h3_converge_eps"
+                });
+                let (ta, tb) = (settles(a, *second, eps).1, settles(b, *second, eps).1);
+                ta < tb || (ta.is_finite() && tb.is_nan())
+            }))
         }
     }
 }
@@ -294,8 +317,8 @@ pub fn markdown(c: &Calibration) -> String {
     s
 }
 
-/// The predicates one geometry meets and misses (the Fig. 3 caption of a file of one geometry).
-pub fn caption(cfg: &CalibrationConfig, cases: &[&CaseResult]) -> String {
+/// The predicates one geometry meets and misses (the caption of `figure` in a file of one geometry).
+pub fn caption(cfg: &CalibrationConfig, cases: &[&CaseResult], figure: &str) -> String {
     let own: Vec<&CaseResult> = cases.iter().copied().filter(|c| !c.is_variant()).collect();
     let mut met = Vec::new();
     let mut missed = Vec::new();
@@ -315,7 +338,7 @@ pub fn caption(cfg: &CalibrationConfig, cases: &[&CaseResult]) -> String {
         }
     };
     let mut s = format!(
-        "Against the paper's description of Fig. 3 (`[calibration]` predicates): meets {}; misses {}",
+        "Against the paper's description of {figure} (`[calibration]` predicates): meets {}; misses {}",
         list(&met),
         list(&missed)
     );

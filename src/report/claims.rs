@@ -75,8 +75,9 @@ struct Spec {
     run: fn(&Runs, f64) -> Eval,
 }
 
-fn specs(set: ClaimSet) -> Vec<Spec> {
-    let all = [
+/// Every claim, in the paper's order, with the tuned-gains rows of claim 3 ([`super::claims_tuned`]) last.
+fn all_specs() -> Vec<Spec> {
+    vec![
         Spec {
             id: "1",
             text: CLAIM1,
@@ -149,17 +150,52 @@ fn specs(set: ClaimSet) -> Vec<Spec> {
             higher_is_better: false,
             run: |r, _| claim7(r),
         },
-    ];
+        Spec {
+            id: "3_tuned",
+            text: CLAIM3_TUNED,
+            evidence: Evidence::Outcome,
+            headline: "smallest share of the common cycle times where TS_Hd's per-geometry envelope is lower (higher supports)",
+            higher_is_better: true,
+            run: |r, _| claim3(r),
+        },
+        Spec {
+            id: "3_tuned_2pct",
+            text: CLAIM3_TOLERANT,
+            evidence: Evidence::Outcome,
+            headline: "as 3_tuned, lower or within 2 % of NS's gap (higher supports)",
+            higher_is_better: true,
+            run: |r, _| claim3_within(r, 0.02),
+        },
+        Spec {
+            id: "3_tuned_5pct",
+            text: CLAIM3_TOLERANT,
+            evidence: Evidence::Outcome,
+            headline: "as 3_tuned, lower or within 5 % of NS's gap (higher supports)",
+            higher_is_better: true,
+            run: |r, _| claim3_within(r, 0.05),
+        },
+    ]
+}
+
+/// The claims of `set`, in the paper's order.
+fn specs(set: ClaimSet) -> Vec<Spec> {
     let ids: &[&str] = match set {
         ClaimSet::SingleTask => &["1", "2", "3", "3_2pct", "3_5pct", "4", "5", "6"],
         ClaimSet::Hierarchy => &["5", "7"],
     };
-    all.into_iter().filter(|s| ids.contains(&s.id)).collect()
+    specs_with(ids)
 }
 
-/// How claim `id` of `set` counts (an outcome when the id is unknown).
-pub fn evidence_of(set: ClaimSet, id: &str) -> Evidence {
-    specs(set)
+fn specs_with(ids: &[&str]) -> Vec<Spec> {
+    all_specs()
+        .into_iter()
+        .filter(|s| ids.contains(&s.id))
+        .collect()
+}
+
+/// How claim `id` counts (an outcome when the id is unknown).
+pub fn evidence_of(id: &str) -> Evidence {
+    all_specs()
         .iter()
         .find(|s| s.id == id)
         .map_or(Evidence::Outcome, |s| s.evidence)
@@ -236,6 +272,27 @@ pub fn verdicts(
                 .map(|(_, g)| (spec.run)(&Runs { cases: g, segments }, alpha_min).holds)
                 .collect();
             (spec.id, holds)
+        })
+        .collect()
+}
+
+/// The claims `ids` judged on `groups` (cases by geometry, possibly gathered across variants): each claim's
+/// row (the file's, `variant` None) and whether it holds on each geometry.
+pub fn judge_groups(
+    ids: &[&str],
+    alpha_min: f64,
+    groups: &[(Option<usize>, Vec<&CaseResult>)],
+    segments: Option<&[String]>,
+) -> Vec<(Claim, Vec<Option<bool>>)> {
+    specs_with(ids)
+        .iter()
+        .map(|spec| {
+            let evals: Vec<(Option<usize>, Eval)> = groups
+                .iter()
+                .map(|(k, g)| (*k, (spec.run)(&Runs { cases: g, segments }, alpha_min)))
+                .collect();
+            let holds = evals.iter().map(|(_, e)| e.holds).collect();
+            (summarise(spec, None, evals), holds)
         })
         .collect()
 }

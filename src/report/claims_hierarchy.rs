@@ -5,7 +5,7 @@ use crate::run::CaseResult;
 
 /// (σ, t) after which |H_l − H_{l,d}| stays within `eps` for the rest of the run, level 2 (`second`) or the
 /// criterion level, from the samples; σ = 1 when that happens only after the motion, NaN if never.
-fn settles(c: &CaseResult, second: bool, eps: f64) -> (f64, f64) {
+pub fn settles(c: &CaseResult, second: bool, eps: f64) -> (f64, f64) {
     let gap = |s: &crate::run::Sample| if second { level2_gap(s) } else { s.h - s.hd };
     let last_moving = c.samples.iter().rposition(|s| s.moving);
     let mut at = None;
@@ -31,6 +31,14 @@ fn settles(c: &CaseResult, second: bool, eps: f64) -> (f64, f64) {
     }
 }
 
+/// Whether a run ends within ε of H_{l,d} on level 2 and the criterion level (each level's `converge_eps`).
+pub fn ends_within(c: &CaseResult) -> bool {
+    let eps = [c.metric("h2_converge_eps"), c.metric("h3_converge_eps")];
+    c.samples
+        .last()
+        .is_some_and(|s| level2_gap(s).abs() <= eps[0] && (s.h - s.hd).abs() <= eps[1])
+}
+
 /// H_2 − H_{2,d} of a sample (NaN without a second level).
 fn level2_gap(s: &crate::run::Sample) -> f64 {
     match (s.h2, s.hd2) {
@@ -53,11 +61,6 @@ pub fn claim7(r: &Runs) -> Eval {
     let (gn, gt) = (both(n, "gap_mean_sigma"), both(t, "gap_mean_sigma"));
     let (bn, bt) = (both(n, "gap_max_band"), both(t, "gap_max_band"));
     let eps = [n.metric("h2_converge_eps"), n.metric("h3_converge_eps")];
-    let ends_within = |c: &CaseResult| {
-        c.samples
-            .last()
-            .is_some_and(|s| level2_gap(s).abs() <= eps[0] && (s.h - s.hd).abs() <= eps[1])
-    };
     let closer = gt[0] < gn[0] && gt[1] < gn[1];
     let tighter = bt[0] < bn[0] && bt[1] < bn[1];
     // the convergence instant over an ε sweep: how often TS is earlier, in σ and in t

@@ -150,6 +150,10 @@ pub const CLAIM3_TOLERANT: &str =
     "(3) as above, with a tolerance: TS_Hd's envelope counts as lower where it is below the \
                                other law's plus the stated fraction of NS's mean gap to H_d over σ";
 
+pub const CLAIM3_TUNED: &str = "(3) with every law at its best on each geometry: as above, each law's front the lower \
+                                envelope of the same grid of gains on every geometry (its K_H sweep and the file's K_H, \
+                                each at every K_Ḣ of the design: the same number of runs per law)";
+
 /// Claim (3) on the envelopes with a tolerance of `tol` × NS's gap.
 pub fn claim3_within(r: &Runs, tol: f64) -> Eval {
     let ns_gap = r
@@ -203,10 +207,13 @@ pub fn claim3(r: &Runs) -> Eval {
     }
     let rising: Vec<String> = ["ts_hd", "ts_g", "ts_gh"]
         .iter()
-        .map(|m| format!("{m} {}", fronts::rising_points(&raw(m))))
+        .map(|m| {
+            let f = raw(m);
+            format!("{m} {} of {}", fronts::rising_points(&f), f.len())
+        })
         .collect();
     nums.push(format!(
-        "sweep points above the envelope (a front that rises with cycle time): {}",
+        "points above the envelope (a front that rises with cycle time): {}",
         rising.join(", ")
     ));
     let widest = ["ts_hd", "ts_g", "ts_gh"]

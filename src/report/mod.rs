@@ -6,6 +6,7 @@ pub mod claim_core;
 pub mod claims;
 pub mod claims_hierarchy;
 pub mod claims_single;
+pub mod claims_tuned;
 pub mod comparisons;
 pub mod convergence;
 pub mod fidelity;

@@ -111,6 +111,7 @@ pub fn judge(
     cases: &[&CaseResult],
     design: &Design,
     calibration: Option<&super::calibration::Calibration>,
+    tuned: Option<&super::claims_tuned::Tuned>,
 ) -> BTreeMap<String, Across> {
     let cfg = design.config;
     let judged_set: Option<&[String]> = cfg
@@ -158,6 +159,23 @@ pub fn judge(
         })
         .collect();
     let both_starts = starts.values().any(|r| *r) && starts.values().any(|r| !*r);
+    // the start axis: the file's verdicts split by each geometry's start
+    let by_start = |own: &Verdicts| -> Vec<AxisValue> {
+        if !both_starts {
+            return Vec::new();
+        }
+        [("minimum", false), ("random", true)]
+            .iter()
+            .map(|(label, random)| {
+                let part: Verdicts = own
+                    .iter()
+                    .filter(|(k, _)| starts.get(k) == Some(random))
+                    .map(|(k, h)| (*k, *h))
+                    .collect();
+                share("start", label, false, &part)
+            })
+            .collect()
+    };
     let mut out = BTreeMap::new();
     for (id, _) in &base {
         if id.starts_with("3_") {
@@ -185,16 +203,7 @@ pub fn judge(
                 settings.push(mine);
             }
         }
-        if both_starts {
-            for (label, random) in [("minimum", false), ("random", true)] {
-                let part: Verdicts = own
-                    .iter()
-                    .filter(|(k, _)| starts.get(k) == Some(&random))
-                    .map(|(k, h)| (*k, *h))
-                    .collect();
-                sens.push(share("start", label, false, &part));
-            }
-        }
+        sens.extend(by_start(&own));
         if *id == "3" {
             sens.push(share("tolerance", "0 %", true, &own));
             for (tid, label) in [("3_2pct", "2 %"), ("3_5pct", "5 %")] {
@@ -203,7 +212,6 @@ pub fn judge(
                 settings.push(mine);
             }
         }
-        let evidence = claims::evidence_of(set, id);
         let calibrated = calibration.map(|c| {
             let at = match c.chosen_variant.as_deref() {
                 None => own.clone(),
@@ -212,30 +220,81 @@ pub fn judge(
                     .and_then(|i| changed[*i].2.get(id).cloned())
                     .unwrap_or_default(),
             };
-            let out: Verdicts = at
-                .into_iter()
-                .filter(|(k, _)| k.is_some_and(|k| k >= c.out_of_sample_from))
-                .collect();
-            share("calibrated", &c.chosen, false, &out)
+            out_of_sample(c, at)
         });
-        let at_file = match &calibrated {
-            Some(c) if c.n > 0 => c.fraction,
-            _ => share("", "", true, &own).fraction,
-        };
-        let (robustness, robustness_ci95) = robustness(&own, &settings);
         out.insert(
             id.to_string(),
-            Across {
-                verdict: verdict(evidence, at_file, &sens),
-                settings: settings.len(),
-                robustness,
-                robustness_ci95,
-                sensitivity: sens,
+            finish(claims::evidence_of(id), &own, sens, &settings, calibrated),
+        );
+    }
+    if let Some(t) = tuned {
+        let of = |id: &str| t.verdicts.get(id).cloned().unwrap_or_default();
+        let own = of("3_tuned");
+        let mut sens = vec![
+            share("points", "declared grid", true, &own),
+            share(
+                "points",
+                "with refinement",
+                false,
+                &of(super::claims_tuned::REFINED),
+            ),
+            share("tolerance", "0 %", true, &own),
+        ];
+        let mut settings = vec![own.clone(), of(super::claims_tuned::REFINED)];
+        for (tid, label) in [("3_tuned_2pct", "2 %"), ("3_tuned_5pct", "5 %")] {
+            sens.push(share("tolerance", label, false, &of(tid)));
+            settings.push(of(tid));
+        }
+        sens.extend(by_start(&own));
+        // the tuned fronts need the file's sweeps: judged out of sample when the file's setting is calibrated
+        let calibrated = calibration
+            .filter(|c| c.chosen_variant.is_none())
+            .map(|c| out_of_sample(c, own.clone()));
+        out.insert(
+            "3_tuned".into(),
+            finish(
+                claims::evidence_of("3_tuned"),
+                &own,
+                sens,
+                &settings,
                 calibrated,
-            },
+            ),
         );
     }
     out
+}
+
+/// The share of the out-of-sample geometries of calibration `c` where `at` holds.
+fn out_of_sample(c: &super::calibration::Calibration, at: Verdicts) -> AxisValue {
+    let out: Verdicts = at
+        .into_iter()
+        .filter(|(k, _)| k.is_some_and(|k| k >= c.out_of_sample_from))
+        .collect();
+    share("calibrated", &c.chosen, false, &out)
+}
+
+/// A claim across the design from its verdicts at the file's setting, its sensitivity, every setting's
+/// verdicts and its calibrated share.
+fn finish(
+    evidence: claims::Evidence,
+    own: &Verdicts,
+    sens: Vec<AxisValue>,
+    settings: &[Verdicts],
+    calibrated: Option<AxisValue>,
+) -> Across {
+    let at_file = match &calibrated {
+        Some(c) if c.n > 0 => c.fraction,
+        _ => share("", "", true, own).fraction,
+    };
+    let (robustness, robustness_ci95) = robustness(own, settings);
+    Across {
+        verdict: verdict(evidence, at_file, &sens),
+        settings: settings.len(),
+        robustness,
+        robustness_ci95,
+        sensitivity: sens,
+        calibrated,
+    }
 }
 
 /// Mean over the geometries judged at the file's setting of the share of `settings` under which the claim
@@ -389,10 +448,13 @@ pub fn figure(
     ))?;
     for (j, (axis, value, own)) in columns.iter().enumerate() {
         let x = left + cw * j as i32 + 4;
-        let short = axis.rsplit('.').next().unwrap_or(axis).to_string();
-        root.draw(&Text::new(short, (x, top - 38), font(12.0)))?;
+        root.draw(&Text::new(short_axis(axis), (x, top - 38), font(12.0)))?;
         let star = if *own { "*" } else { "" };
-        let value = value.rsplit('.').next().unwrap_or(value);
+        // a setting label `<axis>=<value>` (the calibrated one) shortens its axis only, never a number
+        let value = match value.split_once('=') {
+            Some((a, v)) => format!("{}={v}", short_axis(a)),
+            None => value.clone(),
+        };
         root.draw(&Text::new(
             format!("{value}{star}"),
             (x, top - 20),
@@ -403,7 +465,7 @@ pub fn figure(
         let y = top + rh * i as i32;
         root.draw(&Text::new(format!("({id})"), (10, y + 6), font(14.0)))?;
         let short = a.sensitivity.iter().fold(a.verdict.clone(), |v, x| {
-            v.replace(&x.axis, x.axis.rsplit('.').next().unwrap_or(&x.axis))
+            v.replace(&x.axis, &short_axis(&x.axis))
         });
         root.draw(&Text::new(short, (10, y + 22), font(10.0)))?;
         for (j, (axis, value, _)) in columns.iter().enumerate() {
@@ -430,9 +492,27 @@ pub fn figure(
     Ok(())
 }
 
+/// An axis name without its table path: `k_ns`, `ts_g.k_hdot` (a law's gain), `k_ns × d_ns` for a pair.
+fn short_axis(axis: &str) -> String {
+    axis.split(" × ")
+        .map(|a| match a.strip_prefix("scaling.laws.") {
+            Some(law_gain) => law_gain,
+            None => a.rsplit('.').next().unwrap_or(a),
+        })
+        .collect::<Vec<_>>()
+        .join(" × ")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn axis_names_lose_their_table_path_but_keep_the_law() {
+        assert_eq!(short_axis("nullspace.k_ns"), "k_ns");
+        assert_eq!(short_axis("scaling.laws.ts_gh.k_hdot"), "ts_gh.k_hdot");
+        assert_eq!(short_axis("nullspace.k_ns × nullspace.d_ns"), "k_ns × d_ns");
+    }
 
     fn value(axis: &str, fraction: f64) -> AxisValue {
         AxisValue {

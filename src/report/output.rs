@@ -180,6 +180,7 @@ fn report_context<'a>(
                     .collect(),
                 multiverse: l.base.multiverse.clone(),
                 calibration: l.base.calibration.clone(),
+                sweeps: l.base.sweeps.clone(),
             })
             .collect(),
     }

@@ -275,6 +275,8 @@ pub struct ExperimentInfo {
     pub multiverse: Option<crate::study::experiment::MultiverseConfig>,
     /// its predicates from the paper's description of its figures
     pub calibration: Option<crate::study::experiment::CalibrationConfig>,
+    /// its declared gain sweeps
+    pub sweeps: Vec<crate::study::experiment::SweepConfig>,
 }
 
 /// The calibration of one experiment's runs (None without `[calibration]` and `[multiverse]`).
@@ -423,13 +425,18 @@ pub fn evaluate_claims(
                 claims::evaluate(set, e.alpha_min, &mine, &variants, e.judged_segments());
             if let Some(cfg) = &e.multiverse {
                 let design = super::multiverse::design(cfg, &e.variants);
+                let tuned = super::claims_tuned::Tuning::of(&design, &e.sweeps).map(|t| {
+                    super::claims_tuned::judge(&t, e.alpha_min, &mine, e.judged_segments())
+                });
                 let across = super::multiverse::judge(
                     set,
                     e.alpha_min,
                     &mine,
                     &design,
                     calibrations.get(&e.name),
+                    tuned.as_ref(),
                 );
+                rows.extend(tuned.into_iter().flat_map(|t| t.rows));
                 for r in rows.iter_mut().filter(|r| r.variant.is_none()) {
                     r.across = across.get(&r.id).cloned();
                 }
@@ -672,14 +679,15 @@ fn experiment_sections(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]
             let _ = writeln!(s, "\n![Fig. 4: the paper's variants](fig4_{name}.svg)\n");
         } else {
             let _ = writeln!(s, "\n![Fig. 3: the paper's variants](fig3_{name}.svg)\n");
-            let cal = ctx
-                .experiments
-                .iter()
-                .find(|e| &e.name == name)
-                .and_then(|e| e.calibration.as_ref());
-            if let Some(cal) = cal {
-                let _ = writeln!(s, "{}\n", super::calibration::caption(cal, &mine));
-            }
+        }
+        let cal = ctx
+            .experiments
+            .iter()
+            .find(|e| &e.name == name)
+            .and_then(|e| e.calibration.as_ref());
+        if let Some(cal) = cal {
+            let figure = if *hierarchy { "Fig. 4" } else { "Fig. 3" };
+            let _ = writeln!(s, "{}\n", super::calibration::caption(cal, &mine, figure));
         }
         let _ = writeln!(
             s,

@@ -103,7 +103,7 @@ pub struct ExperimentFile {
 #[serde(deny_unknown_fields)]
 pub struct CalibrationConfig {
     /// scenarios 0 … geometries − 1 calibrate; the rest judge the claims out of sample (a family only; a
-    /// file of one geometry evaluates its predicates for the Fig. 3 caption)
+    /// file of one geometry evaluates its predicates for the caption of its Fig. 3 or Fig. 4)
     #[serde(default)]
     pub geometries: usize,
     pub predicates: Vec<Predicate>,
@@ -141,6 +141,12 @@ pub enum PredicateTest {
         method: String,
         sigma: f64,
     },
+    /// hierarchy: each of `methods` ends within ε of H_{l,d} on levels 2 and 3 (each level's `converge_eps`)
+    LevelsConverge { methods: Vec<String> },
+    /// hierarchy: `method`'s mean gap to H_{l,d} over σ is below `than`'s on levels 2 and 3
+    GapBelow { method: String, than: String },
+    /// hierarchy: `method` settles within ε of H_{l,d} for good earlier in time than `than` on levels 2 and 3
+    SettlesSooner { method: String, than: String },
 }
 
 impl PredicateTest {
@@ -157,6 +163,9 @@ impl PredicateTest {
                 segments,
                 reference,
             } => segments.iter().chain(std::iter::once(reference)).collect(),
+            PredicateTest::LevelsConverge { .. }
+            | PredicateTest::GapBelow { .. }
+            | PredicateTest::SettlesSooner { .. } => Vec::new(),
         }
     }
 }
@@ -175,6 +184,10 @@ pub struct MultiverseConfig {
     /// the axes whose generated variants also run the file's sweeps (claim 3 needs them; default none)
     #[serde(default)]
     pub sweeps: Vec<String>,
+    /// pairs of axes also changed together: every pair of their values other than the file's own runs as one
+    /// generated variant (axis `<a> × <b>`, no sweeps), so that interactions show (default none)
+    #[serde(default)]
+    pub pairs: Vec<[String; 2]>,
     /// named sets of segment labels that claims 1 and 4 judge (e.g. `fig3 = ["1→2", "1→3", "3→4"]`); empty:
     /// every segment
     #[serde(default)]

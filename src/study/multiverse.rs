@@ -72,7 +72,7 @@ fn law_of(key: &str, methods: &[String]) -> Option<String> {
 
 /// Validate `[calibration]`: a family's design, unique ids, finite bounds (a predicate on a method or segment
 /// the runs lack, e.g. after `--set` changed the path, is reported as not judged).
-fn check_calibration(path: &Path, f: &ExperimentFile) -> Result<(), ExperimentError> {
+pub(super) fn check_calibration(path: &Path, f: &ExperimentFile) -> Result<(), ExperimentError> {
     use super::experiment::PredicateTest as T;
     let Some(c) = &f.calibration else {
         return Ok(());
@@ -125,14 +125,13 @@ fn check_calibration(path: &Path, f: &ExperimentFile) -> Result<(), ExperimentEr
     Ok(())
 }
 
-/// Append the generated variants of `f.multiverse` to `f.variants` (validated against the file `raw`) and
-/// validate `[calibration]`.
+/// Append the generated variants of `f.multiverse` to `f.variants` (validated against the file `raw`;
+/// `[calibration]` is validated with the rest of the file, `validate::validate_file`).
 pub fn expand(
     path: &Path,
     raw: &toml::Table,
     f: &mut ExperimentFile,
 ) -> Result<(), ExperimentError> {
-    check_calibration(path, f)?;
     let Some(mut mv) = f.multiverse.clone() else {
         return Ok(());
     };
@@ -254,6 +253,77 @@ pub fn expand(
             });
         }
     }
+    for (i, pair) in mv.pairs.iter().enumerate() {
+        add_pair(path, f, &mut mv.own, pair, i, &mv.axes)?;
+    }
     f.multiverse = Some(mv);
+    Ok(())
+}
+
+/// The generated variants of one pair of axes: every combination of two values other than the file's own.
+fn add_pair(
+    path: &Path,
+    f: &mut ExperimentFile,
+    own: &mut std::collections::BTreeMap<String, String>,
+    [a, b]: &[String; 2],
+    i: usize,
+    axes: &std::collections::BTreeMap<String, Vec<toml::Value>>,
+) -> Result<(), ExperimentError> {
+    let at = format!("multiverse.pairs[{i}]");
+    let (Some(va), Some(vb)) = (axes.get(a), axes.get(b)) else {
+        return Err(bad(
+            path,
+            &at,
+            format!(
+                "[{a}, {b}]: allowed: two keys of `multiverse.axes` ({})",
+                axes.keys().cloned().collect::<Vec<_>>().join(", ")
+            ),
+        ));
+    };
+    let (la, lb) = (law_of(a, &f.methods), law_of(b, &f.methods));
+    if a == b || la != lb {
+        return Err(bad(
+            path,
+            &at,
+            format!("[{a}, {b}]: allowed: two different axes, both of one law's gains or neither"),
+        ));
+    }
+    let (oa, ob) = (own[a].clone(), own[b].clone());
+    let axis = format!("{a} × {b}");
+    own.insert(axis.clone(), format!("{oa}, {ob}"));
+    for x in va.iter().filter(|x| label(x) != oa) {
+        for y in vb.iter().filter(|y| label(y) != ob) {
+            let name = format!(
+                "{}__{}",
+                variant_name(a, x),
+                variant_name(b, y).trim_start_matches("mv_")
+            );
+            if f.variants.iter().any(|v| v.name == name) {
+                return Err(bad(
+                    path,
+                    &at,
+                    format!("the generated variant `{name}` is also declared in [[variants]]"),
+                ));
+            }
+            f.variants.push(VariantConfig {
+                name,
+                set: [(a.clone(), x.clone()), (b.clone(), y.clone())]
+                    .into_iter()
+                    .collect(),
+                methods: la.clone().map(|m| vec![m]),
+                // a pair's variants run no sweeps (claim 3 is not judged under them): their count grows
+                // as the product of the axes' lengths
+                sweeps: false,
+                deviation: format!("{a} = {oa}, {b} = {ob} (multiverse pair)"),
+                why: "two choices the paper leaves open, changed together: their interaction"
+                    .into(),
+                show: Vec::new(),
+                paper: false,
+                claims: true,
+                axis: Some((axis.clone(), format!("{}, {}", label(x), label(y)))),
+                generated: true,
+            });
+        }
+    }
     Ok(())
 }

@@ -169,7 +169,7 @@ pub fn validate_file(
         finite_nonneg(path, &format!("tolerances.{k}.atol"), t.atol)?;
         finite_nonneg(path, &format!("tolerances.{k}.rtol"), t.rtol)?;
     }
-    Ok(())
+    super::multiverse::check_calibration(path, f)
 }
 
 fn validate_scaling(path: &Path, f: &ExperimentFile) -> Result<(), ExperimentError> {

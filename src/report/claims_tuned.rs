@@ -1,0 +1,142 @@
+//! Claim (3) with every law at its best on each geometry.
+//!
+//! The paper gives no gains, so a law tuned once may lose on a geometry only because its gains fit that
+//! geometry worse (TS_G's K_H is per unit of |h_n|, whose scale moves with the geometry). Here a law's front on
+//! a geometry is the lower envelope of one grid of its gains: the file's own K_H and its declared sweep, each run
+//! at every value of the law's own axes in `[multiverse]` (a generated variant `mv_scaling_laws_<law>_<param>_<v>`
+//! that also runs the sweeps). Every law gets the same grid size, so the same number of runs per geometry;
+//! points added by front refinement differ in number between laws and count only under the claim's
+//! `points = with refinement` value.
+
+use super::claims::{self, Claim};
+use super::multiverse::Design;
+use crate::run::CaseResult;
+use crate::study::experiment::SweepConfig;
+use std::collections::BTreeMap;
+
+/// The laws whose fronts claim (3) compares.
+const LAWS: [&str; 3] = ["ts_hd", "ts_g", "ts_gh"];
+/// The claim rows on the equal grid (0, 2 and 5 % tolerance).
+pub const IDS: [&str; 3] = ["3_tuned", "3_tuned_2pct", "3_tuned_5pct"];
+/// Claim 3_tuned with the refined points as well (a sensitivity value, no row).
+pub const REFINED: &str = "3_tuned_refined";
+
+/// Which runs make up each law's grid of gains.
+pub struct Tuning {
+    /// (law, generated variant) of every variant that changes only that law's parameters and runs the sweeps
+    variants: Vec<(String, String)>,
+    /// each law's declared sweep: dotted key → values
+    grid: BTreeMap<String, BTreeMap<String, Vec<f64>>>,
+}
+
+impl Tuning {
+    /// The tuning of a design: None unless each law has a declared sweep and the same number (≥ 1) of
+    /// variants on its own `scaling.laws.<law>.*` axes whose variants run the sweeps.
+    pub fn of(design: &Design, sweeps: &[SweepConfig]) -> Option<Tuning> {
+        let variants: Vec<(String, String)> = design
+            .variants
+            .iter()
+            .filter(|(axis, _, _)| design.config.sweeps.contains(axis))
+            .filter_map(|(axis, _, name)| {
+                let law = axis.strip_prefix("scaling.laws.")?.split('.').next()?;
+                LAWS.contains(&law).then(|| (law.to_string(), name.clone()))
+            })
+            .collect();
+        let per_law: Vec<usize> = LAWS
+            .iter()
+            .map(|l| variants.iter().filter(|(m, _)| m == l).count())
+            .collect();
+        if per_law[0] == 0 || per_law.iter().any(|n| *n != per_law[0]) {
+            return None;
+        }
+        let mut grid: BTreeMap<String, BTreeMap<String, Vec<f64>>> = BTreeMap::new();
+        for s in sweeps.iter().filter(|s| LAWS.contains(&s.method.as_str())) {
+            let axes = grid.entry(s.method.clone()).or_default();
+            for (k, v) in &s.axes {
+                axes.entry(k.clone()).or_default().extend(v);
+            }
+        }
+        LAWS.iter()
+            .all(|l| grid.contains_key(*l))
+            .then_some(Tuning { variants, grid })
+    }
+
+    /// A run at the file's gains or at a declared sweep point (not a refinement point).
+    fn declared(&self, c: &CaseResult) -> bool {
+        let Some(axes) = self.grid.get(&c.key.method) else {
+            return c.key.sweep.is_empty();
+        };
+        c.key
+            .sweep
+            .iter()
+            .all(|(k, v)| axes.get(k).is_some_and(|vals| vals.contains(v)))
+    }
+
+    /// The runs claim 3_tuned is judged on, by geometry: the file's own runs and those of the tuning variants,
+    /// the declared grid only unless `refined`.
+    pub fn groups<'a>(
+        &self,
+        cases: &[&'a CaseResult],
+        refined: bool,
+    ) -> Vec<(Option<usize>, Vec<&'a CaseResult>)> {
+        let mine: Vec<&CaseResult> = cases
+            .iter()
+            .copied()
+            .filter(|c| match &c.key.variant {
+                None => true,
+                Some(v) => self
+                    .variants
+                    .iter()
+                    .any(|(law, name)| name == v && *law == c.key.method),
+            })
+            .filter(|c| refined || self.declared(c))
+            .collect();
+        let mut scenarios: Vec<Option<usize>> = mine.iter().map(|c| c.key.scenario).collect();
+        scenarios.sort();
+        scenarios.dedup();
+        scenarios
+            .into_iter()
+            .map(|k| {
+                let g = mine
+                    .iter()
+                    .copied()
+                    .filter(|c| c.key.scenario == k)
+                    .collect();
+                (k, g)
+            })
+            .collect()
+    }
+}
+
+/// Claim 3_tuned's rows (on the equal grid) and, by id (with [`REFINED`]), whether it holds on each geometry.
+pub struct Tuned {
+    pub rows: Vec<Claim>,
+    pub verdicts: BTreeMap<&'static str, BTreeMap<Option<usize>, Option<bool>>>,
+}
+
+/// Judge claim (3) with per-geometry tuned fronts.
+pub fn judge(
+    tuning: &Tuning,
+    alpha_min: f64,
+    cases: &[&CaseResult],
+    segments: Option<&[String]>,
+) -> Tuned {
+    let mut verdicts = BTreeMap::new();
+    let mut rows = Vec::new();
+    let by_geometry = |groups: &[(Option<usize>, Vec<&CaseResult>)], h: Vec<Option<bool>>| {
+        groups.iter().map(|g| g.0).zip(h).collect()
+    };
+    let grid = tuning.groups(cases, false);
+    for (id, (row, holds)) in IDS
+        .iter()
+        .zip(claims::judge_groups(&IDS, alpha_min, &grid, segments))
+    {
+        verdicts.insert(*id, by_geometry(&grid, holds));
+        rows.push(row);
+    }
+    let all = tuning.groups(cases, true);
+    if let Some((_, holds)) = claims::judge_groups(&["3_tuned"], alpha_min, &all, segments).pop() {
+        verdicts.insert(REFINED, by_geometry(&all, holds));
+    }
+    Tuned { rows, verdicts }
+}
