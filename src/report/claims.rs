@@ -239,19 +239,23 @@ pub fn geometries<'a>(
             mine
         }
     };
+    by_scenario(mine)
+}
+
+/// Cases grouped by geometry (scenario), in scenario order.
+pub fn by_scenario(mine: Vec<&CaseResult>) -> Vec<(Option<usize>, Vec<&CaseResult>)> {
     let mut scenarios: Vec<Option<usize>> = mine.iter().map(|c| c.key.scenario).collect();
     scenarios.sort();
     scenarios.dedup();
     scenarios
         .into_iter()
         .map(|k| {
-            (
-                k,
-                mine.iter()
-                    .copied()
-                    .filter(|c| c.key.scenario == k)
-                    .collect(),
-            )
+            let g = mine
+                .iter()
+                .copied()
+                .filter(|c| c.key.scenario == k)
+                .collect();
+            (k, g)
         })
         .collect()
 }

@@ -9,7 +9,6 @@
 //! `points = with refinement` value.
 
 use super::claims::{self, Claim};
-use super::multiverse::Design;
 use crate::run::CaseResult;
 use crate::study::experiment::SweepConfig;
 use std::collections::BTreeMap;
@@ -30,13 +29,17 @@ pub struct Tuning {
 }
 
 impl Tuning {
-    /// The tuning of a design: None unless each law has a declared sweep and the same number (≥ 1) of
-    /// variants on its own `scaling.laws.<law>.*` axes whose variants run the sweeps.
-    pub fn of(design: &Design, sweeps: &[SweepConfig]) -> Option<Tuning> {
-        let variants: Vec<(String, String)> = design
-            .variants
+    /// The tuning of a design's generated variants, (axis, value label, variant name): None unless each law
+    /// has a declared sweep and the same number (≥ 1) of variants on its own `scaling.laws.<law>.*` axes
+    /// among `swept` (the axes whose variants run the sweeps).
+    pub fn of(
+        generated: &[(String, String, String)],
+        swept: &[String],
+        sweeps: &[SweepConfig],
+    ) -> Option<Tuning> {
+        let variants: Vec<(String, String)> = generated
             .iter()
-            .filter(|(axis, _, _)| design.config.sweeps.contains(axis))
+            .filter(|(axis, _, _)| swept.contains(axis))
             .filter_map(|(axis, _, name)| {
                 let law = axis.strip_prefix("scaling.laws.")?.split('.').next()?;
                 LAWS.contains(&law).then(|| (law.to_string(), name.clone()))
@@ -91,20 +94,7 @@ impl Tuning {
             })
             .filter(|c| refined || self.declared(c))
             .collect();
-        let mut scenarios: Vec<Option<usize>> = mine.iter().map(|c| c.key.scenario).collect();
-        scenarios.sort();
-        scenarios.dedup();
-        scenarios
-            .into_iter()
-            .map(|k| {
-                let g = mine
-                    .iter()
-                    .copied()
-                    .filter(|c| c.key.scenario == k)
-                    .collect();
-                (k, g)
-            })
-            .collect()
+        claims::by_scenario(mine)
     }
 }
 
@@ -123,7 +113,7 @@ pub fn judge(
 ) -> Tuned {
     let mut verdicts = BTreeMap::new();
     let mut rows = Vec::new();
-    let by_geometry = |groups: &[(Option<usize>, Vec<&CaseResult>)], h: Vec<Option<bool>>| {
+    let per_geometry = |groups: &[(Option<usize>, Vec<&CaseResult>)], h: Vec<Option<bool>>| {
         groups.iter().map(|g| g.0).zip(h).collect()
     };
     let grid = tuning.groups(cases, false);
@@ -131,12 +121,12 @@ pub fn judge(
         .iter()
         .zip(claims::judge_groups(&IDS, alpha_min, &grid, segments))
     {
-        verdicts.insert(*id, by_geometry(&grid, holds));
+        verdicts.insert(*id, per_geometry(&grid, holds));
         rows.push(row);
     }
     let all = tuning.groups(cases, true);
     if let Some((_, holds)) = claims::judge_groups(&["3_tuned"], alpha_min, &all, segments).pop() {
-        verdicts.insert(REFINED, by_geometry(&all, holds));
+        verdicts.insert(REFINED, per_geometry(&all, holds));
     }
     Tuned { rows, verdicts }
 }

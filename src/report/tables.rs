@@ -425,9 +425,10 @@ pub fn evaluate_claims(
                 claims::evaluate(set, e.alpha_min, &mine, &variants, e.judged_segments());
             if let Some(cfg) = &e.multiverse {
                 let design = super::multiverse::design(cfg, &e.variants);
-                let tuned = super::claims_tuned::Tuning::of(&design, &e.sweeps).map(|t| {
-                    super::claims_tuned::judge(&t, e.alpha_min, &mine, e.judged_segments())
-                });
+                let tuned =
+                    super::claims_tuned::Tuning::of(&design.variants, &cfg.sweeps, &e.sweeps).map(
+                        |t| super::claims_tuned::judge(&t, e.alpha_min, &mine, e.judged_segments()),
+                    );
                 let across = super::multiverse::judge(
                     set,
                     e.alpha_min,

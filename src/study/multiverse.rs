@@ -70,61 +70,6 @@ fn law_of(key: &str, methods: &[String]) -> Option<String> {
     methods.iter().find(|m| *m == law).cloned()
 }
 
-/// Validate `[calibration]`: a family's design, unique ids, finite bounds (a predicate on a method or segment
-/// the runs lack, e.g. after `--set` changed the path, is reported as not judged).
-pub(super) fn check_calibration(path: &Path, f: &ExperimentFile) -> Result<(), ExperimentError> {
-    use super::experiment::PredicateTest as T;
-    let Some(c) = &f.calibration else {
-        return Ok(());
-    };
-    let family = f.scenarios.is_some();
-    if family && (f.claims.is_none() || f.multiverse.is_none()) {
-        return Err(bad(
-            path,
-            "calibration",
-            "in a family, calibration scores the settings of its design: allowed only with `claims` and \
-             [multiverse]"
-                .into(),
-        ));
-    }
-    if (family && c.geometries == 0) || c.predicates.is_empty() {
-        return Err(bad(
-            path,
-            "calibration",
-            "allowed: geometries ≥ 1 (a family) and at least one predicate".into(),
-        ));
-    }
-    let mut ids = std::collections::BTreeSet::new();
-    for (i, p) in c.predicates.iter().enumerate() {
-        let key = format!("calibration.predicates[{i}]");
-        let ok = !p.id.is_empty() && p.id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
-        if !ok || !ids.insert(p.id.clone()) {
-            return Err(bad(
-                path,
-                &format!("{key}.id"),
-                format!(
-                    "`{}`: allowed: a unique name of letters, digits and `_`",
-                    p.id
-                ),
-            ));
-        }
-        let bound = match &p.test {
-            T::DurationRatioAtMost { max, .. } => Some(*max),
-            T::GapClosedAtLeast { min, .. } => Some(*min),
-            T::ConcaveFrom { sigma, .. } => Some(*sigma),
-            _ => None,
-        };
-        if bound.is_some_and(|b| !b.is_finite()) {
-            return Err(bad(
-                path,
-                &format!("{key}.test"),
-                "allowed: a finite bound".into(),
-            ));
-        }
-    }
-    Ok(())
-}
-
 /// Append the generated variants of `f.multiverse` to `f.variants` (validated against the file `raw`;
 /// `[calibration]` is validated with the rest of the file, `validate::validate_file`).
 pub fn expand(
@@ -231,32 +176,52 @@ pub fn expand(
                 continue;
             }
             let name = variant_name(key, v);
-            if f.variants.iter().any(|x| x.name == name) {
-                return Err(bad(
-                    path,
-                    &at,
-                    format!("the generated variant `{name}` is also declared in [[variants]]"),
-                ));
-            }
-            f.variants.push(VariantConfig {
-                name,
-                set: [(key.clone(), v.clone())].into_iter().collect(),
-                methods: law_of(key, &f.methods).map(|m| vec![m]),
-                sweeps: mv.sweeps.contains(key),
-                deviation: format!("{key} = {} (multiverse axis)", label(own)),
-                why: "a choice the paper leaves open; the design varies it one at a time".into(),
-                show: Vec::new(),
-                paper: false,
-                claims: true,
-                axis: Some((key.clone(), label(v))),
-                generated: true,
-            });
+            push_generated(
+                path,
+                &at,
+                f,
+                VariantConfig {
+                    name,
+                    set: [(key.clone(), v.clone())].into_iter().collect(),
+                    methods: law_of(key, &f.methods).map(|m| vec![m]),
+                    sweeps: mv.sweeps.contains(key),
+                    deviation: format!("{key} = {} (multiverse axis)", label(own)),
+                    why: "a choice the paper leaves open; the design varies it one at a time"
+                        .into(),
+                    show: Vec::new(),
+                    paper: false,
+                    claims: true,
+                    axis: Some((key.clone(), label(v))),
+                    generated: true,
+                },
+            )?;
         }
     }
     for (i, pair) in mv.pairs.iter().enumerate() {
         add_pair(path, f, &mut mv.own, pair, i, &mv.axes)?;
     }
     f.multiverse = Some(mv);
+    Ok(())
+}
+
+/// Append a generated variant, refusing a name a declared variant already has.
+fn push_generated(
+    path: &Path,
+    at: &str,
+    f: &mut ExperimentFile,
+    v: VariantConfig,
+) -> Result<(), ExperimentError> {
+    if f.variants.iter().any(|x| x.name == v.name) {
+        return Err(bad(
+            path,
+            at,
+            format!(
+                "the generated variant `{}` is also declared in [[variants]]",
+                v.name
+            ),
+        ));
+    }
+    f.variants.push(v);
     Ok(())
 }
 
@@ -298,31 +263,29 @@ fn add_pair(
                 variant_name(a, x),
                 variant_name(b, y).trim_start_matches("mv_")
             );
-            if f.variants.iter().any(|v| v.name == name) {
-                return Err(bad(
-                    path,
-                    &at,
-                    format!("the generated variant `{name}` is also declared in [[variants]]"),
-                ));
-            }
-            f.variants.push(VariantConfig {
-                name,
-                set: [(a.clone(), x.clone()), (b.clone(), y.clone())]
-                    .into_iter()
-                    .collect(),
-                methods: la.clone().map(|m| vec![m]),
-                // a pair's variants run no sweeps (claim 3 is not judged under them): their count grows
-                // as the product of the axes' lengths
-                sweeps: false,
-                deviation: format!("{a} = {oa}, {b} = {ob} (multiverse pair)"),
-                why: "two choices the paper leaves open, changed together: their interaction"
-                    .into(),
-                show: Vec::new(),
-                paper: false,
-                claims: true,
-                axis: Some((axis.clone(), format!("{}, {}", label(x), label(y)))),
-                generated: true,
-            });
+            push_generated(
+                path,
+                &at,
+                f,
+                VariantConfig {
+                    name,
+                    set: [(a.clone(), x.clone()), (b.clone(), y.clone())]
+                        .into_iter()
+                        .collect(),
+                    methods: la.clone().map(|m| vec![m]),
+                    // a pair's variants run no sweeps (claim 3 is not judged under them): their count grows
+                    // as the product of the axes' lengths
+                    sweeps: false,
+                    deviation: format!("{a} = {oa}, {b} = {ob} (multiverse pair)"),
+                    why: "two choices the paper leaves open, changed together: their interaction"
+                        .into(),
+                    show: Vec::new(),
+                    paper: false,
+                    claims: true,
+                    axis: Some((axis.clone(), format!("{}, {}", label(x), label(y)))),
+                    generated: true,
+                },
+            )?;
         }
     }
     Ok(())

@@ -169,7 +169,62 @@ pub fn validate_file(
         finite_nonneg(path, &format!("tolerances.{k}.atol"), t.atol)?;
         finite_nonneg(path, &format!("tolerances.{k}.rtol"), t.rtol)?;
     }
-    super::multiverse::check_calibration(path, f)
+    check_calibration(path, f)
+}
+
+/// Validate `[calibration]`: a family's design, unique ids, finite bounds (a predicate on a method or segment
+/// the runs lack, e.g. after `--set` changed the path, is reported as not judged).
+fn check_calibration(path: &Path, f: &ExperimentFile) -> Result<(), ExperimentError> {
+    use super::experiment::PredicateTest as T;
+    let Some(c) = &f.calibration else {
+        return Ok(());
+    };
+    let family = f.scenarios.is_some();
+    if family && (f.claims.is_none() || f.multiverse.is_none()) {
+        return Err(bad(
+            path,
+            "calibration",
+            "in a family, calibration scores the settings of its design: allowed only with `claims` and \
+             [multiverse]"
+                .into(),
+        ));
+    }
+    if (family && c.geometries == 0) || c.predicates.is_empty() {
+        return Err(bad(
+            path,
+            "calibration",
+            "allowed: geometries ≥ 1 (a family) and at least one predicate".into(),
+        ));
+    }
+    let mut ids = std::collections::BTreeSet::new();
+    for (i, p) in c.predicates.iter().enumerate() {
+        let key = format!("calibration.predicates[{i}]");
+        let ok = !p.id.is_empty() && p.id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !ok || !ids.insert(p.id.clone()) {
+            return Err(bad(
+                path,
+                &format!("{key}.id"),
+                format!(
+                    "`{}`: allowed: a unique name of letters, digits and `_`",
+                    p.id
+                ),
+            ));
+        }
+        let bound = match &p.test {
+            T::DurationRatioAtMost { max, .. } => Some(*max),
+            T::GapClosedAtLeast { min, .. } => Some(*min),
+            T::ConcaveFrom { sigma, .. } => Some(*sigma),
+            _ => None,
+        };
+        if bound.is_some_and(|b| !b.is_finite()) {
+            return Err(bad(
+                path,
+                &format!("{key}.test"),
+                "allowed: a finite bound".into(),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn validate_scaling(path: &Path, f: &ExperimentFile) -> Result<(), ExperimentError> {
