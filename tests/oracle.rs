@@ -317,6 +317,26 @@ fn random_starts_check_the_search_and_report_their_spread() {
 }
 
 #[test]
+fn a_constant_start_is_searched_beside_the_reference() {
+    let l = load(
+        "planar4r_hierarchy.toml",
+        &["baselines.oracle={max_evaluations=8,constant_start=true}"],
+    );
+    let r = in_pool(2, &l, case(&l, "oracle"));
+    let o = r.oracle.clone().unwrap();
+    assert_eq!(o.start_bests.len(), 2);
+    assert_eq!(o.searches, [8, 8], "each start spends its own budget");
+    // the reference's search still starts at the reference; the constant's starts elsewhere
+    assert_eq!(
+        r.metrics["oracle_objective_start"],
+        r.metrics["oracle_reference_objective"]
+    );
+    assert_ne!(o.history[8], o.history[0]);
+    let lo = o.start_bests.iter().copied().fold(f64::INFINITY, f64::min);
+    assert_eq!(r.metrics["oracle_objective_best"], lo);
+}
+
+#[test]
 fn a_plateau_ends_the_search_before_its_budget() {
     use tsbench::run::block_search::{minimise_in_blocks, Blocks};
     let start = [1.0; 48];

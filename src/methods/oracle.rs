@@ -24,7 +24,9 @@
 //! m → 2m − 1 (nested, the same command), each level warm-started from the coarser optimum with
 //! `max_evaluations` of its own, until a level gains less than `refine_tol` of the gain so far. With
 //! `random_starts` > 0 the coarse level is also searched from seeded random corrections (a global check: the
-//! best of all is kept, and the spread of the searches' best values is `oracle_start_spread`).
+//! best of all is kept, and the spread of the searches' best values is `oracle_start_spread`); with
+//! `constant_start` also from a constant slowdown (the reference cancelled at every knot), a start in another
+//! basin where the reference does worse than slowing down uniformly.
 
 use super::spec::{parse, to_json, Driver, Family, ResolveInput, Resolved};
 

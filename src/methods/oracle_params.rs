@@ -82,6 +82,9 @@ pub struct OracleParams {
     /// searches of the coarse level from seeded random corrections besides the one from the reference, each
     /// with `max_evaluations` (default 0); the spread of their best values is `oracle_start_spread`
     pub random_starts: usize,
+    /// also search the coarse level from a constant slowdown: knots that cancel the reference's α at every
+    /// knot, the budget met by the shift (default false); its best value counts in `oracle_start_spread`
+    pub constant_start: bool,
     /// the random corrections are uniform in [−start_spread, start_spread], units of α (default 0.2)
     pub start_spread: f64,
     /// seed of the random corrections (default 1)
@@ -105,6 +108,7 @@ impl Default for OracleParams {
             refine_tol: 0.01,
             plateau_evaluations: 0,
             random_starts: 0,
+            constant_start: false,
             start_spread: 0.2,
             start_seed: 1,
         }

@@ -291,6 +291,9 @@ pub fn run_oracle(
             best_offsets.clone(),
             Some(if level > 0 { best_shift } else { start_shift }),
         )];
+        if level == 0 && params.constant_start {
+            starts.push((base.constant_correction(), vec![0.0; base.segments()], None));
+        }
         if level == 0 {
             starts.extend((0..params.random_starts).map(|s| {
                 (

@@ -282,6 +282,15 @@ impl Schedule {
             .collect()
     }
 
+    /// The knots that cancel the reference at every knot, δ_j = −a_ref(t_j): with a shift c the command is c at
+    /// each knot (a constant slowdown there, the reference's own shape only between knots and in rests).
+    pub fn constant_correction(&self) -> Vec<f64> {
+        self.knot_times()
+            .iter()
+            .map(|t| -self.reference.at(*t))
+            .collect()
+    }
+
     /// δ(τ) of knot values `delta`: linear between the knots of the segment moving at τ, 0 in rests.
     fn correction(&self, delta: &[f64], tau: f64) -> f64 {
         let m = self.knots_per_segment;
@@ -592,6 +601,30 @@ mod tests {
         }
         assert_eq!(r.at(1.0), 0.4);
         assert_eq!(r.at(-1.0), 1.0);
+    }
+
+    #[test]
+    fn the_constant_correction_puts_the_command_at_the_shift_on_every_knot() {
+        let c = clock(RestClock::Scale);
+        let reference = RecordedCommand {
+            clock: (0..5000).map(|i| i as f64 * 1e-3).collect(),
+            command: (0..5000)
+                .map(|i| 0.65 + 0.3 * (i as f64 * 3e-3).sin())
+                .collect(),
+        };
+        let s = Schedule::around(&c, 5, Arc::new(reference));
+        let delta = s.constant_correction();
+        // the last knot of a segment ends its motion, where δ is no longer applied
+        let m = s.knots_per_segment();
+        for (i, t) in s
+            .knot_times()
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| i % m != m - 1)
+        {
+            let a = s.command_of(&delta, 0.5, &s.offsets, *t);
+            assert!((a - 0.5).abs() < 1e-12, "knot {i} at {t}: {a}");
+        }
     }
 
     #[test]
