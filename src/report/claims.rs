@@ -242,6 +242,9 @@ pub fn geometries<'a>(
     by_scenario(mine)
 }
 
+/// Whether a claim holds, by geometry (scenario; `None` inside: not judged there).
+pub type Verdicts = BTreeMap<Option<usize>, Option<bool>>;
+
 /// Cases grouped by geometry (scenario), in scenario order.
 pub fn by_scenario(mine: Vec<&CaseResult>) -> Vec<(Option<usize>, Vec<&CaseResult>)> {
     let mut scenarios: Vec<Option<usize>> = mine.iter().map(|c| c.key.scenario).collect();
@@ -267,13 +270,18 @@ pub fn verdicts(
     alpha_min: f64,
     groups: &[(Option<usize>, Vec<&CaseResult>)],
     segments: Option<&[String]>,
-) -> Vec<(&'static str, Vec<Option<bool>>)> {
+) -> Vec<(&'static str, Verdicts)> {
     specs(set)
         .iter()
         .map(|spec| {
             let holds = groups
                 .iter()
-                .map(|(_, g)| (spec.run)(&Runs { cases: g, segments }, alpha_min).holds)
+                .map(|(k, g)| {
+                    (
+                        *k,
+                        (spec.run)(&Runs { cases: g, segments }, alpha_min).holds,
+                    )
+                })
                 .collect();
             (spec.id, holds)
         })
@@ -287,7 +295,7 @@ pub fn judge_groups(
     alpha_min: f64,
     groups: &[(Option<usize>, Vec<&CaseResult>)],
     segments: Option<&[String]>,
-) -> Vec<(Claim, Vec<Option<bool>>)> {
+) -> Vec<(Claim, Verdicts)> {
     specs_with(ids)
         .iter()
         .map(|spec| {
@@ -295,7 +303,7 @@ pub fn judge_groups(
                 .iter()
                 .map(|(k, g)| (*k, (spec.run)(&Runs { cases: g, segments }, alpha_min)))
                 .collect();
-            let holds = evals.iter().map(|(_, e)| e.holds).collect();
+            let holds = evals.iter().map(|(k, e)| (*k, e.holds)).collect();
             (summarise(spec, None, evals), holds)
         })
         .collect()

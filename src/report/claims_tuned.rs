@@ -101,7 +101,7 @@ impl Tuning {
 /// Claim 3_tuned's rows (on the equal grid) and, by id (with [`REFINED`]), whether it holds on each geometry.
 pub struct Tuned {
     pub rows: Vec<Claim>,
-    pub verdicts: BTreeMap<&'static str, BTreeMap<Option<usize>, Option<bool>>>,
+    pub verdicts: BTreeMap<&'static str, claims::Verdicts>,
 }
 
 /// Judge claim (3) with per-geometry tuned fronts.
@@ -113,20 +113,17 @@ pub fn judge(
 ) -> Tuned {
     let mut verdicts = BTreeMap::new();
     let mut rows = Vec::new();
-    let per_geometry = |groups: &[(Option<usize>, Vec<&CaseResult>)], h: Vec<Option<bool>>| {
-        groups.iter().map(|g| g.0).zip(h).collect()
-    };
     let grid = tuning.groups(cases, false);
     for (id, (row, holds)) in IDS
         .iter()
         .zip(claims::judge_groups(&IDS, alpha_min, &grid, segments))
     {
-        verdicts.insert(*id, per_geometry(&grid, holds));
+        verdicts.insert(*id, holds);
         rows.push(row);
     }
     let all = tuning.groups(cases, true);
     if let Some((_, holds)) = claims::judge_groups(&["3_tuned"], alpha_min, &all, segments).pop() {
-        verdicts.insert(REFINED, per_geometry(&all, holds));
+        verdicts.insert(REFINED, holds);
     }
     Tuned { rows, verdicts }
 }

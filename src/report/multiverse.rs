@@ -36,15 +36,7 @@ pub struct Design<'a> {
 
 pub use super::claim_core::{Across, AxisValue};
 
-type Verdicts = BTreeMap<Option<usize>, Option<bool>>;
-
-fn by_geometry(groups: &[(Option<usize>, Vec<&CaseResult>)], holds: &[Option<bool>]) -> Verdicts {
-    groups
-        .iter()
-        .map(|g| g.0)
-        .zip(holds.iter().copied())
-        .collect()
-}
+use super::claims::Verdicts;
 
 fn share(axis: &str, value: &str, own: bool, v: &Verdicts) -> AxisValue {
     let judged: Vec<bool> = v.values().filter_map(|h| *h).collect();
@@ -124,7 +116,7 @@ pub fn judge(
     let base_of = |id: &str| -> Verdicts {
         base.iter()
             .find(|(i, _)| *i == id)
-            .map(|(_, h)| by_geometry(&base_groups, h))
+            .map(|(_, h)| h.clone())
             .unwrap_or_default()
     };
     // (axis, value, own, per-claim verdicts by geometry) of every changed setting
@@ -134,7 +126,6 @@ pub fn judge(
         let groups = claims::geometries(cases, Some(name));
         let v = claims::verdicts(set, alpha_min, &groups, judged_set)
             .into_iter()
-            .map(|(id, h)| (id, by_geometry(&groups, &h)))
             .collect();
         by_variant.insert(name, changed.len());
         changed.push((axis.clone(), value.clone(), v));
@@ -145,7 +136,6 @@ pub fn judge(
         }
         let v = claims::verdicts(set, alpha_min, &base_groups, Some(labels))
             .into_iter()
-            .map(|(id, h)| (id, by_geometry(&base_groups, &h)))
             .collect();
         changed.push(("segments".into(), name.clone(), v));
     }
