@@ -114,6 +114,7 @@ fn the_segment_blocks_beat_one_whole_search_at_equal_evaluations() {
         ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
         evaluations_per_visit: 25,
         plateau: None,
+        side_by_side: 1,
     };
     let by_blocks = minimise_in_blocks(&coupled_quadratic, &start, &blocks, 0.3, 1.0 / 0.3, 1000);
     let whole = minimise(&coupled_quadratic, &start, 0.3, 1.0 / 0.3, 1000);
@@ -135,6 +136,57 @@ fn the_segment_blocks_beat_one_whole_search_at_equal_evaluations() {
     // slowly, as block-coordinate descent does)
     let long = minimise_in_blocks(&coupled_quadratic, &start, &blocks, 0.3, 1.0 / 0.3, 20_000);
     assert!(long.best_value < 1e-3, "{}", long.best_value);
+}
+
+#[test]
+fn blocks_side_by_side_merge_their_gains_and_match_any_thread_count() {
+    use tsbench::run::block_search::{minimise_in_blocks, Blocks};
+    let start = [1.0; 48];
+    let blocks = |side_by_side| Blocks {
+        ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
+        evaluations_per_visit: 25,
+        plateau: None,
+        side_by_side,
+    };
+    let in_turn = minimise_in_blocks(&coupled_quadratic, &start, &blocks(1), 0.3, 1.0 / 0.3, 1000);
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool")
+            .install(|| {
+                minimise_in_blocks(&coupled_quadratic, &start, &blocks(2), 0.3, 1.0 / 0.3, 1000)
+            })
+    };
+    let (pairs, pairs_1) = (run(2), run(1));
+    assert_eq!(pairs, pairs_1, "the same search on 1 and 2 threads");
+    assert_eq!(pairs.history.len(), 1000);
+    assert!(pairs.history.windows(2).all(|w| w[1] <= w[0]));
+    // the merged point of a pair is where the gains of both visits meet: on a nearly separable objective the
+    // Jacobi pairs converge about as fast per evaluation as the visits in turn (measured: in turn 0.25,
+    // pairs 0.27 from 106)
+    assert!(
+        pairs.best_value < 2.0 * in_turn.best_value,
+        "pairs {} against in turn {}",
+        pairs.best_value,
+        in_turn.best_value
+    );
+    // and the merge itself lands on the sum of separable gains: on a separable objective one round of pairs
+    // ends where one round in turn ends
+    let separable = |x: &[f64]| {
+        x.iter()
+            .enumerate()
+            .map(|(i, v)| (1.0 + (i % 5) as f64) * v * v)
+            .sum::<f64>()
+    };
+    let round = |g| minimise_in_blocks(&separable, &start, &blocks(g), 0.3, 1.0 / 0.3, 6 * 25 + 3);
+    let (one, two) = (round(1), round(2));
+    assert!(
+        (one.best_value - two.best_value).abs() <= 1e-12 * one.start_value,
+        "in turn {} against pairs {}",
+        one.best_value,
+        two.best_value
+    );
 }
 
 /// The oracle at TS_Hd's cycle time: (oracle result, TS_Hd result).
@@ -253,6 +305,35 @@ fn thread_count_does_not_change_a_bit() {
 }
 
 #[test]
+fn side_by_side_pieces_and_the_headroom_rule_keep_every_bit_on_any_thread_count() {
+    let l = load(
+        "lwr_pick_place.toml",
+        &[
+            "baselines.oracle={knots_per_segment=5,max_evaluations=30,side_by_side=2,block_knots=4,\
+             refinements=1,refine_tol=0.0,refine_relative_to=\"headroom\"}",
+        ],
+    );
+    let c = case(&l, "oracle");
+    let (a, b) = (in_pool(1, &l, c), in_pool(2, &l, c));
+    for (k, v) in &a.metrics {
+        assert_eq!(v.to_bits(), b.metrics[k].to_bits(), "{k}");
+    }
+    let o = a.oracle.unwrap();
+    assert_eq!(o.history, b.oracle.unwrap().history);
+    assert_eq!(o.levels.len(), 2);
+    assert_eq!(o.levels[1].knots_per_segment, 9);
+    let m = &a.metrics;
+    assert!(m["oracle_objective_best"] <= m["oracle_objective_start"]);
+    // the constant slowdown at the budget is the headroom's other end: TS_Hd does better on this path
+    assert!(
+        m["oracle_constant_objective"] > m["oracle_objective_start"],
+        "constant {} against TS_Hd {}",
+        m["oracle_constant_objective"],
+        m["oracle_objective_start"]
+    );
+}
+
+#[test]
 fn a_refined_level_starts_where_the_coarser_one_ended() {
     let l = load(
         "planar4r_hierarchy.toml",
@@ -344,6 +425,7 @@ fn a_plateau_ends_the_search_before_its_budget() {
         ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
         evaluations_per_visit: 25,
         plateau,
+        side_by_side: 1,
     };
     let full = minimise_in_blocks(
         &coupled_quadratic,

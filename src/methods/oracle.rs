@@ -20,9 +20,12 @@
 //! Optimiser (`search`): block-coordinate Nelder–Mead of the `argmin` crate, one block per segment's knots,
 //! visited in path order round after round with `block_evaluations` new evaluations a visit (default), or one
 //! Nelder–Mead over every knot (`whole`); each simplex starts as an axis simplex around the best point so far,
-//! its new vertices evaluated in parallel over rayon. With `refinements` > 0 the knots are then refined
+//! its new vertices evaluated in parallel over rayon. With `side_by_side` = g > 1, g consecutive blocks are
+//! visited in parallel from the same point and the improvements of each are merged into one point (a Jacobi
+//! step over the group, one more evaluation), which uses g cores within one search. With `refinements` > 0 the knots are then refined
 //! m → 2m − 1 (nested, the same command), each level warm-started from the coarser optimum with
-//! `max_evaluations` of its own, until a level gains less than `refine_tol` of the gain so far. With
+//! `max_evaluations` of its own, until a level gains less than `refine_tol` of the gain so far (or, with
+//! `refine_relative_to = "headroom"`, of the headroom J(constant slowdown at the budget) − J(best)). With
 //! `random_starts` > 0 the coarse level is also searched from seeded random corrections (a global check: the
 //! best of all is kept, and the spread of the searches' best values is `oracle_start_spread`); with
 //! `constant_start` also from a constant slowdown (the reference cancelled at every knot), a start in another
@@ -30,7 +33,9 @@
 
 use super::spec::{parse, to_json, Driver, Family, ResolveInput, Resolved};
 
-pub use super::oracle_params::{OracleEqualTime, OracleObjective, OracleParams, OracleSearch};
+pub use super::oracle_params::{
+    OracleEqualTime, OracleObjective, OracleParams, OracleSearch, RefineRelativeTo,
+};
 
 pub fn resolve(r: &ResolveInput) -> Result<Resolved, String> {
     let p: OracleParams = parse(r.table)?;
@@ -78,6 +83,17 @@ pub fn resolve(r: &ResolveInput) -> Result<Resolved, String> {
         return Err(format!(
             "block_evaluations = {}: allowed: 2 … 100000",
             p.block_evaluations
+        ));
+    }
+    if p.block_knots == 1 {
+        return Err(
+            "block_knots = 1: allowed: 0 (a segment's knots are one block) or 2 … 64".into(),
+        );
+    }
+    if !(1..=16).contains(&p.side_by_side) {
+        return Err(format!(
+            "side_by_side = {}: allowed: 1 … 16 (blocks visited in parallel)",
+            p.side_by_side
         ));
     }
     if p.refinements > 4 {

@@ -46,6 +46,17 @@ pub enum OracleEqualTime {
     AllSegments,
 }
 
+/// What a refinement's gain is measured against when `refine_tol` decides whether to refine again.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RefineRelativeTo {
+    /// the search's gain so far, J(start) − J(best) (`gain`, the default)
+    Gain,
+    /// the headroom, J(constant slowdown at the budget) − J(best) (`headroom`: one more run, of the constant
+    /// start's schedule; `refine_tol = 0.01` then stops when a level moved the best by < 1 % of the headroom)
+    Headroom,
+}
+
 /// `[baselines.oracle]`.
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
@@ -72,10 +83,19 @@ pub struct OracleParams {
     pub equal_time: OracleEqualTime,
     /// new evaluations one visit of a segment's block may spend with `search = "segments"` (default 25)
     pub block_evaluations: usize,
+    /// largest block with `search = "segments"`: a segment's knots are split into consecutive pieces of at most
+    /// this many, each a block (default 0: a segment's knots are one block; refined levels keep Nelder–Mead in
+    /// a low dimension with it)
+    pub block_knots: usize,
+    /// consecutive blocks of `search = "segments"` visited side by side from the same point, their improvements
+    /// then merged and evaluated once (default 1: one after the other; 2 uses two cores within one search)
+    pub side_by_side: usize,
     /// most knot refinements m → 2m − 1 after the first search, each with `max_evaluations` (default 0)
     pub refinements: usize,
-    /// a refinement that gains less than this fraction of the gain so far ends them (default 0.01)
+    /// a refinement that gains less than this fraction of `refine_relative_to` ends them (default 0.01)
     pub refine_tol: f64,
+    /// "gain" (default: the gain so far) or "headroom" (the constant slowdown's objective minus the best)
+    pub refine_relative_to: RefineRelativeTo,
     /// a search (a level, a start) also ends when its best moved by at most `refine_tol` of its gain over the
     /// last `plateau_evaluations` evaluations, checked after each block visit (default 0: off)
     pub plateau_evaluations: usize,
@@ -104,8 +124,11 @@ impl Default for OracleParams {
             search: OracleSearch::Segments,
             equal_time: OracleEqualTime::LaterSegments,
             block_evaluations: 25,
+            block_knots: 0,
+            side_by_side: 1,
             refinements: 0,
             refine_tol: 0.01,
+            refine_relative_to: RefineRelativeTo::Gain,
             plateau_evaluations: 0,
             random_starts: 0,
             constant_start: false,

@@ -25,6 +25,8 @@ pub struct SearchOutcome {
 #[derive(Default)]
 struct Log {
     seen: HashMap<Vec<u64>, f64>,
+    /// every evaluated point and its objective, in evaluation order
+    evaluated: Vec<(Vec<f64>, f64)>,
     history: Vec<f64>,
     best: Option<(f64, Vec<f64>)>,
 }
@@ -32,11 +34,19 @@ struct Log {
 impl Log {
     fn record(&mut self, x: &[f64], j: f64) {
         self.seen.insert(bits(x), j);
+        self.evaluated.push((x.to_vec(), j));
         if self.best.as_ref().is_none_or(|(b, _)| j < *b) {
             self.best = Some((j, x.to_vec()));
         }
         let best = self.best.as_ref().map(|b| b.0).unwrap_or(j);
         self.history.push(best);
+    }
+
+    /// Append the evaluations of `other` (a visit's own log), in its order.
+    fn absorb(&mut self, other: Log) {
+        for (x, j) in other.evaluated {
+            self.record(&x, j);
+        }
     }
 }
 
@@ -80,13 +90,14 @@ impl BlockObjective for Plain<'_> {
 }
 
 /// One block's view of the objective as the optimiser owns it: the block's coordinates are the optimiser's
-/// point, the others stay at `base` (up to what the completion moves); evaluations go into the shared log, up
-/// to `end` evaluations in all.
+/// point, the others stay at `base` (up to what the completion moves); points in `known` (the search's before
+/// the visit) are looked up, new evaluations go into the visit's own log, up to `end` of them.
 struct BlockProblem<'a> {
     objective: &'a dyn BlockObjective,
     base: &'a [f64],
     block: Range<usize>,
     end: usize,
+    known: &'a HashMap<Vec<u64>, f64>,
     log: &'a Mutex<Log>,
 }
 
@@ -119,7 +130,8 @@ impl CostFunction for BlockProblem<'_> {
         let (x, feasible) = self.candidate(y);
         {
             let log = self.log.lock().expect("log");
-            if let Some(j) = log.seen.get(&bits(&x)) {
+            let key = bits(&x);
+            if let Some(j) = self.known.get(&key).or_else(|| log.seen.get(&key)) {
                 return Ok(*j);
             }
             if log.history.len() >= self.end {
@@ -142,6 +154,9 @@ pub struct Blocks {
     /// (window, fraction): end the search after a visit when the best moved by at most `fraction` of its gain
     /// since the start over the last `window` evaluations (a plateau); None: only the budget ends it
     pub plateau: Option<(usize, f64)>,
+    /// consecutive blocks visited side by side from the same point (1: one after the other); their best block
+    /// coordinates are then merged into one point, which is evaluated once (a Jacobi step over the group)
+    pub side_by_side: usize,
 }
 
 /// Minimise `objective` from `start` with at most `max_evaluations` evaluations: Nelder–Mead (`argmin`) over
@@ -160,6 +175,7 @@ pub fn minimise(
         ranges: std::iter::once(0..start.len()).collect(),
         evaluations_per_visit: max_evaluations,
         plateau: None,
+        side_by_side: 1,
     };
     minimise_in_blocks(objective, start, &blocks, step, upper, max_evaluations)
 }
@@ -188,7 +204,10 @@ pub fn minimise_in_blocks(
 }
 
 /// [`minimise_in_blocks`] of a [`BlockObjective`]: each candidate is completed before it is evaluated and
-/// logged (`start` must be feasible as it is).
+/// logged (`start` must be feasible as it is). With `side_by_side` > 1 the blocks go in groups of that many
+/// consecutive ones: the group's visits start from the same point and run in parallel, each with its own log
+/// (appended in block order), and the block coordinates of every visit that improved are merged (set in block
+/// order, each completed by its block) into one point, evaluated once.
 pub fn search_blocks(
     objective: &dyn BlockObjective,
     start: &[f64],
@@ -197,23 +216,66 @@ pub fn search_blocks(
     upper: f64,
     max_evaluations: usize,
 ) -> SearchOutcome {
-    let log = Mutex::new(Log::default());
+    let mut log = Log::default();
     let mut x = start.to_vec();
     'rounds: loop {
-        let round_start = log.lock().expect("log").history.len();
-        for block in &blocks.ranges {
-            let spent = log.lock().expect("log").history.len();
+        let round_start = log.history.len();
+        for group in blocks.ranges.chunks(blocks.side_by_side.max(1)) {
+            let spent = log.history.len();
             if spent >= max_evaluations {
                 break 'rounds;
             }
-            let end = (spent + blocks.evaluations_per_visit).min(max_evaluations);
-            visit(objective, &x, block.clone(), step, upper, end, &log);
-            let l = log.lock().expect("log");
-            if let Some((_, best)) = &l.best {
+            // each visit's budget in block order (a group's merge is evaluated if any is left)
+            let mut left = max_evaluations - spent;
+            let budgets: Vec<usize> = group
+                .iter()
+                .map(|_| {
+                    let b = blocks.evaluations_per_visit.min(left);
+                    left -= b;
+                    b
+                })
+                .collect();
+            let before = log.best.as_ref().map_or(f64::INFINITY, |b| b.0);
+            let visits: Vec<Log> = group
+                .par_iter()
+                .zip(&budgets)
+                .map(|(block, &end)| {
+                    visit(objective, &x, block.clone(), step, upper, end, &log.seen)
+                })
+                .collect();
+            let improved: Vec<(&Range<usize>, Vec<f64>)> = group
+                .iter()
+                .zip(&visits)
+                .filter_map(|(block, v)| {
+                    v.best
+                        .as_ref()
+                        .filter(|b| b.0 < before)
+                        .map(|b| (block, b.1.clone()))
+                })
+                .collect();
+            for v in visits {
+                log.absorb(v);
+            }
+            if group.len() > 1 && improved.len() > 1 && log.history.len() < max_evaluations {
+                let mut merged = Some(x.clone());
+                for (block, best) in &improved {
+                    merged = merged.and_then(|mut m| {
+                        m[(*block).clone()].copy_from_slice(&best[(*block).clone()]);
+                        objective.complete(&m, block)
+                    });
+                }
+                if let Some(m) = merged.filter(|m| !log.seen.contains_key(&bits(m))) {
+                    let j = super::cancel::with_flag(super::cancel::current(), || {
+                        objective.cost(&m, improved[0].0)
+                    });
+                    log.record(&m, j);
+                }
+            }
+            if let Some((_, best)) = &log.best {
                 x.clone_from(best);
             }
             if let Some((window, fraction)) = blocks.plateau {
-                let h = &l.history;
+                let h = &log.history;
                 if window > 0 && h.len() > window {
                     let (first, then, now) = (h[0], h[h.len() - 1 - window], h[h.len() - 1]);
                     if then - now <= fraction * (first - now) {
@@ -222,11 +284,10 @@ pub fn search_blocks(
                 }
             }
         }
-        if log.lock().expect("log").history.len() == round_start {
+        if log.history.len() == round_start {
             break;
         }
     }
-    let log = log.into_inner().expect("log");
     let start_value = log.seen.get(&bits(start)).copied().unwrap_or(f64::NAN);
     let (best_value, best) = log.best.unwrap_or((start_value, start.to_vec()));
     SearchOutcome {
@@ -237,8 +298,9 @@ pub fn search_blocks(
     }
 }
 
-/// One visit of `block` from `x`: the axis simplex's points not seen yet evaluated in parallel (as many as the
-/// budget `end` leaves, recorded in vertex order), then Nelder–Mead until the budget or its tolerance.
+/// One visit of `block` from `x` with at most `end` new evaluations (points in `known` are looked up): the
+/// axis simplex's points not seen yet evaluated in parallel (as many as the budget leaves, recorded in vertex
+/// order), then Nelder–Mead until the budget or its tolerance. Returns the visit's own log.
 fn visit(
     objective: &dyn BlockObjective,
     x: &[f64],
@@ -246,14 +308,16 @@ fn visit(
     step: f64,
     upper: f64,
     end: usize,
-    log: &Mutex<Log>,
-) {
+    known: &HashMap<Vec<u64>, f64>,
+) -> Log {
+    let log = Mutex::new(Log::default());
     let problem = BlockProblem {
         objective,
         base: x,
         block: block.clone(),
         end,
-        log,
+        known,
+        log: &log,
     };
     let y0 = x[block].to_vec();
     let mut simplex = vec![y0.clone()];
@@ -263,11 +327,15 @@ fn visit(
         simplex.push(p);
     }
     let candidates: Vec<(Vec<f64>, bool)> = simplex.iter().map(|p| problem.candidate(p)).collect();
+    let seen = |l: &Log, c: &[f64]| {
+        let key = bits(c);
+        known.contains_key(&key) || l.seen.contains_key(&key)
+    };
     let fresh: Vec<&(Vec<f64>, bool)> = {
         let l = log.lock().expect("log");
         let mut fresh: Vec<&(Vec<f64>, bool)> = Vec::new();
         for c in &candidates {
-            if !l.seen.contains_key(&bits(&c.0)) && !fresh.iter().any(|f| f.0 == c.0) {
+            if !seen(&l, &c.0) && !fresh.iter().any(|f| f.0 == c.0) {
                 fresh.push(c);
             }
         }
@@ -287,7 +355,7 @@ fn visit(
         for ((w, _), j) in fresh.iter().zip(values) {
             l.record(w, j);
         }
-        candidates.iter().all(|c| l.seen.contains_key(&bits(&c.0))) && l.history.len() < end
+        candidates.iter().all(|c| seen(&l, &c.0)) && l.history.len() < end
     };
     if complete {
         // the budget error and a collapsed simplex both end the search; the log has its outcome. Points seen
@@ -301,4 +369,5 @@ fn visit(
                 .run();
         }
     }
+    log.into_inner().expect("log")
 }

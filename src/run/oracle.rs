@@ -7,13 +7,19 @@ use super::block_search::{
 use super::case::Case;
 use super::result::{CaseResult, OracleLevel, OracleRecord};
 use super::{run_driver, RunError, Runner, StepStatus};
-use crate::methods::oracle::{OracleEqualTime, OracleObjective, OracleParams, OracleSearch};
+use crate::methods::oracle::{
+    OracleEqualTime, OracleObjective, OracleParams, OracleSearch, RefineRelativeTo,
+};
 use crate::methods::table::Driver;
 use crate::robot::model::Model;
 use crate::scaling::schedule::{ClockModel, RecordedCommand, Schedule};
 use rayon::prelude::*;
 use std::ops::Range;
 use std::sync::{Arc, Mutex};
+
+/// A prefix run kept for the candidates that share it: (its key, the run before its first step at a
+/// segment's start).
+type Checkpoint<'a> = Mutex<Option<(Vec<u64>, Runner<'a>)>>;
 
 /// The oracle's search problem at one level and start. A point is x = (δ at every knot, one offset per
 /// segment); the shift c of `base` is fixed. A visit of segment b's knots meets the budget by moving the
@@ -31,8 +37,9 @@ struct OracleProblem<'a> {
     equal_time: OracleEqualTime,
     /// largest torque and velocity ratios a feasible run may reach
     caps: (f64, f64),
-    /// the last prefix run: (its key, the run before its first step at segment b's start)
-    checkpoint: Mutex<Option<(Vec<u64>, Runner<'a>)>>,
+    /// per segment b, the last prefix run: (its key, the run before its first step at segment b's start); one
+    /// slot per segment, so that visits of different segments side by side keep theirs
+    checkpoints: Vec<Checkpoint<'a>>,
 }
 
 impl<'a> OracleProblem<'a> {
@@ -72,7 +79,7 @@ impl<'a> OracleProblem<'a> {
     /// its prefix is this one's, else a new prefix run (which becomes the checkpoint). None if it fails.
     fn resumed(&self, x: &[f64], b: usize, schedule: Arc<Schedule>) -> Option<Runner<'a>> {
         let key = self.prefix_key(x, b);
-        let mut slot = self.checkpoint.lock().expect("checkpoint");
+        let mut slot = self.checkpoints[b].lock().expect("checkpoint");
         if let Some((k, runner)) = slot.as_ref() {
             if *k == key {
                 return runner.resumed_with(schedule);
@@ -146,6 +153,34 @@ impl BlockObjective for OracleProblem<'_> {
             None => INFEASIBLE,
         }
     }
+}
+
+/// The blocks of `search = "segments"` over n knots, k a segment: each segment's knots, split into
+/// ⌈k / block_knots⌉ consecutive pieces of sizes as equal as possible when `block_knots` > 0, and under
+/// `equal_time = "later_segments"` the block of the offsets (the time each segment gets): a visit of a
+/// segment's knots cannot move time to earlier segments, so each round has a visit of the offsets themselves,
+/// met by all of them together (the first segment's is left out, since moving all alike is what the budget
+/// undoes). It ends each round, or starts it when blocks go side by side: its visit runs whole runs, so it is
+/// paired with the first segment's instead of running alone.
+fn segment_blocks(n: usize, k: usize, params: &OracleParams) -> Vec<Range<usize>> {
+    let pieces = match params.block_knots {
+        0 => 1,
+        b => k.div_ceil(b),
+    };
+    let mut ranges: Vec<Range<usize>> = (0..n / k)
+        .flat_map(|s| {
+            (0..pieces).map(move |p| s * k + p * k / pieces..s * k + (p + 1) * k / pieces)
+        })
+        .collect();
+    if params.equal_time == OracleEqualTime::LaterSegments {
+        let offsets = n + 1..n + n / k;
+        if params.side_by_side > 1 {
+            ranges.insert(0, offsets);
+        } else {
+            ranges.push(offsets);
+        }
+    }
+    ranges
 }
 
 /// Seeded random knots δ, uniform in [−spread, spread] (SplitMix64 of (seed, start)): deterministic for any
@@ -240,6 +275,25 @@ pub fn run_oracle(
         start_run.metric("tau_limit_ratio_max").max(1.0),
         start_run.metric("qd_limit_ratio_max").max(1.0),
     );
+    // the constant slowdown at the budget (the constant start's schedule), when refinements are measured
+    // against the headroom
+    let constant_value = match params.refine_relative_to {
+        RefineRelativeTo::Gain => f64::NAN,
+        RefineRelativeTo::Headroom => {
+            let delta = base.constant_correction();
+            let shift = base.equal_time(&clock, &delta, target);
+            match shift {
+                Some(c) => {
+                    let schedule = Arc::new(base.with(&delta, c));
+                    let mut runner =
+                        Runner::new(model, case, &Driver::Schedule(schedule))?.without_hd_search();
+                    while runner.step()? == StepStatus::Running {}
+                    runner.finish(None)?.metric(params.objective.metric())
+                }
+                None => f64::NAN,
+            }
+        }
+    };
     let search_start = std::time::Instant::now();
     let mut history = Vec::new();
     let mut searches = Vec::new();
@@ -264,23 +318,16 @@ pub fn run_oracle(
         let blocks = match params.search {
             // one segment is one block: a restart would only throw its simplex away
             OracleSearch::Segments if n > k => Blocks {
-                // under "later_segments" a visit cannot move time to earlier segments: each round ends with a
-                // visit of the offsets themselves (the time each segment gets), met by all of them together;
-                // the first segment's is left out of the block, since moving all alike is what the budget undoes
-                ranges: (0..n / k)
-                    .map(|b| b * k..(b + 1) * k)
-                    .chain(
-                        (params.equal_time == OracleEqualTime::LaterSegments)
-                            .then_some(n + 1..n + n / k),
-                    )
-                    .collect(),
+                ranges: segment_blocks(n, k, params),
                 evaluations_per_visit: params.block_evaluations,
                 plateau,
+                side_by_side: params.side_by_side,
             },
             OracleSearch::Segments | OracleSearch::Whole => Blocks {
                 ranges: std::iter::once(0..n).collect(),
                 evaluations_per_visit: params.max_evaluations,
                 plateau,
+                side_by_side: 1,
             },
         };
         // (δ, offsets, shift) of each start: the best so far (the reference's own schedule at level 0, its
@@ -319,7 +366,7 @@ pub fn run_oracle(
                     objective: params.objective,
                     equal_time: params.equal_time,
                     caps,
-                    checkpoint: Mutex::new(None),
+                    checkpoints: (0..=at.segments()).map(|_| Mutex::new(None)).collect(),
                 };
                 let mut x0 = delta;
                 x0.extend(offsets);
@@ -365,8 +412,14 @@ pub fn run_oracle(
             evaluations: history.len() - levels.iter().map(|l| l.evaluations).sum::<usize>(),
             best_value,
         });
-        // a finer level that moved the best by less than `refine_tol` of the gain so far ends the refinement
-        let progressed = gained > params.refine_tol * (start_value - best_value);
+        // a finer level that moved the best by less than `refine_tol` of the gain so far (or the headroom) ends
+        // the refinement
+        let scale = match params.refine_relative_to {
+            RefineRelativeTo::Gain => start_value - best_value,
+            RefineRelativeTo::Headroom if constant_value.is_finite() => constant_value - best_value,
+            _ => start_value - best_value,
+        };
+        let progressed = gained > params.refine_tol * scale;
         if level > 0 && !progressed {
             break;
         }
@@ -397,6 +450,9 @@ pub fn run_oracle(
         (start_bests.len() - feasible.len()) as f64,
     );
     m.insert("oracle_budget".into(), budget);
+    if params.refine_relative_to == RefineRelativeTo::Headroom {
+        m.insert("oracle_constant_objective".into(), constant_value);
+    }
     m.insert("oracle_tau_cap".into(), caps.0);
     m.insert("oracle_qd_cap".into(), caps.1);
     m.insert(

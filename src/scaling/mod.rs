@@ -214,6 +214,9 @@ pub struct AlphaFilter {
     pub alpha: f64,
     pub alpha_dot: f64,
     omega: f64,
+    /// e^(−ω·dt) of the last step's dt (computed once per dt: the clock passes of the equal-time map step
+    /// millions of times)
+    decay: (f64, f64),
 }
 
 impl AlphaFilter {
@@ -222,6 +225,7 @@ impl AlphaFilter {
             alpha: 1.0,
             alpha_dot: 0.0,
             omega: 1.0 / time_constant,
+            decay: (0.0, 1.0),
         }
     }
 
@@ -232,7 +236,10 @@ impl AlphaFilter {
         let w = self.omega;
         let x0 = self.alpha - command;
         let v0 = self.alpha_dot;
-        let e = (-w * dt).exp();
+        if self.decay.0 != dt {
+            self.decay = (dt, (-w * dt).exp());
+        }
+        let e = self.decay.1;
         let x = (x0 + (v0 + w * x0) * dt) * e;
         let v = (v0 - (v0 + w * x0) * w * dt) * e;
         let unclipped = command + x;

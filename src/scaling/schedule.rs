@@ -17,6 +17,16 @@
 //! clock alone ([`ClockModel::cycle_time`], interpolated between control steps so that it is continuous in c).
 
 use crate::control::path::RestClock;
+use std::cell::Cell;
+
+/// The cursors of one pass of the clock over mostly increasing τ: the recorded step, the motion and the
+/// offset segment of the last τ.
+#[derive(Default)]
+struct Pass {
+    reference: Cell<usize>,
+    motion: Cell<usize>,
+    offset: Cell<usize>,
+}
 
 /// What drives the clock apart from the command: the control period, the α filter, α_min and the rests.
 #[derive(Clone, Debug, PartialEq)]
@@ -177,7 +187,7 @@ impl RecordedCommand {
 
     /// [`RecordedCommand::at`] for clocks that mostly increase from call to call: `cursor` keeps the count of
     /// recorded clocks ≤ the last τ, so a pass over a run costs O(1) a call (same value, bit for bit).
-    pub fn at_from(&self, tau: f64, cursor: &std::cell::Cell<usize>) -> f64 {
+    pub fn at_from(&self, tau: f64, cursor: &Cell<usize>) -> f64 {
         let mut k = cursor.get().min(self.clock.len());
         if k > 0 && self.clock[k - 1] > tau {
             k = self.clock.partition_point(|c| *c <= tau);
@@ -305,6 +315,44 @@ impl Schedule {
         0.0
     }
 
+    /// [`Schedule::correction`] for clocks that mostly increase from call to call (bit for bit the same):
+    /// `cursor` keeps the index of the first motion that ends after the last τ (motions are ordered and
+    /// disjoint, so τ lies in that one or in none).
+    fn correction_from(&self, delta: &[f64], tau: f64, cursor: &Cell<usize>) -> f64 {
+        let end = |k: usize| self.motions[k].0 + self.motions[k].1;
+        let mut k = cursor.get().min(self.motions.len());
+        if k > 0 && tau < end(k - 1) {
+            k = 0;
+        }
+        while k < self.motions.len() && tau >= end(k) {
+            k += 1;
+        }
+        cursor.set(k);
+        match self.motions.get(k) {
+            Some(&(start, duration)) if tau >= start => {
+                let m = self.knots_per_segment;
+                let h = duration / (m - 1) as f64;
+                let j = (((tau - start) / h) as usize).min(m - 2);
+                let (d0, d1) = (delta[k * m + j], delta[k * m + j + 1]);
+                d0 + (d1 - d0) * ((tau - start - h * j as f64) / h)
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// [`Schedule::offset_segment`] with a cursor: the count of segment starts ≤ the last τ.
+    fn offset_segment_from(&self, tau: f64, cursor: &Cell<usize>) -> usize {
+        let mut k = cursor.get().min(self.starts.len());
+        if k > 0 && self.starts[k - 1] > tau {
+            k = self.starts.partition_point(|s| *s <= tau);
+        }
+        while k < self.starts.len() && self.starts[k] <= tau {
+            k += 1;
+        }
+        cursor.set(k);
+        k.saturating_sub(1)
+    }
+
     /// Index of the segment whose offset applies at clock τ (the last whose rest has started; the first before
     /// the path starts).
     fn offset_segment(&self, tau: f64) -> usize {
@@ -320,20 +368,28 @@ impl Schedule {
     /// The α command clip(a_ref(τ) + δ(τ) + c + o_k(τ), α_min, 1) of knots `delta`, shift `shift` and offsets
     /// `offsets` (clipped as the laws clip theirs).
     fn command_of(&self, delta: &[f64], shift: f64, offsets: &[f64], tau: f64) -> f64 {
-        self.command_from(delta, shift, offsets, tau, self.reference.at(tau))
+        (self.reference.at(tau)
+            + self.correction(delta, tau)
+            + shift
+            + offsets[self.offset_segment(tau)])
+        .clamp(self.alpha_min, 1.0)
     }
 
-    /// [`Schedule::command_of`] given a_ref(τ).
-    fn command_from(
+    /// [`Schedule::command_of`] along a pass over mostly increasing τ (the clock passes of the equal-time map):
+    /// bit for bit the same, each lookup kept by a cursor of `pass`.
+    fn command_along(
         &self,
         delta: &[f64],
         shift: f64,
         offsets: &[f64],
         tau: f64,
-        reference: f64,
+        pass: &Pass,
     ) -> f64 {
-        (reference + self.correction(delta, tau) + shift + offsets[self.offset_segment(tau)])
-            .clamp(self.alpha_min, 1.0)
+        (self.reference.at_from(tau, &pass.reference)
+            + self.correction_from(delta, tau, &pass.motion)
+            + shift
+            + offsets[self.offset_segment_from(tau, &pass.offset)])
+        .clamp(self.alpha_min, 1.0)
     }
 
     /// Cycle time of knots `delta`, shift `shift` and offsets `offsets` \[s\] (see [`ClockModel::cycle_time`]).
@@ -356,10 +412,9 @@ impl Schedule {
         shift: f64,
         offsets: &[f64],
     ) -> f64 {
-        let cursor = std::cell::Cell::new(0);
+        let pass = Pass::default();
         clock.cycle_time_from(state, |tau| {
-            let reference = self.reference.at_from(tau, &cursor);
-            self.command_from(delta, shift, offsets, tau, reference)
+            self.command_along(delta, shift, offsets, tau, &pass)
         })
     }
 
@@ -425,13 +480,10 @@ impl Schedule {
             offsets
         };
         // the clock before segment `from` starts is the same for every o
-        let cursor = std::cell::Cell::new(0);
+        let pass = Pass::default();
         let prefix = clock.advance(
             clock.start(),
-            |tau| {
-                let reference = self.reference.at_from(tau, &cursor);
-                self.command_from(delta, self.shift, &self.offsets, tau, reference)
-            },
+            |tau| self.command_along(delta, self.shift, &self.offsets, tau, &pass),
             self.starts[from],
         );
         let time = |o: f64| self.cycle_time_after(clock, prefix, delta, self.shift, &moved(o));
@@ -589,7 +641,7 @@ mod tests {
         }
         assert!((r.at(0.0005) - 0.95).abs() < 1e-12);
         // the cursor's pass gives the same bits, forwards, backwards and off both ends
-        let cursor = std::cell::Cell::new(0);
+        let cursor = Cell::new(0);
         for tau in [
             -1.0, 0.0, 0.0004, 0.001, 0.0019, 0.0025, 0.0005, 0.0031, 0.004, 0.0001,
         ] {
@@ -638,6 +690,33 @@ mod tests {
         for i in 0..4000 {
             let tau = i as f64 * 1e-3;
             assert!((s.command(tau) - f.command(tau)).abs() < 1e-12, "{tau}");
+        }
+    }
+
+    #[test]
+    fn a_pass_commands_what_the_schedule_commands_bit_for_bit() {
+        let c = clock(RestClock::Scale);
+        let reference = RecordedCommand {
+            clock: (0..5000).map(|i| i as f64 * 1e-3).collect(),
+            command: (0..5000)
+                .map(|i| 0.65 + 0.3 * (i as f64 * 3e-3).sin())
+                .collect(),
+        };
+        let s = Schedule::around(&c, 5, Arc::new(reference));
+        let delta: Vec<f64> = (0..s.len()).map(|i| 0.04 * (i % 4) as f64 - 0.05).collect();
+        let offsets: Vec<f64> = (0..s.segments()).map(|k| 0.01 * k as f64).collect();
+        let pass = Pass::default();
+        // forwards over the whole timeline and past its end, then jumps back and forth
+        let taus = (0..5200)
+            .map(|i| i as f64 * 1e-3 - 0.05)
+            .chain([0.3, 2.0, 0.0, 4.9, 1.25, 1.25, -1.0, 3.0]);
+        for tau in taus {
+            assert_eq!(
+                s.command_along(&delta, 0.02, &offsets, tau, &pass)
+                    .to_bits(),
+                s.command_of(&delta, 0.02, &offsets, tau).to_bits(),
+                "{tau}"
+            );
         }
     }
 }
