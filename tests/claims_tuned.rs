@@ -1,5 +1,6 @@
-//! Claim 3_tuned: on each geometry every law's front is the lower envelope of the same grid of gains (the
-//! file's K_H and its declared sweep, each at every K_Ḣ of the design), recomputed here from `metrics.json`.
+//! Claims 2_tuned and 3_tuned: on each geometry every law is judged on the same grid of gains (the file's K_H
+//! and its declared sweep, each at every K_Ḣ of the design), recomputed here from `metrics.json`: claim 3 on
+//! each law's lower envelope, claim 2 on each law's best run.
 
 mod common;
 
@@ -82,11 +83,24 @@ fn each_law_is_judged_on_the_envelope_of_the_same_grid_of_gains() {
     let metrics: BTreeMap<String, BTreeMap<String, Value>> =
         serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
     let value = |m: &BTreeMap<String, Value>, k: &str| m[k].as_f64().unwrap_or(f64::NAN);
+    let ns = &metrics["lwr_paper_family/ns/scenario=0"];
+    // segments 3 and 4 are 1→3 and 3→4 of 1→2→1→3→4→3→5
+    let closed_on_worse = |m: &BTreeMap<String, Value>| {
+        [3, 4]
+            .iter()
+            .map(|k| {
+                let h = |m: &BTreeMap<String, Value>| value(m, &format!("h_mean_sigma@seg{k}"));
+                (h(ns) - h(m)) / value(ns, &format!("hd_gap_mean_sigma@seg{k}"))
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut best_closed = f64::INFINITY;
     let mut fronts = BTreeMap::new();
     let mut refined_runs = 0;
     for (law, sweep, own) in GRID {
         let variant = format!("variant=mv_scaling_laws_{law}_k_hdot_2/");
         let mut pts = Vec::new();
+        let mut best = f64::NEG_INFINITY;
         for (id, m) in &metrics {
             let Some(rest) = id.strip_prefix(&format!("lwr_paper_family/{law}/")) else {
                 continue;
@@ -99,11 +113,15 @@ fn each_law_is_judged_on_the_envelope_of_the_same_grid_of_gains() {
             };
             if k_h == own || sweep.contains(&k_h) {
                 pts.push((value(m, "cycle_time"), value(m, "hd_gap_mean_sigma")));
+                if value(m, "cycle_time") > value(ns, "cycle_time") {
+                    best = best.max(closed_on_worse(m));
+                }
             } else {
                 refined_runs += 1;
             }
         }
         assert_eq!(pts.len(), 10, "{law}: 5 K_H × 2 K_Ḣ");
+        best_closed = best_closed.min(best);
         fronts.insert(law, envelope(pts));
     }
     assert!(
@@ -144,4 +162,30 @@ fn each_law_is_judged_on_the_envelope_of_the_same_grid_of_gains() {
     );
     let numbers = tuned["numbers"].as_str().unwrap();
     assert!(numbers.contains("of 10"), "{numbers}");
+
+    // claim 2 at each law's best run of the same grid: the least over the laws of the share closed on the
+    // worse of 1→3 and 3→4
+    let two = rows.iter().find(|r| r["id"] == "2_tuned").unwrap();
+    assert!(
+        (two["median"].as_f64().unwrap() - best_closed).abs() < 1e-12,
+        "{} vs {best_closed}",
+        two["median"]
+    );
+    assert_eq!(two["fraction"].as_f64().unwrap(), f64::from(best_closed >= 0.25));
+    let numbers = two["numbers"].as_str().unwrap();
+    assert!(numbers.contains("at best of 10 runs"), "{numbers}");
+    // the fidelity table's row of gains per geometry: each claim at the file's gains → at each law's best
+    let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
+    let row = readme
+        .lines()
+        .find(|l| l.contains("each law at its best of the same grid on each geometry"))
+        .expect("a fidelity row of gains per geometry");
+    let holds = |id: &str| {
+        let r = rows.iter().find(|r| r["id"] == id).unwrap();
+        format!("{:.0} % of 1", 100.0 * r["fraction"].as_f64().unwrap())
+    };
+    for (a, b) in [("2", "2_tuned"), ("3", "3_tuned")] {
+        let pair = format!("claim {a}: {} → {}", holds(a), holds(b));
+        assert!(row.contains(&pair), "{pair} in {row}");
+    }
 }

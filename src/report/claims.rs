@@ -151,6 +151,14 @@ fn all_specs() -> Vec<Spec> {
             run: |r, _| claim7(r),
         },
         Spec {
+            id: "2_tuned",
+            text: CLAIM2_TUNED,
+            evidence: Evidence::Outcome,
+            headline: "smallest share of NS's gap closed on 1→3 or 3→4 by a law's best run of its grid (higher supports)",
+            higher_is_better: true,
+            run: |r, _| claim2_tuned(r),
+        },
+        Spec {
             id: "3_tuned",
             text: CLAIM3_TUNED,
             evidence: Evidence::Outcome,

@@ -104,6 +104,60 @@ pub fn claim2(r: &Runs) -> Eval {
     eval(nums.join("; "), Some(short.is_empty() && slower), least)
 }
 
+pub const CLAIM2_TUNED: &str = "(2) with every law at its best on each geometry: as above, each law's run the one of the \
+                                same grid of gains as claim 3_tuned's (the same number of runs per law) that closes \
+                                the most of NS's gap on the worse of 1→3 and 3→4, among its runs slower than NS";
+
+/// Claim (2) with each law's best run of its grid (the runs of `r`; a tuned group holds the declared grid).
+pub fn claim2_tuned(r: &Runs) -> Eval {
+    let Some(ns) = r.base("ns") else {
+        return missing();
+    };
+    let Some(segs) = PAPER_SEGMENTS
+        .iter()
+        .map(|l| seg(ns, l))
+        .collect::<Option<Vec<_>>>()
+    else {
+        return missing();
+    };
+    let h = |c: &CaseResult, k: usize| c.metric(&format!("h_mean_sigma@seg{k}"));
+    let gap = |k: usize| ns.metric(&format!("hd_gap_mean_sigma@seg{k}"));
+    // the share closed on the worse segment (a NaN share counts as none)
+    let worse = |c: &CaseResult| {
+        segs.iter()
+            .map(|k| (h(ns, *k) - h(c, *k)) / gap(*k))
+            .map(|f| if f.is_nan() { f64::NEG_INFINITY } else { f })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut nums = Vec::new();
+    let mut least = f64::INFINITY;
+    for m in TS {
+        let runs = r.all(m);
+        let best = runs
+            .iter()
+            .filter(|c| c.metric("cycle_time") > ns.metric("cycle_time"))
+            .map(|c| (worse(c), *c))
+            .max_by(|a, b| a.0.total_cmp(&b.0));
+        let Some((f, c)) = best else {
+            least = f64::NEG_INFINITY;
+            nums.push(format!("{m}: none of {} runs slower than NS", runs.len()));
+            continue;
+        };
+        least = least.min(f);
+        nums.push(format!(
+            "{m}: {:.0} % at best of {} runs ({}; +{:.0} % time)",
+            100.0 * f,
+            runs.len(),
+            segs.iter()
+                .map(|k| format!("{:+.1} g", 1e3 * (h(c, *k) - h(ns, *k))))
+                .collect::<Vec<_>>()
+                .join(" / "),
+            c.metric("extra_time_pct")
+        ));
+    }
+    eval(nums.join("; "), Some(least >= MIN_GAP_CLOSED), least)
+}
+
 /// Claim 2 at matched extra time: each law's share of NS's gap closed on `segs`, read off the lower envelope of
 /// its sweep (cycle time, mean m_u over σ on the segment) at the cycle time of the law whose own gains are the
 /// fastest, so every law is compared at the same extra time (not part of the verdict).

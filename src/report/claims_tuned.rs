@@ -1,4 +1,4 @@
-//! Claim (3) with every law at its best on each geometry.
+//! Claims (2) and (3) with every law at its best on each geometry.
 //!
 //! The paper gives no gains, so a law tuned once may lose on a geometry only because its gains fit that
 //! geometry worse (TS_G's K_H is per unit of |h_n|, whose scale moves with the geometry). Here a law's front on
@@ -15,10 +15,13 @@ use std::collections::BTreeMap;
 
 /// The laws whose fronts claim (3) compares.
 const LAWS: [&str; 3] = ["ts_hd", "ts_g", "ts_gh"];
-/// The claim rows on the equal grid (0, 2 and 5 % tolerance).
-pub const IDS: [&str; 3] = ["3_tuned", "3_tuned_2pct", "3_tuned_5pct"];
-/// Claim 3_tuned with the refined points as well (a sensitivity value, no row).
-pub const REFINED: &str = "3_tuned_refined";
+/// The claim rows on the equal grid: claim 2's best runs, claim 3's envelopes at 0, 2 and 5 % tolerance.
+pub const IDS: [&str; 4] = ["2_tuned", "3_tuned", "3_tuned_2pct", "3_tuned_5pct"];
+/// Claims 2_tuned and 3_tuned with the refined points as well (sensitivity values, no rows), by claim.
+pub const REFINED: [(&str, &str); 2] = [
+    ("2_tuned", "2_tuned_refined"),
+    ("3_tuned", "3_tuned_refined"),
+];
 
 /// Which runs make up each law's grid of gains.
 pub struct Tuning {
@@ -98,13 +101,14 @@ impl Tuning {
     }
 }
 
-/// Claim 3_tuned's rows (on the equal grid) and, by id (with [`REFINED`]), whether it holds on each geometry.
+/// The tuned claims' rows (on the equal grid) and, by id (with [`REFINED`]'s), whether each holds on each
+/// geometry.
 pub struct Tuned {
     pub rows: Vec<Claim>,
     pub verdicts: BTreeMap<&'static str, claims::Verdicts>,
 }
 
-/// Judge claim (3) with per-geometry tuned fronts.
+/// Judge claims (2) and (3) with per-geometry tuned grids.
 pub fn judge(
     tuning: &Tuning,
     alpha_min: f64,
@@ -122,8 +126,12 @@ pub fn judge(
         rows.push(row);
     }
     let all = tuning.groups(cases, true);
-    if let Some((_, holds)) = claims::judge_groups(&["3_tuned"], alpha_min, &all, segments).pop() {
-        verdicts.insert(REFINED, holds);
+    let ids: Vec<&str> = REFINED.iter().map(|(id, _)| *id).collect();
+    for ((_, refined), (_, holds)) in REFINED
+        .iter()
+        .zip(claims::judge_groups(&ids, alpha_min, &all, segments))
+    {
+        verdicts.insert(*refined, holds);
     }
     Tuned { rows, verdicts }
 }

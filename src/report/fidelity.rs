@@ -3,7 +3,9 @@
 //! runs of this report, so they cannot go stale; choices that cannot be switched in an experiment file are
 //! listed after them with the reason.
 
+use super::claims::Claim;
 use crate::run::CaseResult;
+use std::collections::BTreeMap;
 use std::fmt::Write;
 
 /// Choices without a switch in the experiment file, and why they have none.
@@ -107,8 +109,41 @@ fn numbers(file: &[&CaseResult], variant: &[&CaseResult], show: &[String]) -> St
     parts.join("; ")
 }
 
+/// The row of "gains per geometry": claims 2 and 3 at the file's gains against each law's best of the same
+/// grid on every geometry (claims 2_tuned, 3_tuned), as the share of geometries where each holds; None when the
+/// experiment has no tuned claims.
+fn gains_per_geometry(name: &str, claims: &[Claim]) -> Option<String> {
+    let file = |id: &str| claims.iter().find(|c| c.id == id && c.variant.is_none());
+    let share = |c: &Claim| match &c.family {
+        Some(f) => format!("{:.0} % of {}", 100.0 * f.fraction, f.n),
+        None => match c.holds {
+            Some(true) => "holds".into(),
+            Some(false) => "fails".into(),
+            None => "–".into(),
+        },
+    };
+    let pairs: Vec<String> = [("2", "2_tuned"), ("3", "3_tuned")]
+        .iter()
+        .filter_map(|(a, b)| Some(format!("claim {a}: {} → {}", share(file(a)?), share(file(b)?))))
+        .collect();
+    (!pairs.is_empty()).then(|| {
+        format!(
+            "| `{name}` | each law's gains (K_H, K_Ḣ) are the file's on every geometry | the paper gives none, and a \
+             gain tuned once may fit one geometry worse than another (TS_G's K_H is per unit of ‖h_n‖, whose \
+             scale moves with the geometry) | each law at its best of the same grid on each geometry: claims \
+             `2_tuned`, `3_tuned` (the `[multiverse]` axes of each law's own gains, with the sweeps) | {} \
+             (geometries where the claim holds) |",
+            pairs.join("; ")
+        )
+    })
+}
+
 /// The fidelity section of `reports/README.md`.
-pub fn markdown(experiments: &[(String, Vec<VariantInfo>)], cases: &[CaseResult]) -> String {
+pub fn markdown(
+    experiments: &[(String, Vec<VariantInfo>)],
+    cases: &[CaseResult],
+    claims: &BTreeMap<String, Vec<Claim>>,
+) -> String {
     let mut s = String::from(
         "## Fidelity: where the simulation deviates from the paper\n\n\
          Every choice of ours that the paper does not make or leaves open, why, and what the alternative changes. \
@@ -141,6 +176,9 @@ pub fn markdown(experiments: &[(String, Vec<VariantInfo>)], cases: &[CaseResult]
                 if v.paper { "*paper*: " } else { "" },
                 numbers(&file, &mine, &v.show)
             );
+        }
+        if let Some(row) = claims.get(name).and_then(|c| gains_per_geometry(name, c)) {
+            let _ = writeln!(s, "{row}");
         }
     }
     s.push('\n');

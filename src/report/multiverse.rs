@@ -219,37 +219,30 @@ pub fn judge(
     }
     if let Some(t) = tuned {
         let of = |id: &str| t.verdicts.get(id).cloned().unwrap_or_default();
-        let own = of("3_tuned");
-        let mut sens = vec![
-            share("points", "declared grid", true, &own),
-            share(
-                "points",
-                "with refinement",
-                false,
-                &of(super::claims_tuned::REFINED),
-            ),
-            share("tolerance", "0 %", true, &own),
-        ];
-        let mut settings = vec![own.clone(), of(super::claims_tuned::REFINED)];
-        for (tid, label) in [("3_tuned_2pct", "2 %"), ("3_tuned_5pct", "5 %")] {
-            sens.push(share("tolerance", label, false, &of(tid)));
-            settings.push(of(tid));
+        for (id, refined) in super::claims_tuned::REFINED {
+            let own = of(id);
+            let mut sens = vec![
+                share("points", "declared grid", true, &own),
+                share("points", "with refinement", false, &of(refined)),
+            ];
+            let mut settings = vec![own.clone(), of(refined)];
+            if id == "3_tuned" {
+                sens.push(share("tolerance", "0 %", true, &own));
+                for (tid, label) in [("3_tuned_2pct", "2 %"), ("3_tuned_5pct", "5 %")] {
+                    sens.push(share("tolerance", label, false, &of(tid)));
+                    settings.push(of(tid));
+                }
+            }
+            sens.extend(by_start(&own));
+            // the tuned grids need the file's sweeps: judged out of sample when the file's setting is calibrated
+            let calibrated = calibration
+                .filter(|c| c.chosen_variant.is_none())
+                .map(|c| out_of_sample(c, own.clone()));
+            out.insert(
+                id.into(),
+                finish(claims::evidence_of(id), &own, sens, &settings, calibrated),
+            );
         }
-        sens.extend(by_start(&own));
-        // the tuned fronts need the file's sweeps: judged out of sample when the file's setting is calibrated
-        let calibrated = calibration
-            .filter(|c| c.chosen_variant.is_none())
-            .map(|c| out_of_sample(c, own.clone()));
-        out.insert(
-            "3_tuned".into(),
-            finish(
-                claims::evidence_of("3_tuned"),
-                &own,
-                sens,
-                &settings,
-                calibrated,
-            ),
-        );
     }
     out
 }
