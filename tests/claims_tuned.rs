@@ -171,7 +171,10 @@ fn each_law_is_judged_on_the_envelope_of_the_same_grid_of_gains() {
         "{} vs {best_closed}",
         two["median"]
     );
-    assert_eq!(two["fraction"].as_f64().unwrap(), f64::from(best_closed >= 0.25));
+    assert_eq!(
+        two["fraction"].as_f64().unwrap(),
+        f64::from(best_closed >= 0.25)
+    );
     let numbers = two["numbers"].as_str().unwrap();
     assert!(numbers.contains("at best of 10 runs"), "{numbers}");
     // the fidelity table's row of gains per geometry: each claim at the file's gains → at each law's best

@@ -124,7 +124,13 @@ fn gains_per_geometry(name: &str, claims: &[Claim]) -> Option<String> {
     };
     let pairs: Vec<String> = [("2", "2_tuned"), ("3", "3_tuned")]
         .iter()
-        .filter_map(|(a, b)| Some(format!("claim {a}: {} → {}", share(file(a)?), share(file(b)?))))
+        .filter_map(|(a, b)| {
+            Some(format!(
+                "claim {a}: {} → {}",
+                share(file(a)?),
+                share(file(b)?)
+            ))
+        })
         .collect();
     (!pairs.is_empty()).then(|| {
         format!(

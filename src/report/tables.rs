@@ -564,7 +564,11 @@ pub fn render_readme(
         .map(|e| (e.name.clone(), e.variants.clone()))
         .collect();
     if !with_variants.is_empty() {
-        s.push_str(&super::fidelity::markdown(&with_variants, cases, claims_by_experiment));
+        s.push_str(&super::fidelity::markdown(
+            &with_variants,
+            cases,
+            claims_by_experiment,
+        ));
     }
     experiment_sections(&mut s, ctx, cases);
     let _ = writeln!(s, "\n## Metrics\n\n{}", metric_definitions());

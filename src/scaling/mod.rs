@@ -5,6 +5,7 @@
 //! e_Ḣ (eq. 7) = Ḣ_x − Ḣ_ns if sign(Ḣ_x) ≠ sign(Ḣ_ns) and |Ḣ_x| > |Ḣ_ns|, else 0.
 //! The laws themselves (TS_G, TS_GH, TS_Hd, …) are in [`crate::scaling::laws`]; this module holds what they share.
 
+pub mod clock;
 pub mod laws;
 pub mod schedule;
 pub mod topp;
