@@ -9,6 +9,7 @@ pub mod claims_single;
 pub mod claims_tuned;
 pub mod comparisons;
 pub mod convergence;
+pub mod evaluate;
 pub mod fidelity;
 pub mod figures;
 pub mod front_figure;
