@@ -41,6 +41,11 @@ pub const CLAIM2: &str = "(2) every TS law lowers m_u significantly on 1→3 and
                       depend on how close NS already is to H_d) and takes longer than NS (the decrease in grams, \
                       and each law's share at matched extra time read off its sweep, shown beside)";
 
+/// The segment numbers of the paper's 1→3 and 3→4 in `ns`'s path (None if one is missing).
+fn paper_segments(ns: &CaseResult) -> Option<Vec<usize>> {
+    PAPER_SEGMENTS.iter().map(|l| seg(ns, l)).collect()
+}
+
 pub fn claim2(r: &Runs) -> Eval {
     let (Some(ns), Some(ts)) = (
         r.base("ns"),
@@ -48,11 +53,7 @@ pub fn claim2(r: &Runs) -> Eval {
     ) else {
         return missing();
     };
-    let Some(segs) = PAPER_SEGMENTS
-        .iter()
-        .map(|l| seg(ns, l))
-        .collect::<Option<Vec<_>>>()
-    else {
+    let Some(segs) = paper_segments(ns) else {
         return missing();
     };
     let h = |c: &CaseResult, k: usize| c.metric(&format!("h_mean_sigma@seg{k}"));
@@ -113,11 +114,7 @@ pub fn claim2_tuned(r: &Runs) -> Eval {
     let Some(ns) = r.base("ns") else {
         return missing();
     };
-    let Some(segs) = PAPER_SEGMENTS
-        .iter()
-        .map(|l| seg(ns, l))
-        .collect::<Option<Vec<_>>>()
-    else {
+    let Some(segs) = paper_segments(ns) else {
         return missing();
     };
     let h = |c: &CaseResult, k: usize| c.metric(&format!("h_mean_sigma@seg{k}"));

@@ -424,16 +424,20 @@ mod tests {
         assert_eq!(s.equal_time(&c, &s.delta, own), Some(0.0));
     }
 
-    #[test]
-    fn the_constant_correction_puts_the_command_at_the_shift_on_every_knot() {
-        let c = clock(RestClock::Scale);
-        let reference = RecordedCommand {
+    /// A reference command recorded at 1 kHz for 5 s, 0.65 ± 0.3 in a slow sine.
+    fn wavy_reference() -> RecordedCommand {
+        RecordedCommand {
             clock: (0..5000).map(|i| i as f64 * 1e-3).collect(),
             command: (0..5000)
                 .map(|i| 0.65 + 0.3 * (i as f64 * 3e-3).sin())
                 .collect(),
-        };
-        let s = Schedule::around(&c, 5, Arc::new(reference));
+        }
+    }
+
+    #[test]
+    fn the_constant_correction_puts_the_command_at_the_shift_on_every_knot() {
+        let c = clock(RestClock::Scale);
+        let s = Schedule::around(&c, 5, Arc::new(wavy_reference()));
         let delta = s.constant_correction();
         // the last knot of a segment ends its motion, where δ is no longer applied
         let m = s.knots_per_segment();
@@ -465,13 +469,7 @@ mod tests {
     #[test]
     fn a_pass_commands_what_the_schedule_commands_bit_for_bit() {
         let c = clock(RestClock::Scale);
-        let reference = RecordedCommand {
-            clock: (0..5000).map(|i| i as f64 * 1e-3).collect(),
-            command: (0..5000)
-                .map(|i| 0.65 + 0.3 * (i as f64 * 3e-3).sin())
-                .collect(),
-        };
-        let s = Schedule::around(&c, 5, Arc::new(reference));
+        let s = Schedule::around(&c, 5, Arc::new(wavy_reference()));
         let delta: Vec<f64> = (0..s.len()).map(|i| 0.04 * (i % 4) as f64 - 0.05).collect();
         let offsets: Vec<f64> = (0..s.segments()).map(|k| 0.01 * k as f64).collect();
         let pass = Pass::default();
