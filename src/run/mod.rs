@@ -1,5 +1,5 @@
 //! One case, one step loop: set-up (path, start configuration) → per step: terms → levels and criterion →
-//! the method decides one [`Input`] → shared controllers → plant → sample; then the metrics of the samples.
+//! the method decides one [`Input`](crate::methods::Input) → shared controllers → plant → sample; then the metrics of the samples.
 //!
 //! A single auxiliary task is the hierarchy with no auxiliary task levels ([`stack::Stack`]); every law and
 //! every baseline goes through this loop on every experiment the method table allows.
