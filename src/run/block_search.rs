@@ -236,11 +236,15 @@ pub fn search_blocks(
                 })
                 .collect();
             let before = log.best.as_ref().map_or(f64::INFINITY, |b| b.0);
+            // the case's cancellation flag goes with each visit to the thread that runs it
+            let flag = super::cancel::current();
             let visits: Vec<Log> = group
                 .par_iter()
                 .zip(&budgets)
                 .map(|(block, &end)| {
-                    visit(objective, &x, block.clone(), step, upper, end, &log.seen)
+                    super::cancel::with_flag(flag.clone(), || {
+                        visit(objective, &x, block.clone(), step, upper, end, &log.seen)
+                    })
                 })
                 .collect();
             let improved: Vec<(&Range<usize>, Vec<f64>)> = group
@@ -265,9 +269,7 @@ pub fn search_blocks(
                     });
                 }
                 if let Some(m) = merged.filter(|m| !log.seen.contains_key(&bits(m))) {
-                    let j = super::cancel::with_flag(super::cancel::current(), || {
-                        objective.cost(&m, improved[0].0)
-                    });
+                    let j = objective.cost(&m, improved[0].0);
                     log.record(&m, j);
                 }
             }

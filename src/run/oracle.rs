@@ -222,6 +222,23 @@ fn run_recording(
     Ok((result, RecordedCommand { clock, command }))
 }
 
+/// One whole run of `schedule`, with the H_d searches only when `with_hd` (the gap metrics need them).
+fn run_schedule(
+    model: &Model,
+    case: &Case,
+    schedule: Schedule,
+    with_hd: bool,
+) -> Result<CaseResult, RunError> {
+    let runner = Runner::new(model, case, &Driver::Schedule(Arc::new(schedule)))?;
+    let mut runner = if with_hd {
+        runner
+    } else {
+        runner.without_hd_search()
+    };
+    while runner.step()? == StepStatus::Running {}
+    runner.finish(None)
+}
+
 /// Run the oracle of `case`: `reference` gives the budget (unless `params.budget`) and the schedule the family
 /// is built around (see `crate::methods::oracle`).
 pub fn run_oracle(
@@ -265,11 +282,7 @@ pub fn run_oracle(
     let start_run = if start_shift == 0.0 {
         reference_run.clone()
     } else {
-        let start = base.with(&base.delta, start_shift);
-        let mut runner =
-            Runner::new(model, case, &Driver::Schedule(Arc::new(start)))?.without_hd_search();
-        while runner.step()? == StepStatus::Running {}
-        runner.finish(None)?
+        run_schedule(model, case, base.with(&base.delta, start_shift), false)?
     };
     let caps = (
         start_run.metric("tau_limit_ratio_max").max(1.0),
@@ -283,13 +296,13 @@ pub fn run_oracle(
             let delta = base.constant_correction();
             let shift = base.equal_time(&clock, &delta, target);
             match shift {
-                Some(c) => {
-                    let schedule = Arc::new(base.with(&delta, c));
-                    let mut runner =
-                        Runner::new(model, case, &Driver::Schedule(schedule))?.without_hd_search();
-                    while runner.step()? == StepStatus::Running {}
-                    runner.finish(None)?.metric(params.objective.metric())
-                }
+                Some(c) => run_schedule(
+                    model,
+                    case,
+                    base.with(&delta, c),
+                    params.objective == OracleObjective::HdGapMeanSigma,
+                )?
+                .metric(params.objective.metric()),
                 None => f64::NAN,
             }
         }
