@@ -114,16 +114,22 @@ impl Schedule {
 
     /// δ(τ) of knot values `delta`: linear between the knots of the segment moving at τ, 0 in rests.
     fn correction(&self, delta: &[f64], tau: f64) -> f64 {
-        let m = self.knots_per_segment;
         for (k, &(start, duration)) in self.motions.iter().enumerate() {
             if tau >= start && tau < start + duration {
-                let h = duration / (m - 1) as f64;
-                let j = (((tau - start) / h) as usize).min(m - 2);
-                let (d0, d1) = (delta[k * m + j], delta[k * m + j + 1]);
-                return d0 + (d1 - d0) * ((tau - start - h * j as f64) / h);
+                return self.within_motion(delta, k, tau);
             }
         }
         0.0
+    }
+
+    /// δ(τ) at clock τ within motion k: linear between the two knots around τ.
+    fn within_motion(&self, delta: &[f64], k: usize, tau: f64) -> f64 {
+        let (start, duration) = self.motions[k];
+        let m = self.knots_per_segment;
+        let h = duration / (m - 1) as f64;
+        let j = (((tau - start) / h) as usize).min(m - 2);
+        let (d0, d1) = (delta[k * m + j], delta[k * m + j + 1]);
+        d0 + (d1 - d0) * ((tau - start - h * j as f64) / h)
     }
 
     /// [`Schedule::correction`] for clocks that mostly increase from call to call (bit for bit the same):
@@ -140,13 +146,7 @@ impl Schedule {
         }
         cursor.set(k);
         match self.motions.get(k) {
-            Some(&(start, duration)) if tau >= start => {
-                let m = self.knots_per_segment;
-                let h = duration / (m - 1) as f64;
-                let j = (((tau - start) / h) as usize).min(m - 2);
-                let (d0, d1) = (delta[k * m + j], delta[k * m + j + 1]);
-                d0 + (d1 - d0) * ((tau - start - h * j as f64) / h)
-            }
+            Some(&(start, _)) if tau >= start => self.within_motion(delta, k, tau),
             _ => 0.0,
         }
     }
