@@ -189,6 +189,68 @@ fn blocks_side_by_side_merge_their_gains_and_match_any_thread_count() {
     );
 }
 
+#[test]
+fn a_round_is_whole_only_when_every_visit_had_its_budget() {
+    use tsbench::run::block_search::{minimise_in_blocks, Blocks};
+    let start = [1.0; 48];
+    for side_by_side in [1, 2, 4] {
+        let blocks = Blocks {
+            ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
+            evaluations_per_visit: 25,
+            plateau: None,
+            side_by_side,
+        };
+        // 6 visits of 25, and one merge per group of more than one block
+        let merges = [0, 3, 2][side_by_side / 2];
+        assert_eq!(blocks.round_evaluations(), 150 + merges);
+        let search = |budget| {
+            minimise_in_blocks(&coupled_quadratic, &start, &blocks, 0.3, 1.0 / 0.3, budget)
+        };
+        let round = blocks.round_evaluations();
+        assert_eq!(search(round).rounds, 1, "side by side {side_by_side}");
+        assert_eq!(search(round - 26).rounds, 0, "side by side {side_by_side}");
+        assert_eq!(search(2 * round).rounds, 2, "side by side {side_by_side}");
+    }
+}
+
+#[test]
+fn every_evaluation_of_visits_side_by_side_runs_under_the_cases_cancel_flag() {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    use tsbench::run::block_search::{minimise_in_blocks, Blocks};
+    use tsbench::run::cancel;
+    let blocks = Blocks {
+        ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
+        evaluations_per_visit: 25,
+        plateau: None,
+        side_by_side: 2,
+    };
+    let (evaluated, flagged) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    let objective = |x: &[f64]| {
+        evaluated.fetch_add(1, Ordering::Relaxed);
+        if cancel::requested() {
+            flagged.fetch_add(1, Ordering::Relaxed);
+        }
+        // as slow as a short run, so that the other worker steals visits and vertices
+        std::thread::sleep(std::time::Duration::from_millis(1));
+        coupled_quadratic(x)
+    };
+    let flag = Arc::new(AtomicBool::new(true));
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap()
+        .install(|| {
+            cancel::with_flag(Some(flag), || {
+                minimise_in_blocks(&objective, &[1.0; 48], &blocks, 0.3, 1.0 / 0.3, 200)
+            })
+        });
+    // the closed-loop runs behind an oracle's objective stop at their next step when they see the flag; a
+    // visit run on another worker thread must see it too
+    let n = evaluated.load(Ordering::Relaxed);
+    assert!(n > 100, "{n} evaluations");
+    assert_eq!(flagged.load(Ordering::Relaxed), n);
+}
+
 /// The oracle at TS_Hd's cycle time: (oracle result, TS_Hd result).
 fn oracle_against_ts_hd(
     file: &str,
@@ -451,4 +513,33 @@ fn a_plateau_ends_the_search_before_its_budget() {
     assert!(then - now <= 1e-3 * (first - now));
     // the plateau only cuts the search short: the same evaluations in the same order up to where it stopped
     assert_eq!(flat.history[..], full.history[..flat.history.len()]);
+}
+
+#[test]
+fn every_level_covers_a_whole_round_and_the_rule_says_whether_it_converged() {
+    for tol in [0.0, 0.99] {
+        let l = load(
+            "lwr_pick_place.toml",
+            &[&format!(
+                "baselines.oracle={{knots_per_segment=2,max_evaluations=4,block_evaluations=2,refinements=1,\
+                 level_rounds=1,refine_tol={tol},refine_relative_to=\"headroom\"}}"
+            )],
+        );
+        let r = run(&l.model, case(&l, "oracle")).unwrap();
+        let o = r.oracle.as_ref().unwrap();
+        // six segments and the offsets' block, two evaluations a visit: a round needs 14, not the 4 asked for
+        for level in &o.levels {
+            assert_eq!(level.budget, 14, "{level:?}");
+            assert!(level.rounds >= 1 && level.evaluations <= 14, "{level:?}");
+        }
+        let gain = r.metrics["oracle_last_level_gain"];
+        assert!(gain.is_finite() && gain >= 0.0, "{gain}");
+        // the rule ended the refinement only if the last level gained at most `tol` of the headroom;
+        // otherwise it reached the cap of one refinement
+        assert_eq!(
+            r.metrics["oracle_converged"],
+            f64::from(u8::from(gain <= tol))
+        );
+        assert_eq!(o.levels.len(), 2);
+    }
 }

@@ -25,7 +25,9 @@
 //! step over the group, one more evaluation), which uses g cores within one search. With `refinements` > 0 the knots are then refined
 //! m → 2m − 1 (nested, the same command), each level warm-started from the coarser optimum with
 //! `max_evaluations` of its own, until a level gains less than `refine_tol` of the gain so far (or, with
-//! `refine_relative_to = "headroom"`, of the headroom J(constant slowdown at the budget) − J(best)). With
+//! `refine_relative_to = "headroom"`, of the headroom J(constant slowdown at the budget) − J(best)); with
+//! `level_rounds` = r a level's budget covers at least r whole rounds over its blocks, so a level is judged
+//! only after every block was visited. With
 //! `random_starts` > 0 the coarse level is also searched from seeded random corrections (a global check: the
 //! best of all is kept, and the spread of the searches' best values is `oracle_start_spread`); with
 //! `constant_start` also from a constant slowdown (the reference cancelled at every knot), a start in another
@@ -100,6 +102,12 @@ pub fn resolve(r: &ResolveInput) -> Result<Resolved, String> {
         return Err(format!(
             "refinements = {}: allowed: 0 … 4 (each level doubles the knots)",
             p.refinements
+        ));
+    }
+    if p.level_rounds > 8 {
+        return Err(format!(
+            "level_rounds = {}: allowed: 0 … 8 (whole rounds over a level's blocks)",
+            p.level_rounds
         ));
     }
     if !(p.refine_tol.is_finite() && p.refine_tol >= 0.0 && p.refine_tol < 1.0) {

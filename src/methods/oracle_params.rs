@@ -96,6 +96,10 @@ pub struct OracleParams {
     pub refine_tol: f64,
     /// "gain" (default: the gain so far) or "headroom" (the constant slowdown's objective minus the best)
     pub refine_relative_to: RefineRelativeTo,
+    /// whole rounds over a level's blocks that its budget covers at least: a level gets
+    /// max(`max_evaluations`, `level_rounds` × (blocks × `block_evaluations` + one merge a group)), so the
+    /// refinement rule never judges a level that left blocks unvisited (default 0: `max_evaluations` alone)
+    pub level_rounds: usize,
     /// a search (a level, a start) also ends when its best moved by at most `refine_tol` of its gain over the
     /// last `plateau_evaluations` evaluations, checked after each block visit (default 0: off)
     pub plateau_evaluations: usize,
@@ -129,6 +133,7 @@ impl Default for OracleParams {
             refinements: 0,
             refine_tol: 0.01,
             refine_relative_to: RefineRelativeTo::Gain,
+            level_rounds: 0,
             plateau_evaluations: 0,
             random_starts: 0,
             constant_start: false,

@@ -488,6 +488,7 @@ mod tests {
             gap_to_floor: crate::report::headroom::ShareSummary::empty(),
             floor_gap_closed: crate::report::headroom::ShareSummary::empty(),
             sensitivity: std::array::from_fn(|_| crate::report::headroom::ShareSummary::empty()),
+            converged: [0, 0],
         };
         let headroom: BTreeMap<String, Vec<HeadroomSummary>> = [(
             "a_scenarios".to_string(),

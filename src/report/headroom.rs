@@ -37,6 +37,9 @@ pub struct Headroom {
     pub headroom_captured_moving: f64,
     /// the largest spread of the oracle's best values over its starts (`oracle_start_spread`; 0 with one start)
     pub oracle_spread: f64,
+    /// 1 when every oracle case of the geometry ended its refinement by the rule (`oracle_converged`), 0 when
+    /// one reached the cap; NaN without refinements
+    pub oracle_converged: f64,
     /// `headroom_captured` with the oracle as its search would have left it at the coarse knots, after half of
     /// its evaluations, or from its worst start (`crate::report::headroom_sensitivity`)
     pub sensitivity: OracleSensitivity,
@@ -110,6 +113,8 @@ pub struct HeadroomSummary {
     /// the share's mean over the scenarios under each alternative of the oracle's search (knots,
     /// evaluations, start; n 0 where not measured)
     pub sensitivity: [ShareSummary; 3],
+    /// of the `n` scenarios, those whose oracle converged in its refinement and those where that is measured
+    pub converged: [usize; 2],
 }
 
 /// A share over scenarios: how many, the mean with its 95 % bootstrap interval, the median.
@@ -161,7 +166,7 @@ pub fn evaluate_study(cases: &[&CaseResult]) -> Vec<HeadroomSummary> {
         .collect();
     scenarios.sort();
     scenarios.dedup();
-    let mut per: std::collections::BTreeMap<String, [Vec<f64>; 7]> = Default::default();
+    let mut per: std::collections::BTreeMap<String, [Vec<f64>; 8]> = Default::default();
     for k in scenarios {
         let group: Vec<&CaseResult> = cases
             .iter()
@@ -179,6 +184,11 @@ pub fn evaluate_study(cases: &[&CaseResult]) -> Vec<HeadroomSummary> {
                 knots,
                 evaluations,
                 start,
+                if h.headroom_captured.is_finite() {
+                    h.oracle_converged
+                } else {
+                    f64::NAN
+                },
             ];
             for (list, v) in lists.iter_mut().zip(values) {
                 if v.is_finite() {
@@ -188,24 +198,30 @@ pub fn evaluate_study(cases: &[&CaseResult]) -> Vec<HeadroomSummary> {
         }
     }
     per.into_iter()
-        .map(|(method, [v, w, gap, closed, knots, evaluations, start])| {
-            let s = summarise(&v);
-            HeadroomSummary {
-                method,
-                n: s.n,
-                mean: s.mean,
-                ci95: s.ci95,
-                median: s.median,
-                moving: summarise(&w),
-                gap_to_floor: summarise(&gap),
-                floor_gap_closed: summarise(&closed),
-                sensitivity: [
-                    summarise(&knots),
-                    summarise(&evaluations),
-                    summarise(&start),
-                ],
-            }
-        })
+        .map(
+            |(method, [v, w, gap, closed, knots, evaluations, start, converged])| {
+                let s = summarise(&v);
+                HeadroomSummary {
+                    method,
+                    n: s.n,
+                    mean: s.mean,
+                    ci95: s.ci95,
+                    median: s.median,
+                    moving: summarise(&w),
+                    gap_to_floor: summarise(&gap),
+                    floor_gap_closed: summarise(&closed),
+                    sensitivity: [
+                        summarise(&knots),
+                        summarise(&evaluations),
+                        summarise(&start),
+                    ],
+                    converged: [
+                        converged.iter().filter(|&&c| c == 1.0).count(),
+                        converged.len(),
+                    ],
+                }
+            },
+        )
         .collect()
 }
 
@@ -273,6 +289,12 @@ fn of_geometry(own: &[&CaseResult]) -> Vec<Headroom> {
         .map(|c| c.metric("oracle_start_spread"))
         .filter(|s| s.is_finite())
         .fold(0.0, f64::max);
+    let converged = oracle
+        .iter()
+        .map(|c| c.metric("oracle_converged"))
+        .filter(|v| v.is_finite())
+        .reduce(f64::min)
+        .unwrap_or(f64::NAN);
     let share = |jc: f64, jm: f64, jo: f64| {
         if jc - jo > 0.0 {
             (jc - jm) / (jc - jo)
@@ -315,6 +337,7 @@ fn of_geometry(own: &[&CaseResult]) -> Vec<Headroom> {
                 constant_moving: jmove,
                 headroom_captured_moving: share(jmove, jm, jo),
                 oracle_spread: spread,
+                oracle_converged: converged,
                 sensitivity: if oracle.is_empty() {
                     OracleSensitivity::unmeasured()
                 } else {
@@ -452,11 +475,14 @@ pub fn study_markdown(rows: &[HeadroomSummary]) -> String {
         } else {
             ("–".into(), "–".into())
         };
+        let scenarios = match r.converged {
+            [_, 0] => r.n.to_string(),
+            [k, m] => format!("{} (oracle converged on {k} of {m})", r.n),
+        };
         let _ = writeln!(
             s,
-            "| `{}` | {} | {:.0} % [{:.0}, {:.0} %] | {:.0} % | {} | {moving} | {gap} | {closed} |",
+            "| `{}` | {scenarios} | {:.0} % [{:.0}, {:.0} %] | {:.0} % | {} | {moving} | {gap} | {closed} |",
             r.method,
-            r.n,
             100.0 * r.mean,
             100.0 * r.ci95[0],
             100.0 * r.ci95[1],
@@ -514,6 +540,8 @@ mod tests {
         let level = |knots_per_segment, evaluations, best_value| OracleLevel {
             knots_per_segment,
             evaluations,
+            budget: evaluations,
+            rounds: 1,
             best_value,
         };
         c.oracle = Some(OracleRecord {

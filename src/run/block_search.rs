@@ -18,6 +18,8 @@ pub struct SearchOutcome {
     pub start_value: f64,
     /// best objective after each evaluation, in evaluation order
     pub history: Vec<f64>,
+    /// whole rounds over the blocks: rounds in which every visit had its full budget
+    pub rounds: usize,
 }
 
 /// The evaluations of a search: every one is counted and remembered (by the bits of its whole point), and the
@@ -159,6 +161,16 @@ pub struct Blocks {
     pub side_by_side: usize,
 }
 
+impl Blocks {
+    /// Most evaluations one whole round over the blocks can spend: every visit's budget plus one merge for
+    /// each group of more than one block.
+    pub fn round_evaluations(&self) -> usize {
+        let group = self.side_by_side.max(1);
+        let merges = self.ranges.chunks(group).filter(|g| g.len() > 1).count();
+        self.ranges.len() * self.evaluations_per_visit + merges
+    }
+}
+
 /// Minimise `objective` from `start` with at most `max_evaluations` evaluations: Nelder–Mead (`argmin`) over
 /// the whole point, from the axis simplex {start, start + step·e_i} (a step goes down instead where
 /// start_i + step > `upper`), whose n + 1 points are evaluated first, in parallel over rayon and recorded in
@@ -218,8 +230,10 @@ pub fn search_blocks(
 ) -> SearchOutcome {
     let mut log = Log::default();
     let mut x = start.to_vec();
+    let mut rounds = 0;
     'rounds: loop {
         let round_start = log.history.len();
+        let mut whole = true;
         for group in blocks.ranges.chunks(blocks.side_by_side.max(1)) {
             let spent = log.history.len();
             if spent >= max_evaluations {
@@ -235,6 +249,7 @@ pub fn search_blocks(
                     b
                 })
                 .collect();
+            whole &= budgets.iter().all(|&b| b == blocks.evaluations_per_visit);
             let before = log.best.as_ref().map_or(f64::INFINITY, |b| b.0);
             // the case's cancellation flag goes with each visit to the thread that runs it
             let flag = super::cancel::current();
@@ -286,6 +301,7 @@ pub fn search_blocks(
                 }
             }
         }
+        rounds += usize::from(whole);
         if log.history.len() == round_start {
             break;
         }
@@ -297,6 +313,7 @@ pub fn search_blocks(
         best_value,
         start_value,
         history: log.history,
+        rounds,
     }
 }
 

@@ -317,6 +317,9 @@ pub fn run_oracle(
     let mut start_value = f64::NAN;
     let mut best_value = f64::NAN;
     let mut start_bests = Vec::new();
+    // the last level's gain as a fraction of what the refinement rule measures it against, and whether the
+    // rule (not the cap on refinements) ended the refinement after a level of whole rounds
+    let (mut last_gain, mut converged) = (f64::NAN, f64::NAN);
     for level in 0..=params.refinements {
         if level > 0 {
             base = base
@@ -343,6 +346,9 @@ pub fn run_oracle(
                 side_by_side: 1,
             },
         };
+        let level_budget = params
+            .max_evaluations
+            .max(params.level_rounds * blocks.round_evaluations());
         // (δ, offsets, shift) of each start: the best so far (the reference's own schedule at level 0, its
         // shift set by the equal-time map), then at the coarse level seeded random corrections, a check that
         // the search from the reference is not stuck in a local minimum (their spread is reported)
@@ -389,7 +395,7 @@ pub fn run_oracle(
                     &blocks,
                     params.initial_step,
                     f64::INFINITY,
-                    params.max_evaluations,
+                    level_budget,
                 );
                 Some((this, shift))
             })
@@ -423,6 +429,8 @@ pub fn run_oracle(
         levels.push(OracleLevel {
             knots_per_segment: k,
             evaluations: history.len() - levels.iter().map(|l| l.evaluations).sum::<usize>(),
+            budget: level_budget,
+            rounds: found.rounds,
             best_value,
         });
         // a finer level that moved the best by less than `refine_tol` of the gain so far (or the headroom) ends
@@ -433,6 +441,10 @@ pub fn run_oracle(
             _ => start_value - best_value,
         };
         let progressed = gained > params.refine_tol * scale;
+        if level > 0 {
+            last_gain = gained / scale;
+            converged = f64::from(u8::from(!progressed && found.rounds >= params.level_rounds));
+        }
         if level > 0 && !progressed {
             break;
         }
@@ -463,6 +475,8 @@ pub fn run_oracle(
         (start_bests.len() - feasible.len()) as f64,
     );
     m.insert("oracle_budget".into(), budget);
+    m.insert("oracle_last_level_gain".into(), last_gain);
+    m.insert("oracle_converged".into(), converged);
     if params.refine_relative_to == RefineRelativeTo::Headroom {
         m.insert("oracle_constant_objective".into(), constant_value);
     }

@@ -114,6 +114,10 @@ pub struct OracleLevel {
     pub knots_per_segment: usize,
     /// evaluations this level spent
     pub evaluations: usize,
+    /// evaluations each of the level's searches could spend (`max_evaluations`, raised by `level_rounds`)
+    pub budget: usize,
+    /// whole rounds over the level's blocks that its best search completed
+    pub rounds: usize,
     /// best objective at the end of this level
     pub best_value: f64,
 }

@@ -131,6 +131,9 @@ struct OracleBits {
     searches: Vec<usize>,
     #[serde(default)]
     levels: Vec<(usize, usize, u64)>,
+    /// (budget, rounds) of each level, beside `levels` (records written before them have none)
+    #[serde(default)]
+    level_budgets: Vec<(usize, usize)>,
     #[serde(default)]
     start_bests: Vec<u64>,
     #[serde(default)]
@@ -204,6 +207,7 @@ pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
                 .iter()
                 .map(|l| (l.knots_per_segment, l.evaluations, l.best_value.to_bits()))
                 .collect(),
+            level_budgets: o.levels.iter().map(|l| (l.budget, l.rounds)).collect(),
             knot_times: bits(&o.knot_times),
             history: bits(&o.history),
             searches: o.searches.clone(),
@@ -289,10 +293,16 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
             levels: o
                 .levels
                 .iter()
-                .map(|&(k, e, b)| crate::run::result::OracleLevel {
-                    knots_per_segment: k,
-                    evaluations: e,
-                    best_value: f64::from_bits(b),
+                .enumerate()
+                .map(|(i, &(k, e, b))| {
+                    let (budget, rounds) = o.level_budgets.get(i).copied().unwrap_or((e, 0));
+                    crate::run::result::OracleLevel {
+                        knots_per_segment: k,
+                        evaluations: e,
+                        budget,
+                        rounds,
+                        best_value: f64::from_bits(b),
+                    }
                 })
                 .collect(),
             knot_times: unbits(&o.knot_times),
