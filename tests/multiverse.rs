@@ -43,8 +43,14 @@ fn the_design_expands_into_one_variant_per_changed_value() {
             "mv_nullspace_k_ns_10",
             "mv_nullspace_k_ns_60",
             "mv_scaling_in_rests_nominal",
+            "mv_scaling_laws_ts_g_k_h_0p125",
+            "mv_scaling_laws_ts_g_k_h_2",
             "mv_scaling_laws_ts_g_k_hdot_2",
+            "mv_scaling_laws_ts_gh_k_h_0p125",
+            "mv_scaling_laws_ts_gh_k_h_2",
             "mv_scaling_laws_ts_gh_k_hdot_2",
+            "mv_scaling_laws_ts_hd_k_h_0p5",
+            "mv_scaling_laws_ts_hd_k_h_8",
             "mv_scaling_laws_ts_hd_k_hdot_2",
             "mv_nullspace_k_ns_10__nullspace_d_ns_5",
             "mv_nullspace_k_ns_10__nullspace_d_ns_20",
@@ -91,7 +97,12 @@ fn the_design_expands_into_one_variant_per_changed_value() {
         let id = cases[0].key.id();
         assert!(id.contains(&format!("variant={name}")), "{id} {value}");
     }
+    // a law's sweep over the gain an axis also sets keeps its points outside the axis's values
+    assert!(l.cases.iter().any(|c| c.key.method == "ts_g"
+        && c.key.variant.is_none()
+        && c.key.sweep == [("scaling.laws.ts_g.k_h".to_string(), 0.03)]));
     let mv = l.base.multiverse.as_ref().unwrap();
+    assert_eq!(mv.own["scaling.laws.ts_g.k_h"], "0.5");
     assert_eq!(mv.own["nullspace.k_ns"], "20");
     assert_eq!(mv.own["scaling.in_rests"], "scale");
     assert_eq!(mv.own["nullspace.k_ns × nullspace.d_ns"], "20, 10");

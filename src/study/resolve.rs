@@ -287,34 +287,46 @@ pub fn nominal_duration(f: &ExperimentFile) -> f64 {
     crate::control::path::nominal_duration(&points, f.path.peak_speed, f.path.rest)
 }
 
-/// Parse a raw table into the schema, with the line and column of a syntax or type error where known.
+/// Parse a raw table into the schema, with the line and column of a syntax or type error where known, and
+/// expand its `[multiverse]` design into variants.
 pub fn parse_file(
     path: &Path,
     raw: &toml::Table,
     text: Option<&str>,
 ) -> Result<ExperimentFile, ExperimentError> {
-    let mut f: ExperimentFile = serde_path_to_error::deserialize(toml::Value::Table(raw.clone()))
-        .map_err(|e: serde_path_to_error::Error<toml::de::Error>| {
-        let at = match (e.inner().span(), text) {
-            (Some(s), Some(t)) => {
-                let (line, col) = super::experiment::line_col(t, s.start);
-                format!("line {line}, column {col}: ")
-            }
-            _ => String::new(),
-        };
-        // the dotted key of a value of the wrong type (serde's own message does not name it)
-        let key = e.path().to_string();
-        let key = if key.is_empty() || key == "." {
-            String::new()
-        } else {
-            format!("`{key}`: ")
-        };
-        ExperimentError::Parse {
-            path: path.to_path_buf(),
-            message: format!("{at}{key}{}", e.inner().message().trim()),
-        }
-    })?;
+    let mut f = parse_point(path, raw, text)?;
     super::multiverse::expand(path, raw, &mut f)?;
+    Ok(f)
+}
+
+/// [`parse_file`] of a sweep point or a variant: the file with some keys set, whose design was expanded once
+/// from the file itself (a sweep point's value need not be one of an axis's values).
+fn parse_point(
+    path: &Path,
+    raw: &toml::Table,
+    text: Option<&str>,
+) -> Result<ExperimentFile, ExperimentError> {
+    let f: ExperimentFile = serde_path_to_error::deserialize(toml::Value::Table(raw.clone()))
+        .map_err(|e: serde_path_to_error::Error<toml::de::Error>| {
+            let at = match (e.inner().span(), text) {
+                (Some(s), Some(t)) => {
+                    let (line, col) = super::experiment::line_col(t, s.start);
+                    format!("line {line}, column {col}: ")
+                }
+                _ => String::new(),
+            };
+            // the dotted key of a value of the wrong type (serde's own message does not name it)
+            let key = e.path().to_string();
+            let key = if key.is_empty() || key == "." {
+                String::new()
+            } else {
+                format!("`{key}`: ")
+            };
+            ExperimentError::Parse {
+                path: path.to_path_buf(),
+                message: format!("{at}{key}{}", e.inner().message().trim()),
+            }
+        })?;
     Ok(f)
 }
 
@@ -462,7 +474,7 @@ fn sweep_cases(
             set_dotted(&mut point, axis, v)
                 .map_err(|m| bad(path, &key, format!("axis `{axis}`: {m}")))?;
         }
-        let mut f = parse_file(path, &point, None)?;
+        let mut f = parse_point(path, &point, None)?;
         f.sweeps.clear();
         check_file(path, &f, table)?;
         let (info, driver, params) = method(path, &f, table, &sweep.method)?;
@@ -608,7 +620,7 @@ fn variant_cases(
             _ => Vec::new(),
         };
         point.insert("sweeps".into(), toml::Value::Array(sweeps));
-        let f = parse_file(path, &point, None)?;
+        let f = parse_point(path, &point, None)?;
         check_file(path, &f, table).map_err(|e| match e {
             ExperimentError::Invalid {
                 path,
@@ -642,7 +654,7 @@ pub fn refined_point(
 ) -> Result<Case, ExperimentError> {
     let mut point = (*template.source).clone();
     set_dotted(&mut point, axis, value).map_err(|m| bad(path, axis, m))?;
-    let mut f = parse_file(path, &point, None)?;
+    let mut f = parse_point(path, &point, None)?;
     f.sweeps.clear();
     check_file(path, &f, table)?;
     let (info, driver, params) = method(path, &f, table, &template.key.method)?;
