@@ -103,6 +103,27 @@ fn the_design_expands_into_one_variant_per_changed_value() {
         && c.key.sweep == [("scaling.laws.ts_g.k_h".to_string(), 0.03)]));
     let mv = l.base.multiverse.as_ref().unwrap();
     assert_eq!(mv.own["scaling.laws.ts_g.k_h"], "0.5");
+    // a pair named in `multiverse.sweeps` runs them under each of its variants, and only it
+    let overrides: Vec<Override> = [
+        "scenarios.count=1",
+        r#"multiverse.sweeps=["nullspace.k_ns × nullspace.d_ns"]"#,
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect();
+    let swept = load_with(
+        &[family("lwr_paper_family.toml").into()],
+        &Default::default(),
+        &overrides,
+    )
+    .unwrap();
+    for v in swept[0].base.variants.iter().filter(|v| v.generated) {
+        assert_eq!(v.sweeps, v.name.contains("__"), "{}", v.name);
+    }
+    assert!(swept[0].cases.iter().any(|c| {
+        c.key.variant.as_deref() == Some("mv_nullspace_k_ns_60__nullspace_d_ns_20")
+            && !c.key.sweep.is_empty()
+    }));
     assert_eq!(mv.own["nullspace.k_ns"], "20");
     assert_eq!(mv.own["scaling.in_rests"], "scale");
     assert_eq!(mv.own["nullspace.k_ns × nullspace.d_ns"], "20, 10");
@@ -143,6 +164,11 @@ fn bad_designs_are_refused_naming_the_key() {
             r#"multiverse.sweeps=["nullspace.zeta"]"#,
             "multiverse.sweeps",
             "not an axis",
+        ),
+        (
+            r#"multiverse.sweeps=["nullspace.d_ns × nullspace.k_ns"]"#,
+            "multiverse.sweeps",
+            "a pair `<a> × <b>` of `multiverse.pairs`",
         ),
         (
             r#"multiverse.pairs=[["nullspace.k_ns","nullspace.zeta"]]"#,

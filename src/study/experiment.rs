@@ -181,11 +181,13 @@ pub struct MultiverseConfig {
     /// `"dotted.key" = [values]`: each list holds the file's own value (the file must set the key) and the
     /// alternatives, numbers or strings
     pub axes: BTreeMap<String, Vec<toml::Value>>,
-    /// the axes whose generated variants also run the file's sweeps (claim 3 needs them; default none)
+    /// the axes whose generated variants also run the file's sweeps (claim 3 needs them; a pair's axis is
+    /// named `<a> × <b>`; default none)
     #[serde(default)]
     pub sweeps: Vec<String>,
     /// pairs of axes also changed together: every pair of their values other than the file's own runs as one
-    /// generated variant (axis `<a> × <b>`, no sweeps), so that interactions show (default none)
+    /// generated variant (axis `<a> × <b>`, with the sweeps only when `sweeps` names it), so that
+    /// interactions show (default none)
     #[serde(default)]
     pub pairs: Vec<[String; 2]>,
     /// named sets of segment labels that claims 1 and 4 judge (e.g. `fig3 = ["1→2", "1→3", "3→4"]`); empty:

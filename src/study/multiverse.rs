@@ -111,12 +111,17 @@ pub fn expand(
             ),
         ));
     }
-    if let Some(k) = mv.sweeps.iter().find(|k| !mv.axes.contains_key(*k)) {
+    let pair_axes: Vec<String> = mv.pairs.iter().map(|[a, b]| format!("{a} × {b}")).collect();
+    if let Some(k) = mv
+        .sweeps
+        .iter()
+        .find(|k| !mv.axes.contains_key(*k) && !pair_axes.contains(k))
+    {
         return Err(bad(
             path,
             "multiverse.sweeps",
             format!(
-                "`{k}` is not an axis: allowed: keys of `multiverse.axes` ({})",
+                "`{k}` is not an axis: allowed: keys of `multiverse.axes` ({}) or a pair `<a> × <b>` of `multiverse.pairs`",
                 mv.axes.keys().cloned().collect::<Vec<_>>().join(", ")
             ),
         ));
@@ -198,7 +203,7 @@ pub fn expand(
         }
     }
     for (i, pair) in mv.pairs.iter().enumerate() {
-        add_pair(path, f, &mut mv.own, pair, i, &mv.axes)?;
+        add_pair(path, f, &mut mv.own, pair, i, &mv.axes, &mv.sweeps)?;
     }
     f.multiverse = Some(mv);
     Ok(())
@@ -233,6 +238,7 @@ fn add_pair(
     [a, b]: &[String; 2],
     i: usize,
     axes: &std::collections::BTreeMap<String, Vec<toml::Value>>,
+    swept: &[String],
 ) -> Result<(), ExperimentError> {
     let at = format!("multiverse.pairs[{i}]");
     let (Some(va), Some(vb)) = (axes.get(a), axes.get(b)) else {
@@ -273,9 +279,9 @@ fn add_pair(
                         .into_iter()
                         .collect(),
                     methods: la.clone().map(|m| vec![m]),
-                    // a pair's variants run no sweeps (claim 3 is not judged under them): their count grows
-                    // as the product of the axes' lengths
-                    sweeps: false,
+                    // a pair's variants run the sweeps only when asked: their count grows as the product
+                    // of the axes' lengths
+                    sweeps: swept.contains(&axis),
                     deviation: format!("{a} = {oa}, {b} = {ob} (multiverse pair)"),
                     why: "two choices the paper leaves open, changed together: their interaction"
                         .into(),
