@@ -5,7 +5,7 @@
 //! value count. A study of one path pairs its single runs (n = 1); below [`MIN_INTERVAL_N`] pairs no interval is
 //! given (`ci95` is NaN, `null` in JSON): a bootstrap of so few differences says nothing.
 
-use super::headroom::HeadroomSummary;
+use super::headroom_study::HeadroomSummary;
 use crate::run::CaseResult;
 use crate::study::scenarios::Stream;
 use serde::Serialize;
@@ -484,10 +484,12 @@ mod tests {
             mean,
             ci95: [mean - 0.1, mean + 0.1],
             median: mean,
-            moving: crate::report::headroom::ShareSummary::empty(),
-            gap_to_floor: crate::report::headroom::ShareSummary::empty(),
-            floor_gap_closed: crate::report::headroom::ShareSummary::empty(),
-            sensitivity: std::array::from_fn(|_| crate::report::headroom::ShareSummary::empty()),
+            moving: crate::report::headroom_study::ShareSummary::empty(),
+            gap_to_floor: crate::report::headroom_study::ShareSummary::empty(),
+            floor_gap_closed: crate::report::headroom_study::ShareSummary::empty(),
+            sensitivity: std::array::from_fn(|_| {
+                crate::report::headroom_study::ShareSummary::empty()
+            }),
             converged: [0, 0],
         };
         let headroom: BTreeMap<String, Vec<HeadroomSummary>> = [(

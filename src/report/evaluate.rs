@@ -115,7 +115,7 @@ pub fn has_intervals(pairs: &[super::comparisons::Pair]) -> bool {
 pub fn evaluate_study_headroom(
     ctx: &ReportContext,
     cases: &[CaseResult],
-) -> std::collections::BTreeMap<String, Vec<super::headroom::HeadroomSummary>> {
+) -> std::collections::BTreeMap<String, Vec<super::headroom_study::HeadroomSummary>> {
     ctx.experiments
         .iter()
         .filter(|e| e.scenarios)
@@ -124,7 +124,7 @@ pub fn evaluate_study_headroom(
                 .iter()
                 .filter(|c| c.key.experiment == e.name)
                 .collect();
-            let rows = super::headroom::evaluate_study(&mine);
+            let rows = super::headroom_study::evaluate_study(&mine);
             (!rows.is_empty()).then(|| (e.name.clone(), rows))
         })
         .collect()

@@ -16,6 +16,7 @@ pub mod front_figure;
 pub mod fronts;
 pub mod headroom;
 pub mod headroom_sensitivity;
+pub mod headroom_study;
 pub mod html;
 pub mod multiverse;
 pub mod output;

@@ -211,7 +211,7 @@ fn write_headroom(
                 .filter(|c| c.key.experiment == l.base.name)
                 .collect();
             let value = if l.base.scenarios.is_some() {
-                let rows = crate::report::headroom::evaluate_study(&mine);
+                let rows = crate::report::headroom_study::evaluate_study(&mine);
                 (!rows.is_empty()).then(|| serde_json::json!({ "over_scenarios": rows }))
             } else {
                 let rows = crate::report::headroom::evaluate(&mine);

@@ -474,14 +474,14 @@ fn experiment_sections(s: &mut String, ctx: &ReportContext, cases: &[CaseResult]
                     flagged.join(", ")
                 );
             }
-            let study = super::headroom::evaluate_study(&mine);
+            let study = super::headroom_study::evaluate_study(&mine);
             if !study.is_empty() {
                 let _ = writeln!(
                     s,
                     "Headroom captured per scenario, (J_const − J_m) / (J_const − J_oracle) at the method's cycle \
                      time, over the scenarios (`headroom.json`):\n"
                 );
-                s.push_str(&super::headroom::study_markdown(&study));
+                s.push_str(&super::headroom_study::study_markdown(&study));
                 s.push('\n');
             }
             continue;

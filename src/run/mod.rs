@@ -12,6 +12,7 @@ mod decider;
 pub mod diagnose;
 pub mod energy;
 pub mod floor;
+mod level_stack;
 pub mod matched;
 pub mod metrics;
 pub mod min_time;

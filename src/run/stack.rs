@@ -30,7 +30,7 @@ pub struct SearchCounts {
 }
 
 impl SearchCounts {
-    fn record(&mut self, r: &HdResult) {
+    pub(super) fn record(&mut self, r: &HdResult) {
         match r.status {
             HdStatus::Converged => {}
             HdStatus::MaxIterations => self.not_converged += 1.0,
@@ -79,37 +79,34 @@ pub struct SingleStack {
 #[derive(Clone)]
 pub struct LevelStack {
     pub levels: Levels,
-    searches: Vec<ManifoldSearch<LevelProbe>>,
+    pub(super) searches: Vec<ManifoldSearch<LevelProbe>>,
     /// gains of levels 1..=last (index 0 unused)
     pub gains: Vec<LevelGains>,
-    v: Vec<DVector<f64>>,
-    scratch: Vec<DVector<f64>>,
-    h_n: Vec<DVector<f64>>,
+    pub(super) v: Vec<DVector<f64>>,
+    pub(super) scratch: Vec<DVector<f64>>,
+    pub(super) h_n: Vec<DVector<f64>>,
     /// a level's descent direction at the measured q (the start of its search)
-    descent: DVector<f64>,
-    tau_aux: DVector<f64>,
-    tau_last: DVector<f64>,
-    tau_free: DVector<f64>,
+    pub(super) descent: DVector<f64>,
+    pub(super) tau_aux: DVector<f64>,
+    pub(super) tau_last: DVector<f64>,
+    pub(super) tau_free: DVector<f64>,
     /// H_{l,d} of the last step (NaN until searched)
     pub hd: [f64; MAX_LEVELS],
     /// compensate the inter-level coupling J̄̇_l q̇ of the task levels (see [`LevelStack::coupling`])
-    compensate: bool,
+    pub(super) compensate: bool,
     /// damp the task levels' task velocities J_l q̇ instead of their local velocities v_l
-    damp_task_velocity: bool,
+    pub(super) damp_task_velocity: bool,
     /// the velocity each level's damping acts on (v_l, or J_l q̇ for task levels under task damping)
-    damped: Vec<DVector<f64>>,
+    pub(super) damped: Vec<DVector<f64>>,
     /// the levels at q ± ε q̇ (for J̄̇_l q̇ by central differences along the motion)
-    ahead: Levels,
-    behind: Levels,
-    probe_q: DVector<f64>,
+    pub(super) ahead: Levels,
+    pub(super) behind: Levels,
+    pub(super) probe_q: DVector<f64>,
     /// −J̄̇_l q̇ of the task levels (index 0 and the criterion level unused)
-    coupling: Vec<DVector<f64>>,
+    pub(super) coupling: Vec<DVector<f64>>,
     /// run the H_{l,d} searches every step (off: every H_{l,d} is NaN, for runs that do not use them)
-    hd_search: bool,
+    pub(super) hd_search: bool,
 }
-
-/// Joint-space length of the central difference that gives J̄̇_l q̇ [rad].
-const COUPLING_PROBE: f64 = 1e-6;
 
 #[derive(Clone)]
 pub enum Stack {
@@ -453,172 +450,6 @@ impl SingleStack {
             for j in 0..n {
                 tau[j] += blend * (self.tau_crit[j] - self.tau_ns[j]);
             }
-        }
-        w
-    }
-}
-
-impl LevelStack {
-    #[allow(clippy::too_many_arguments)]
-    fn evaluate(
-        &mut self,
-        model: &Model,
-        crit: &dyn Criterion,
-        q: &DVector<f64>,
-        qd: &DVector<f64>,
-        u: &Vector3<f64>,
-        counts: &mut SearchCounts,
-        inputs: &mut [LawInputs; MAX_LEVELS],
-    ) -> Result<(), NumericError> {
-        self.levels.evaluate(model, crit, q, Some(qd), u)?;
-        let last = self.levels.criterion_level();
-        for l in 0..=last {
-            self.levels.hier.level_velocity(l, qd, &mut self.v[l]);
-            if self.damp_task_velocity && l > 0 && l < last {
-                self.levels.hier.jac[l].mul_to(qd, &mut self.damped[l]);
-            } else {
-                self.damped[l].copy_from(&self.v[l]);
-            }
-        }
-        if self.compensate {
-            self.coupling(model, q, qd)?;
-        }
-        let pose = self.levels.terms.pose;
-        for l in 1..=last {
-            let g = &self.levels.grads[l];
-            self.levels.hier.minimal_gradient(l, g, &mut self.h_n[l]);
-            // the level's search starts from this evaluation (the same arithmetic as its probe's at q)
-            self.levels.hier.descent(l, &self.h_n[l], &mut self.descent);
-            let start = StartPoint {
-                h: self.levels.values[l],
-                direction: &self.descent,
-                stationarity: self.descent.norm(),
-                slope: g.dot(&self.descent),
-                task_values: &self.levels.x,
-            };
-            self.hd[l] = if self.hd_search {
-                let r = self.searches[l - 1].find_from(model, crit, q, &pose, u, Some(start));
-                counts.record(&r);
-                r.value
-            } else {
-                f64::NAN
-            };
-            let hdot_1 = self.levels.hier.rate(0, g, &self.v[0]);
-            let hdot_l = self.levels.hier.rate(l, g, &self.v[l]);
-            inputs[l - 1] = LawInputs {
-                h: self.levels.values[l],
-                h_d: self.hd[l],
-                minimal_gradient_norm: self.h_n[l].norm(),
-                e_hdot: sync_error(hdot_1, hdot_l),
-                curvature: 0.0,
-                ..Default::default()
-            };
-        }
-        Ok(())
-    }
-
-    /// −J̄̇_l q̇ of every task level l (1 ≤ l < criterion level), by a central difference of J̄_l along q̇.
-    ///
-    /// With τ = C q̇ + g + Σ J̄_iᵀ F_i and v = J̄ q̇, the level dynamics are Λ̄_l v̇_l = F_l + Λ̄_l J̄̇_l q̇ (J̄ M⁻¹ J̄ᵀ
-    /// is block diagonal). q̇ carries the lower levels' velocities, so without the feed-forward −Λ̄_l J̄̇_l q̇ the
-    /// criterion's self-motion disturbs level l; with it, v̇_l = Λ̄_l⁻¹ F_l, level l's own second-order dynamics.
-    /// The primary task compensates its J̇q̇ in the impedance law. The criterion level (minimal coordinates, whose
-    /// J̄_r depends on the choice of Z) is the lowest priority: its coupling disturbs nothing above it.
-    fn coupling(
-        &mut self,
-        model: &Model,
-        q: &DVector<f64>,
-        qd: &DVector<f64>,
-    ) -> Result<(), NumericError> {
-        let last = self.levels.criterion_level();
-        let speed = qd.norm();
-        if speed < 1e-12 {
-            self.coupling.iter_mut().for_each(|c| c.fill(0.0));
-            return Ok(());
-        }
-        let eps = COUPLING_PROBE / speed;
-        self.probe_q.copy_from(q);
-        self.probe_q.axpy(eps, qd, 1.0);
-        self.ahead.evaluate_task_levels(model, &self.probe_q)?;
-        self.probe_q.copy_from(q);
-        self.probe_q.axpy(-eps, qd, 1.0);
-        self.behind.evaluate_task_levels(model, &self.probe_q)?;
-        for l in 1..last {
-            let (a, b) = (&self.ahead.hier.jbar[l], &self.behind.hier.jbar[l]);
-            for r in 0..self.coupling[l].len() {
-                self.coupling[l][r] = -(0..qd.len())
-                    .map(|k| (a[(r, k)] - b[(r, k)]) * qd[k])
-                    .sum::<f64>()
-                    / (2.0 * eps);
-            }
-        }
-        Ok(())
-    }
-
-    fn torque(
-        &mut self,
-        gains: &ImpedanceGains,
-        reference: &TaskReference,
-        blend: f64,
-        qd: &DVector<f64>,
-        criterion_on: bool,
-        tau: &mut DVector<f64>,
-    ) -> Wrench {
-        let n = tau.len();
-        let last = self.levels.criterion_level();
-        self.tau_aux.fill(0.0);
-        for l in 1..=last {
-            let g = self.gains[l];
-            let k = if criterion_on { g.k } else { 0.0 };
-            let hier = &self.levels.hier;
-            if l == last {
-                self.tau_last.fill(0.0);
-                hier.add_level_torque(
-                    l,
-                    k,
-                    g.d,
-                    &self.levels.grads[l],
-                    &self.damped[l],
-                    &mut self.scratch[l],
-                    &mut self.tau_last,
-                );
-                self.tau_aux += &self.tau_last;
-            } else {
-                hier.add_level_torque(
-                    l,
-                    k,
-                    g.d,
-                    &self.levels.grads[l],
-                    &self.damped[l],
-                    &mut self.scratch[l],
-                    &mut self.tau_aux,
-                );
-            }
-        }
-        if self.compensate {
-            for l in 1..last {
-                self.levels.hier.add_level_feedforward(
-                    l,
-                    &self.coupling[l],
-                    &mut self.scratch[l],
-                    &mut self.tau_aux,
-                );
-            }
-        }
-        if blend > 0.0 {
-            // projector blend on the criterion level: (1 − S) J̄_rᵀF_r + S (−k ∇Hᵀ − d M q̇), the latter unprojected
-            let LevelGains { k, d, .. } = self.gains[last];
-            let mm = &self.levels.terms.data.mass_matrix;
-            for j in 0..n {
-                self.tau_free[j] = -k * self.levels.grads[last][j]
-                    - d * (0..n).map(|c| mm[(j, c)] * qd[c]).sum::<f64>();
-                self.tau_aux[j] -= blend * self.tau_last[j];
-            }
-        }
-        // tau_aux lies in the range of the primary's Nᵀ already, so the projection inside is a no-op for it
-        let w = gains.torque(&self.levels.terms, reference, &mut self.tau_aux, tau);
-        if blend > 0.0 {
-            tau.axpy(blend, &self.tau_free, 1.0);
         }
         w
     }

@@ -2,7 +2,7 @@
 //! thread count gives the same output), through a cache of finished cases, with the refinement rounds of the
 //! sweeps that ask for them.
 
-use super::{experiment, progress, records, resolve, Error, LoadedExperiment};
+use super::{expand, progress, records, Error, LoadedExperiment};
 use crate::methods::table::{Driver, MethodTable};
 use crate::run::case::Case;
 use crate::run::CaseResult;
@@ -152,7 +152,7 @@ fn refinement_points(
                     continue;
                 }
                 let value = match case.key.sweep.as_slice() {
-                    [] => experiment::get_dotted(&case.source, axis),
+                    [] => super::dotted::get_dotted(&case.source, axis),
                     [(a, v)] if a == axis => Some(*v),
                     _ => None,
                 };
@@ -181,7 +181,7 @@ fn refinement_points(
                     if v <= a || v >= b {
                         continue;
                     }
-                    let c = resolve::refined_point(&l.path, &l.model, table, template, axis, v)?;
+                    let c = expand::refined_point(&l.path, &l.model, table, template, axis, v)?;
                     new.push((li, c));
                 }
             }

@@ -3,7 +3,9 @@
 //! over cases, sequential inside a case; results in case order, so any thread count gives the same output),
 //! write the reports, compare with the golden metrics.
 
+pub mod dotted;
 pub mod execute;
+pub mod expand;
 pub mod experiment;
 pub mod golden;
 pub mod multiverse;
@@ -155,7 +157,7 @@ pub fn load_experiment_text(
     let mut raw: toml::Table = toml::from_str(text).map_err(|e| {
         let (line, col) = e
             .span()
-            .map(|s| experiment::line_col(text, s.start))
+            .map(|s| dotted::line_col(text, s.start))
             .unwrap_or((0, 0));
         ExperimentError::Parse {
             path: path.to_path_buf(),
@@ -208,7 +210,7 @@ pub fn load_experiment_text(
         model.armature = values;
     }
     let settings = resolve::settings(path, &base, &model)?;
-    let cases = resolve::cases(path, &raw, &base, &model, table)?;
+    let cases = expand::cases(path, &raw, &base, &model, table)?;
     Ok(LoadedExperiment {
         path: path.to_path_buf(),
         base,

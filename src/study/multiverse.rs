@@ -9,20 +9,6 @@ use super::validate::bad;
 use crate::error::ExperimentError;
 use std::path::Path;
 
-/// The value at `dotted` in `raw`, if the file sets it.
-fn get_dotted<'a>(raw: &'a toml::Table, dotted: &str) -> Option<&'a toml::Value> {
-    let mut parts = dotted.split('.').peekable();
-    let mut t = raw;
-    while let Some(p) = parts.next() {
-        let v = t.get(p)?;
-        if parts.peek().is_none() {
-            return Some(v);
-        }
-        t = v.as_table()?;
-    }
-    None
-}
-
 /// Two axis values are the same choice (an integer and a float of equal value are).
 fn same(a: &toml::Value, b: &toml::Value) -> bool {
     match (number(a), number(b)) {
@@ -139,7 +125,7 @@ pub fn expand(
                 ),
             ));
         }
-        let Some(own) = get_dotted(raw, key) else {
+        let Some(own) = super::dotted::value_at(raw, key) else {
             return Err(bad(
                 path,
                 &at,
