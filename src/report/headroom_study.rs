@@ -187,8 +187,44 @@ pub fn study_markdown(rows: &[HeadroomSummary]) -> String {
             100.0 * r.ci95[0],
             100.0 * r.ci95[1],
             100.0 * r.median,
-            sensitivity_cell(&r.sensitivity.each_ref().map(|x| x.mean)),
+            sensitivity_with_n(&r.sensitivity, r.n),
         );
     }
     s
+}
+
+/// The three sensitivity means, each followed by its own n where it differs from the share's (the start's is
+/// measured only where more than one start found a feasible schedule).
+fn sensitivity_with_n(sensitivity: &[ShareSummary; 3], n: usize) -> String {
+    sensitivity_cell(&sensitivity.each_ref().map(|x| x.mean))
+        .split("; ")
+        .zip(sensitivity)
+        .map(|(cell, s)| {
+            if s.n > 0 && s.n != n {
+                format!("{cell} (n = {})", s.n)
+            } else {
+                cell.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sensitivity_over_fewer_scenarios_names_its_n() {
+        let share = |n, mean| ShareSummary {
+            n,
+            mean,
+            ci95: [mean; 2],
+            median: mean,
+        };
+        let s = [share(10, 0.5), share(10, 0.49), share(7, 0.65)];
+        assert_eq!(sensitivity_with_n(&s, 10), "50 %; 49 %; 65 % (n = 7)");
+        let unmeasured = [share(10, 0.5), ShareSummary::empty(), ShareSummary::empty()];
+        assert_eq!(sensitivity_with_n(&unmeasured, 10), "50 %; –; –");
+    }
 }
