@@ -52,6 +52,8 @@ fn the_design_expands_into_one_variant_per_changed_value() {
             "mv_scaling_laws_ts_hd_k_h_0p5",
             "mv_scaling_laws_ts_hd_k_h_8",
             "mv_scaling_laws_ts_hd_k_hdot_2",
+            "mv_scenarios_pick_place_z1_0p45_0p55",
+            "mv_scenarios_pick_place_z1_0p55_0p65",
             "mv_nullspace_k_ns_10__nullspace_d_ns_5",
             "mv_nullspace_k_ns_10__nullspace_d_ns_20",
             "mv_nullspace_k_ns_60__nullspace_d_ns_5",
@@ -101,7 +103,37 @@ fn the_design_expands_into_one_variant_per_changed_value() {
     assert!(l.cases.iter().any(|c| c.key.method == "ts_g"
         && c.key.variant.is_none()
         && c.key.sweep == [("scaling.laws.ts_g.k_h".to_string(), 0.03)]));
+    // a range axis draws its own geometries: the pick height of points 1 and 3 within its half of the range
+    let pick_height = |variant: Option<&str>, k: usize| {
+        let c = l
+            .cases
+            .iter()
+            .find(|c| {
+                c.key.method == "ns"
+                    && c.key.variant.as_deref() == variant
+                    && c.key.scenario == Some(k)
+            })
+            .unwrap();
+        let z = |name: &str| {
+            let p = c.settings.path.points.iter().find(|p| p.0 == name).unwrap();
+            p.1.z
+        };
+        assert_eq!(z("1"), z("3"));
+        z("1")
+    };
+    for k in 0..2 {
+        let (low, high) = (
+            pick_height(Some("mv_scenarios_pick_place_z1_0p45_0p55"), k),
+            pick_height(Some("mv_scenarios_pick_place_z1_0p55_0p65"), k),
+        );
+        assert!(
+            (0.45..=0.55).contains(&low) && (0.55..=0.65).contains(&high),
+            "{low} {high}"
+        );
+        assert!((0.45..=0.65).contains(&pick_height(None, k)));
+    }
     let mv = l.base.multiverse.as_ref().unwrap();
+    assert_eq!(mv.own["scenarios.pick_place.z1"], "0.45–0.65");
     assert_eq!(mv.own["scaling.laws.ts_g.k_h"], "0.5");
     // a pair named in `multiverse.sweeps` runs them under each of its variants, and only it
     let overrides: Vec<Override> = [
@@ -149,6 +181,11 @@ fn bad_designs_are_refused_naming_the_key() {
             r#"multiverse.axes={"robot"=["lwr4","panda"]}"#,
             "multiverse.axes.robot",
             "may not set `robot`",
+        ),
+        (
+            r#"multiverse.axes={"scenarios.count"=[1,2]}"#,
+            "multiverse.axes.scenarios.count",
+            "only the geometry ranges",
         ),
         (
             r#"multiverse.judged="everything""#,

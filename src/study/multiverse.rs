@@ -25,11 +25,14 @@ fn number(v: &toml::Value) -> Option<f64> {
     }
 }
 
-/// The label of an axis value in tables and figures: `10`, `0.5`, `nominal`.
+/// The label of an axis value in tables and figures: `10`, `0.5`, `nominal`, a range `0.45–0.55`.
 pub fn label(v: &toml::Value) -> String {
     match (number(v), v) {
         (Some(x), _) => format!("{x}"),
         (None, toml::Value::String(s)) => s.clone(),
+        (None, toml::Value::Array(a)) if a.iter().all(|x| number(x).is_some()) => {
+            a.iter().map(label).collect::<Vec<_>>().join("–")
+        }
         (None, other) => other.to_string(),
     }
 }
@@ -115,12 +118,18 @@ pub fn expand(
     for (key, values) in &mv.axes {
         let at = format!("multiverse.axes.{key}");
         let top = key.split('.').next().unwrap_or(key);
-        if VARIANT_FORBIDDEN_KEYS.contains(&top) || top == "scenarios" {
+        // of `[scenarios]` only the family's geometry ranges: a range axis draws its own geometries (the k-th
+        // draw from the same random numbers mapped onto its ranges); count, seed and the rest define the sample
+        let geometry_range = key
+            .strip_prefix("scenarios.pick_place.")
+            .is_some_and(|k| !k.is_empty() && !k.contains('.'));
+        if VARIANT_FORBIDDEN_KEYS.contains(&top) || (top == "scenarios" && !geometry_range) {
             return Err(bad(
                 path,
                 &at,
                 format!(
-                    "an axis may not set `{top}`: allowed: any key a variant may set (not {}, scenarios)",
+                    "an axis may not set `{key}`: allowed: any key a variant may set (not {}; of `scenarios` only \
+                     the geometry ranges `scenarios.pick_place.<range>`)",
                     VARIANT_FORBIDDEN_KEYS.join(", ")
                 ),
             ));
