@@ -94,7 +94,8 @@ pub struct OracleParams {
     pub refinements: usize,
     /// a refinement that gains less than this fraction of `refine_relative_to` ends them (default 0.01)
     pub refine_tol: f64,
-    /// "gain" (default: the gain so far) or "headroom" (the constant slowdown's objective minus the best)
+    /// "gain" (default: the gain so far) or "headroom" (the constant slowdown's objective minus the best; the
+    /// gain so far where the constant is already below the best)
     pub refine_relative_to: RefineRelativeTo,
     /// whole rounds over a level's blocks that its budget covers at least: a level gets
     /// max(`max_evaluations`, `level_rounds` × (blocks × `block_evaluations` + one merge a group)), so the

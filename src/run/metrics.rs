@@ -82,7 +82,7 @@ pub const DEFINITIONS: &[MetricDef] = &[
     def("oracle_budget", "s", "oracle only: the cycle-time budget (the reference's cycle time or the file's `budget`)", false),
     def("oracle_tau_cap", "–", "oracle only: the largest torque ratio max_i abs(τ_i) / τ_max,i a schedule may reach (1, the URDF's effort limits, or the start's own ratio when it is already above them: the reference's own schedule moved to the budget, the reference's run at its cycle time); a schedule beyond it is infeasible", false),
     def("oracle_qd_cap", "–", "oracle only: the same cap on max_i abs(q̇_i) / q̇_max,i (the URDF's velocity limits)", false),
-    def("oracle_last_level_gain", "–", "oracle only: what the last refinement level gained, as a fraction of what `refine_relative_to` measures it against (the headroom J_const − J_best, or the gain so far); NaN without refinements", false),
+    def("oracle_last_level_gain", "–", "oracle only: what the last refinement level gained, as a fraction of what `refine_relative_to` measures it against (the headroom J_const − J_best where it is positive, else the gain so far); NaN without refinements", false),
     def("oracle_converged", "–", "oracle only: 1 when the refinement ended because a level gained at most `refine_tol` of it after `level_rounds` whole rounds over its blocks, 0 when it ended at the cap `refinements`; NaN without refinements", false),
     def("oracle_evaluations", "–", "oracle only: whole closed-loop runs the search spent", false),
     def("oracle_objective_start", "objective units", "oracle only: the objective of the start, the reference's own α command through the α filter (δ = 0) on the budget: the reference's objective when the budget is its cycle time", false),

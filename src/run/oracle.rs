@@ -183,6 +183,16 @@ fn segment_blocks(n: usize, k: usize, params: &OracleParams) -> Vec<Range<usize>
     ranges
 }
 
+/// What a level's gain is measured against: the gain so far, or the headroom J_const − J_best when it is there
+/// (where the constant slowdown is already below the best, no level could gain a fraction of a negative
+/// headroom, so the gain so far is the measure).
+fn refine_scale(relative_to: RefineRelativeTo, start: f64, best: f64, constant: f64) -> f64 {
+    match relative_to {
+        RefineRelativeTo::Headroom if constant > best => constant - best,
+        _ => start - best,
+    }
+}
+
 /// Seeded random knots δ, uniform in [−spread, spread] (SplitMix64 of (seed, start)): deterministic for any
 /// thread count.
 fn random_correction(n: usize, spread: f64, seed: u64, start: usize) -> Vec<f64> {
@@ -435,11 +445,12 @@ pub fn run_oracle(
         });
         // a finer level that moved the best by less than `refine_tol` of the gain so far (or the headroom) ends
         // the refinement
-        let scale = match params.refine_relative_to {
-            RefineRelativeTo::Gain => start_value - best_value,
-            RefineRelativeTo::Headroom if constant_value.is_finite() => constant_value - best_value,
-            _ => start_value - best_value,
-        };
+        let scale = refine_scale(
+            params.refine_relative_to,
+            start_value,
+            best_value,
+            constant_value,
+        );
         let progressed = gained > params.refine_tol * scale;
         if level > 0 {
             last_gain = gained / scale;
@@ -502,4 +513,19 @@ pub fn run_oracle(
         search_seconds,
     });
     Ok(result)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_level_is_measured_against_the_headroom_only_where_there_is_one() {
+        let h = RefineRelativeTo::Headroom;
+        assert_eq!(refine_scale(h, 2.0, 1.5, 1.7), 1.7 - 1.5);
+        // the constant below the best (a reference beyond the limits the oracle keeps): the gain so far
+        assert_eq!(refine_scale(h, 2.0, 1.5, 1.4), 0.5);
+        assert_eq!(refine_scale(h, 2.0, 1.5, f64::NAN), 0.5);
+        assert_eq!(refine_scale(RefineRelativeTo::Gain, 2.0, 1.5, 1.7), 0.5);
+    }
 }
