@@ -15,19 +15,21 @@ fn family(name: &str) -> String {
         .to_string()
 }
 
-#[test]
-fn the_design_expands_into_one_variant_per_changed_value() {
-    let overrides: Vec<Override> = ["scenarios.count=2"]
-        .iter()
-        .map(|s| s.parse().unwrap())
-        .collect();
-    let loaded = load_with(
+/// The LWR family file loaded with `sets` as `--set` overrides.
+fn lwr_family(sets: &[&str]) -> tsbench::study::LoadedExperiment {
+    let overrides: Vec<Override> = sets.iter().map(|s| s.parse().unwrap()).collect();
+    load_with(
         &[family("lwr_paper_family.toml").into()],
         &Default::default(),
         &overrides,
     )
-    .unwrap();
-    let l = &loaded[0];
+    .unwrap()
+    .remove(0)
+}
+
+#[test]
+fn the_design_expands_into_one_variant_per_changed_value() {
+    let l = &lwr_family(&["scenarios.count=2"]);
     let generated: Vec<(&str, &(String, String))> = l
         .base
         .variants
@@ -136,23 +138,14 @@ fn the_design_expands_into_one_variant_per_changed_value() {
     assert_eq!(mv.own["scenarios.pick_place.z1"], "0.45–0.65");
     assert_eq!(mv.own["scaling.laws.ts_g.k_h"], "0.5");
     // a pair named in `multiverse.sweeps` runs them under each of its variants, and only it
-    let overrides: Vec<Override> = [
+    let swept = lwr_family(&[
         "scenarios.count=1",
         r#"multiverse.sweeps=["nullspace.k_ns × nullspace.d_ns"]"#,
-    ]
-    .iter()
-    .map(|s| s.parse().unwrap())
-    .collect();
-    let swept = load_with(
-        &[family("lwr_paper_family.toml").into()],
-        &Default::default(),
-        &overrides,
-    )
-    .unwrap();
-    for v in swept[0].base.variants.iter().filter(|v| v.generated) {
+    ]);
+    for v in swept.base.variants.iter().filter(|v| v.generated) {
         assert_eq!(v.sweeps, v.name.contains("__"), "{}", v.name);
     }
-    assert!(swept[0].cases.iter().any(|c| {
+    assert!(swept.cases.iter().any(|c| {
         c.key.variant.as_deref() == Some("mv_nullspace_k_ns_60__nullspace_d_ns_20")
             && !c.key.sweep.is_empty()
     }));
