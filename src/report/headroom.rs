@@ -295,17 +295,17 @@ pub fn markdown(rows: &[Headroom]) -> String {
 }
 
 /// "a %; b %; c %" of three shares, "–" for one not measured.
-pub(super) fn sensitivity_cell(v: &[f64; 3]) -> String {
-    v.iter()
-        .map(|x| {
-            if x.is_finite() {
-                format!("{:.0} %", 100.0 * x)
-            } else {
-                "–".into()
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("; ")
+fn sensitivity_cell(v: &[f64; 3]) -> String {
+    v.map(share_cell).join("; ")
+}
+
+/// "a %" of one share, "–" when it is not measured.
+pub(super) fn share_cell(x: f64) -> String {
+    if x.is_finite() {
+        format!("{:.0} %", 100.0 * x)
+    } else {
+        "–".into()
+    }
 }
 
 #[cfg(test)]

@@ -3,7 +3,7 @@
 //! the distance to the floor, the share under each alternative of the oracle's search and how many scenarios'
 //! oracles converged in their refinement.
 
-use super::headroom::{of_geometry, sensitivity_cell};
+use super::headroom::{of_geometry, share_cell};
 use crate::run::CaseResult;
 use serde::Serialize;
 use std::fmt::Write;
@@ -196,17 +196,16 @@ pub fn study_markdown(rows: &[HeadroomSummary]) -> String {
 /// The three sensitivity means, each followed by its own n where it differs from the share's (the start's is
 /// measured only where more than one start found a feasible schedule).
 fn sensitivity_with_n(sensitivity: &[ShareSummary; 3], n: usize) -> String {
-    sensitivity_cell(&sensitivity.each_ref().map(|x| x.mean))
-        .split("; ")
-        .zip(sensitivity)
-        .map(|(cell, s)| {
+    sensitivity
+        .each_ref()
+        .map(|s| {
+            let cell = share_cell(s.mean);
             if s.n > 0 && s.n != n {
                 format!("{cell} (n = {})", s.n)
             } else {
-                cell.to_string()
+                cell
             }
         })
-        .collect::<Vec<_>>()
         .join("; ")
 }
 
