@@ -188,3 +188,42 @@ fn without_armature_stiff_orientation_gains_diverge_at_1khz() {
     let r = hold_pose(&model, soft, 5.0, 3.0);
     assert!(!r.diverged && r.final_err < 1e-6);
 }
+
+/// `Simulator::step_with` and the controller's terms at the plant's state (`TaskTerms::state_terms`) step the
+/// plant bit for bit as `step` does, with one and with two substeps; terms of another state are not used.
+#[test]
+fn the_controllers_terms_at_the_state_step_the_plant_bit_for_bit() {
+    let model = robot("lwr4");
+    let n = model.nv;
+    let frame = ee(&model);
+    let q0 = deg(&[20.0, 80.0, 10.0, -30.0, 20.0, 40.0, 10.0]);
+    let qd0 = deg(&[10.0, -20.0, 5.0, 30.0, -10.0, 15.0, -25.0]);
+    for substeps in [1, 2] {
+        let settings = SimSettings {
+            control_dt: 1e-3,
+            substeps,
+        };
+        let mut plain = Simulator::new(&model, settings, q0.clone(), qd0.clone());
+        let mut reusing = plain.clone();
+        let mut stale = plain.clone();
+        let mut terms = TaskTerms::new(&model, frame, TaskSpace::Pose);
+        assert!(terms.state_terms().is_none());
+        let mut elsewhere = TaskTerms::new(&model, frame, TaskSpace::Pose);
+        for k in 0..300 {
+            let tau = DVector::from_fn(n, |i, _| 3.0 * ((k * (i + 1)) as f64 * 0.01).sin());
+            terms
+                .update(&model, &reusing.state.q, &reusing.state.qd)
+                .unwrap();
+            let nudged = stale.state.qd.map(|v| v + 1e-9);
+            elsewhere.update(&model, &stale.state.q, &nudged).unwrap();
+            plain.step(&tau).unwrap();
+            reusing.step_with(&tau, terms.state_terms()).unwrap();
+            stale.step_with(&tau, elsewhere.state_terms()).unwrap();
+            for s in [&reusing, &stale] {
+                let bits = |v: &DVector<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&s.state.q), bits(&plain.state.q), "q at step {k}");
+                assert_eq!(bits(&s.state.qd), bits(&plain.state.qd), "q̇ at step {k}");
+            }
+        }
+    }
+}

@@ -34,10 +34,7 @@ impl TaskSpace {
     }
 }
 
-/// Whether two vectors are equal bit for bit (the test of the exact evaluation caches; −0 and 0 differ).
-pub(crate) fn same_bits(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
-}
+pub(crate) use crate::robot::data::same_bits;
 
 /// Workspace and results of [`TaskTerms::update`].
 #[derive(Clone, Debug)]
@@ -64,6 +61,20 @@ pub struct TaskTerms {
     /// M, its factor, the pose and J are those of `configuration` (see [`TaskTerms::ensure_mass_and_jacobian`])
     mass_current: bool,
     col: DVector<f64>,
+    /// the state (q, q̇) of the last [`TaskTerms::update`], with M's factor and n(q, q̇) there, kept apart from
+    /// `data` (which probes at other q overwrite): the plant's first RK4 stage at that state reuses them
+    at_state: AtState,
+}
+
+/// Copies of the terms the plant needs at one state (see [`TaskTerms::state_terms`]).
+#[derive(Clone, Debug)]
+struct AtState {
+    /// set by the first update
+    valid: bool,
+    q: DVector<f64>,
+    qd: DVector<f64>,
+    mass_factor: DMatrix<f64>,
+    nle: DVector<f64>,
 }
 
 impl TaskTerms {
@@ -84,6 +95,13 @@ impl TaskTerms {
             configuration: DVector::zeros(n),
             mass_current: false,
             col: DVector::zeros(n),
+            at_state: AtState {
+                valid: false,
+                q: DVector::zeros(n),
+                qd: DVector::zeros(n),
+                mass_factor: DMatrix::zeros(n, n),
+                nle: DVector::zeros(n),
+            },
         }
     }
 
@@ -103,7 +121,25 @@ impl TaskTerms {
         for i in 0..6 {
             self.twist[i] = (0..model.nv).map(|j| self.jac_full[(i, j)] * qd[j]).sum();
         }
+        let kept = &mut self.at_state;
+        kept.valid = true;
+        kept.q.copy_from(q);
+        kept.qd.copy_from(qd);
+        kept.mass_factor.copy_from(&self.data.mass_factor);
+        kept.nle.copy_from(&self.data.nle);
         Ok(())
+    }
+
+    /// M's factor and n(q, q̇) at the state of the last [`TaskTerms::update`], for the plant
+    /// ([`crate::sim::Simulator::step_with`]); None before the first update.
+    pub fn state_terms(&self) -> Option<crate::sim::StateTerms<'_>> {
+        let k = &self.at_state;
+        k.valid.then_some(crate::sim::StateTerms {
+            q: k.q.as_slice(),
+            qd: k.qd.as_slice(),
+            mass_factor: &k.mass_factor,
+            nle: &k.nle,
+        })
     }
 
     /// Only the configuration-dependent terms (M and its factor, pose, J, M⁻¹Jᵀ, Λ): what a probe at another q

@@ -73,3 +73,8 @@ impl Data {
         }
     }
 }
+
+/// Whether two vectors are equal bit for bit (the test of the exact evaluation caches; −0 and 0 differ).
+pub(crate) fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}

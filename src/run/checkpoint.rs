@@ -68,6 +68,7 @@ impl<'a> Runner<'a> {
             concave_steps: self.concave_steps,
             inputs: self.inputs,
             energy: self.energy.clone(),
+            energy_on: self.energy_on,
             last_step_cost: self.last_step_cost,
             commands: self.commands.clone(),
         })

@@ -239,6 +239,8 @@ pub struct Runner<'a> {
     concave_steps: f64,
     inputs: [LawInputs; MAX_LEVELS],
     energy: energy::EnergyMonitor,
+    /// whether `energy` follows the run (see [`Runner::without_energy_monitor`])
+    energy_on: bool,
     last_step_cost: std::time::Duration,
     /// the α command of every step, when asked for ([`Runner::recording_commands`])
     commands: Option<Vec<f64>>,
@@ -296,6 +298,7 @@ impl<'a> Runner<'a> {
                 ..Default::default()
             }; MAX_LEVELS],
             energy: energy::EnergyMonitor::new(n, st.scaling.tank_initial),
+            energy_on: true,
             last_step_cost: std::time::Duration::ZERO,
             commands: None,
             crit,
@@ -308,6 +311,14 @@ impl<'a> Runner<'a> {
     /// Switch the H_d searches off (H_d is NaN in every sample): for runs whose user reads no H_d metric.
     pub fn without_hd_search(mut self) -> Self {
         self.stack.set_hd_search(false);
+        self
+    }
+
+    /// Switch the energy ledger off (no port powers, no tank, no energy metrics, `energy` None in the result)
+    /// for a run driven by an open-loop schedule, which never reads the tank, whose user reads no energy
+    /// metric: the oracle's evaluations. A run driven by a law keeps it (the tank law reads the tank).
+    pub fn without_energy_monitor(mut self) -> Self {
+        self.energy_on = self.decider.schedule.is_none();
         self
     }
 
@@ -412,16 +423,18 @@ impl<'a> Runner<'a> {
             self.criterion_on,
             &mut self.tau,
         );
-        self.energy.record(
-            self.stack.terms(),
-            &wrench,
-            &d,
-            &path_tangent(path, clock),
-            qd,
-            &self.tau,
-            st.impedance.feedforward,
-            st.dt,
-        );
+        if self.energy_on {
+            self.energy.record(
+                self.stack.terms(),
+                &wrench,
+                &d,
+                &path_tangent(path, clock),
+                qd,
+                &self.tau,
+                st.impedance.feedforward,
+                st.dt,
+            );
+        }
         let curvature = self.curvature_step.map(|_| self.inputs[0].curvature);
         let outcome = StepOutcome {
             d: &d,
@@ -442,7 +455,7 @@ impl<'a> Runner<'a> {
         self.last_step_cost = step_start.elapsed();
         self.durations.push(self.last_step_cost.as_secs_f32() * 1e6);
         self.sim
-            .step(&self.tau)
+            .step_with(&self.tau, self.stack.terms().state_terms())
             .map_err(|e| numeric(e.to_string()))?;
         self.clock += d.alpha * st.dt;
         Ok(StepStatus::Running)
@@ -532,7 +545,7 @@ impl<'a> Runner<'a> {
             metrics.insert("concave_time".into(), self.concave_steps * st.dt);
         }
         crate::methods::insert_metrics(&mut metrics, self.decider.method_state.as_ref(), constant);
-        if self.energy.off_clock_steps == 0 {
+        if self.energy_on && self.energy.off_clock_steps == 0 {
             metrics.insert("energy_injected_scaling".into(), self.energy.injected);
             metrics.insert("tank_energy_min".into(), self.energy.tank_min);
         }
@@ -568,7 +581,7 @@ impl<'a> Runner<'a> {
             q_end: self.sim.state.q.iter().copied().collect(),
             step_cost_us: result::percentiles(self.durations),
             wall_seconds: 0.0,
-            energy: Some(self.energy),
+            energy: self.energy_on.then_some(self.energy),
             oracle: None,
         })
     }

@@ -86,7 +86,9 @@ impl<'a> OracleProblem<'a> {
             }
         }
         let driver = Driver::Schedule(schedule.clone());
-        let runner = Runner::new(self.model, self.case, &driver).ok()?;
+        let runner = Runner::new(self.model, self.case, &driver)
+            .ok()?
+            .without_energy_monitor();
         let mut runner = match self.objective {
             OracleObjective::HMeanSigma => runner.without_hd_search(),
             OracleObjective::HdGapMeanSigma => runner,

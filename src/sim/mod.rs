@@ -2,10 +2,10 @@
 //! (zero-order hold), integrated with classical RK4 in `substeps` physics steps per control period.
 
 use crate::error::NumericError;
-use crate::robot::algorithms::forward_dynamics;
-use crate::robot::data::Data;
+use crate::robot::algorithms::forward_dynamics::{forward_dynamics, forward_dynamics_with};
+use crate::robot::data::{same_bits, Data};
 use crate::robot::model::Model;
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 /// Simulation settings. Defaults: 1 kHz control, 1 physics substep, RK4.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -52,6 +52,22 @@ pub struct State {
     pub t: f64,
 }
 
+/// Terms of the plant's model already computed at one state (q, q̇) by the same code the plant runs (CRBA, the
+/// Cholesky factor of M, RNEA's n(q, q̇)): the controller's, at the state it measured. When (q, q̇) is the plant's
+/// state bit for bit, the first RK4 stage solves with them instead of computing them again (the same bits: the
+/// same functions of the same inputs).
+#[derive(Clone, Copy, Debug)]
+pub struct StateTerms<'a> {
+    /// joint angles of the terms \[rad\]
+    pub q: &'a [f64],
+    /// joint velocities of the terms [rad/s]
+    pub qd: &'a [f64],
+    /// lower Cholesky factor of M(q) (armature included)
+    pub mass_factor: &'a DMatrix<f64>,
+    /// n(q, q̇) = C(q, q̇)q̇ + g(q) [N·m]
+    pub nle: &'a DVector<f64>,
+}
+
 /// The plant: owns its own `Data` so that the controller's workspace never aliases it.
 #[derive(Clone)]
 pub struct Simulator<'m> {
@@ -93,20 +109,39 @@ impl<'m> Simulator<'m> {
 
     /// Advance one control period with torque `tau` [N·m] held constant.
     pub fn step(&mut self, tau: &DVector<f64>) -> Result<(), NumericError> {
+        self.step_with(tau, None)
+    }
+
+    /// [`Simulator::step`], the first RK4 stage solved with `known` when those terms are at the plant's state
+    /// bit for bit (otherwise computed as in `step`): the same result, one CRBA, factor and RNEA fewer.
+    pub fn step_with(
+        &mut self,
+        tau: &DVector<f64>,
+        known: Option<StateTerms<'_>>,
+    ) -> Result<(), NumericError> {
         if tau.iter().any(|x| !x.is_finite()) {
             return Err(NumericError::NonFinite {
                 what: "commanded torque",
             });
         }
         let h = self.settings.control_dt / self.settings.substeps as f64;
+        let mut known = known.filter(|k| {
+            same_bits(k.q, self.state.q.as_slice()) && same_bits(k.qd, self.state.qd.as_slice())
+        });
         for _ in 0..self.settings.substeps {
-            self.rk4(h, tau)?;
+            self.rk4(h, tau, known.take())?;
         }
         self.state.t += self.settings.control_dt;
         Ok(())
     }
 
-    fn rk4(&mut self, h: f64, tau: &DVector<f64>) -> Result<(), NumericError> {
+    /// One RK4 step of length h; `start` holds the terms at the current state (see [`StateTerms`]).
+    fn rk4(
+        &mut self,
+        h: f64,
+        tau: &DVector<f64>,
+        start: Option<StateTerms<'_>>,
+    ) -> Result<(), NumericError> {
         let s = &mut self.state;
         let offsets = [0.0, 0.5 * h, 0.5 * h, h];
         for k in 0..4 {
@@ -116,7 +151,12 @@ impl<'m> Simulator<'m> {
                 self.q_tmp.axpy(offsets[k], &self.kq[k - 1], 1.0);
                 self.v_tmp.axpy(offsets[k], &self.kv[k - 1], 1.0);
             }
-            let ddq = forward_dynamics(self.model, &mut self.data, &self.q_tmp, &self.v_tmp, tau)?;
+            let ddq = match (k, start) {
+                (0, Some(known)) => {
+                    forward_dynamics_with(&mut self.data, known.mass_factor, known.nle, tau)?
+                }
+                _ => forward_dynamics(self.model, &mut self.data, &self.q_tmp, &self.v_tmp, tau)?,
+            };
             self.kv[k].copy_from(ddq);
             self.kq[k].copy_from(&self.v_tmp);
         }
