@@ -98,9 +98,9 @@ pub fn resolve(r: &ResolveInput) -> Result<Resolved, String> {
             p.side_by_side
         ));
     }
-    if p.refinements > 4 {
+    if p.refinements > 6 {
         return Err(format!(
-            "refinements = {}: allowed: 0 … 4 (each level doubles the knots)",
+            "refinements = {}: allowed: 0 … 6 (each level doubles the knots)",
             p.refinements
         ));
     }

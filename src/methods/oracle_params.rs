@@ -90,7 +90,8 @@ pub struct OracleParams {
     /// consecutive blocks of `search = "segments"` visited side by side from the same point, their improvements
     /// then merged and evaluated once (default 1: one after the other; 2 uses two cores within one search)
     pub side_by_side: usize,
-    /// most knot refinements m → 2m − 1 after the first search, each with `max_evaluations` (default 0)
+    /// most knot refinements m → 2m − 1 after the first search, each with `max_evaluations` (default 0; at most
+    /// 6: 5 knots a segment become 257)
     pub refinements: usize,
     /// a refinement that gains less than this fraction of `refine_relative_to` ends them (default 0.01)
     pub refine_tol: f64,

@@ -370,18 +370,22 @@ fn bisect_budget(time: impl Fn(f64) -> f64, bracket: (f64, f64), budget: f64) ->
         return Some(0.0);
     }
     let (mut a, mut b) = bracket;
+    // the cycle times at a and b once a midpoint became them (each pass costs a run of the clock)
+    let (mut at_a, mut at_b) = (None, None);
     for _ in 0..200 {
         let c = 0.5 * (a + b);
-        if time(c) > budget {
-            a = c;
+        let t = time(c);
+        if t > budget {
+            (a, at_a) = (c, Some(t));
         } else {
-            b = c;
+            (b, at_b) = (c, Some(t));
         }
         if b - a < 1e-13 {
             break;
         }
     }
-    let (ta, tb) = (time(a), time(b));
+    let ta = at_a.unwrap_or_else(|| time(a));
+    let tb = at_b.unwrap_or_else(|| time(b));
     Some(if (ta - budget).abs() < (tb - budget).abs() {
         a
     } else {
