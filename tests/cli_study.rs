@@ -657,3 +657,74 @@ fn merge_rebuilds_one_run_and_a_killed_cached_run_resumes() {
         std::fs::read(dir.join("cached/metrics.json")).unwrap()
     );
 }
+
+/// A run without traces stores what it keeps (no joint traces, no samples of sweep points): its records serve
+/// later runs without traces, byte for byte, and shards of such runs merge; a run with traces computes its own.
+#[test]
+fn a_cache_without_traces_serves_runs_without_traces_only() {
+    let dir = tmp("trimmed_cache");
+    let exp = experiment("planar4r_scenarios.toml");
+    let cache = dir.join("cache");
+    let run = |out: &str, extra: &[&str]| {
+        let mut args: Vec<String> = vec![
+            "run".into(),
+            exp.display().to_string(),
+            "--out".into(),
+            dir.join(out).display().to_string(),
+            "--quiet".into(),
+            "--set".into(),
+            "scenarios.count=2".into(),
+            "--set".into(),
+            r#"methods=["ns","ts_hd","constant"]"#.into(),
+            "--set".into(),
+            r#"sweeps=[{method="ts_hd",axes={"scaling.laws.ts_hd.k_h"=[1.0,8.0]}}]"#.into(),
+        ];
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let refs: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+        let (code, _, err) = tsbench(&refs, None);
+        assert_eq!(code, 0, "{err}");
+    };
+    let files = |d: &std::path::Path, ext: &str| {
+        std::fs::read_dir(d)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.path().extension().is_some_and(|x| x == ext))
+            .count()
+    };
+    let c = cache.to_str().unwrap();
+    run("plain", &["--no-traces"]);
+    run("stored", &["--no-traces", "--cache", c]);
+    assert!(files(&cache, "json") > 0);
+    assert_eq!(files(&cache, "joints"), 0, "no joint traces stored");
+    run("read", &["--no-traces", "--cache", c]);
+    for f in ["metrics.json", "claims.json", "README.md"] {
+        assert_eq!(
+            std::fs::read(dir.join("plain").join(f)).unwrap(),
+            std::fs::read(dir.join("read").join(f)).unwrap(),
+            "{f} differs when read from trimmed records"
+        );
+    }
+    // a run with traces does not take the trimmed records: it simulates and stores whole ones
+    run("traced", &["--cache", c]);
+    assert!(dir.join("traced/traces").read_dir().unwrap().count() > 0);
+    assert_eq!(files(&cache, "joints"), files(&cache, "json"));
+    // shards run without traces merge into what the whole run writes
+    run("s1", &["--no-traces", "--shard", "1/2"]);
+    run("s2", &["--no-traces", "--shard", "2/2"]);
+    let merged = dir.join("merged");
+    let (code, _, err) = tsbench(
+        &[
+            "merge",
+            dir.join("s1").to_str().unwrap(),
+            dir.join("s2").to_str().unwrap(),
+            "--out",
+            merged.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        std::fs::read(dir.join("plain/metrics.json")).unwrap(),
+        std::fs::read(merged.join("metrics.json")).unwrap()
+    );
+}

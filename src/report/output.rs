@@ -45,7 +45,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Error> {
         let results = d.join("results");
         for case in loaded.iter().flat_map(|l| l.cases.iter()) {
             let id = case.id();
-            let record = records::read(&results, &records::file_name(&id), &table)
+            let record = records::read(&results, &records::file_name(&id), &table, false)
                 .map_err(|e| Error::io(&results, e))?;
             if let Some(r) = record {
                 if let Some((other, _)) = found.get(&id) {
@@ -89,7 +89,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Error> {
     };
     check_overwrite(out, &record, force)?;
     let _lock = write::claim_output(out).map_err(|e| Error::io(out, e))?;
-    write_reports(out, &loaded, &cases, &record, None, false)
+    // shards run without traces keep no joint traces: the merged run then writes none either
+    let without_traces = cases.iter().any(|c| c.joint_trace.is_empty());
+    write_reports(out, &loaded, &cases, &record, None, without_traces)
 }
 
 /// What produced an output directory, kept as `run.json` in it: a later run may replace the directory only if
@@ -366,7 +368,12 @@ pub fn write_reports(
         if let Some(m) = manifest {
             write_file(dir, "study.json", pretty(m)?)?;
             for c in cases {
-                records::write(&dir.join("results"), &records::file_name(&c.id), c)?;
+                records::write(
+                    &dir.join("results"),
+                    &records::file_name(&c.id),
+                    c,
+                    skip_traces,
+                )?;
             }
         }
         write_file(dir, "claims.json", crate::report::claims::json(&claims))?;

@@ -234,7 +234,9 @@ fn run_round(
             });
             let key = cache.map(|_| records::cache_key(case));
             let cached = match (cache, &key) {
-                (Some(dir), Some(k)) => records::read(dir, k, table).ok().flatten(),
+                (Some(dir), Some(k)) => records::read(dir, k, table, !drop_joint_traces)
+                    .ok()
+                    .flatten(),
                 _ => None,
             };
             let flag = cancel.cloned();
@@ -266,9 +268,13 @@ fn run_round(
                     };
                     (e.to_string(), partial)
                 })
-                .and_then(|r| {
+                .and_then(|mut r| {
+                    // a run without traces drops them before storing: the cache holds what it keeps
+                    if drop_joint_traces {
+                        trim(&mut r);
+                    }
                     if let (Some(dir), Some(k)) = (cache, &key) {
-                        records::write(dir, k, &r).map_err(|e| (e, None))?;
+                        records::write(dir, k, &r, drop_joint_traces).map_err(|e| (e, None))?;
                     }
                     Ok(r)
                 })
@@ -282,14 +288,20 @@ fn run_round(
             bar.inc();
             let r = r.map(|mut r| {
                 if drop_joint_traces {
-                    r.joint_trace = Vec::new();
-                    if !r.key.sweep.is_empty() {
-                        r.samples = Vec::new();
-                    }
+                    trim(&mut r);
                 }
                 r
             });
             (i, r)
         })
         .collect()
+}
+
+/// What a run without traces keeps of a result: no joint trace, and a sweep point no samples (its metrics are
+/// computed already).
+fn trim(r: &mut CaseResult) {
+    r.joint_trace = Vec::new();
+    if !r.key.sweep.is_empty() {
+        r.samples = Vec::new();
+    }
 }

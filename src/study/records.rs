@@ -2,7 +2,8 @@
 //!
 //! A record is two files: `<name>.json` (identity, parameters, metrics as f64 bit patterns, labels, start and end
 //! configuration), `<name>.samples` (the samples as little-endian f64, [`FIELDS`] per step) and `<name>.joints`
-//! (the joint trace as little-endian f32, 3 n per step). Bit patterns
+//! (the joint trace as little-endian f32, 3 n per step; a run without traces stores what it keeps: no joint
+//! trace, and no samples of a sweep point). Bit patterns
 //! keep NaN and ±∞ exact, so a merged or cached result writes byte-identical reports. Files are written to a
 //! temporary name and renamed, so a killed run leaves no half-written record and concurrent runs may share a
 //! cache.
@@ -111,6 +112,10 @@ struct Header {
     #[serde(default)]
     wall_seconds: f64,
     samples: usize,
+    /// written by a run without traces (`--no-traces`): no joint trace, and a sweep point has no samples;
+    /// such a record serves only runs without traces
+    #[serde(default, skip_serializing_if = "is_false")]
+    trimmed: bool,
     /// an oracle case's knots and convergence (bit patterns), absent for every other method
     #[serde(default, skip_serializing_if = "Option::is_none")]
     oracle: Option<OracleBits>,
@@ -140,6 +145,10 @@ struct OracleBits {
     search_seconds: f64,
 }
 
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
 fn bits(v: &[f64]) -> Vec<u64> {
     v.iter().map(|x| x.to_bits()).collect()
 }
@@ -158,8 +167,9 @@ fn atomic_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     std::fs::rename(&tmp, path)
 }
 
-/// Write the record of `r` as `<dir>/<name>.json` + `.samples`.
-pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
+/// Write the record of `r` as `<dir>/<name>.json` + `.samples` (+ `.joints` unless `trimmed`: `r` is what a
+/// run without traces keeps, see `Header::trimmed`).
+pub fn write(dir: &Path, name: &str, r: &CaseResult, trimmed: bool) -> Result<(), String> {
     let io = |e: std::io::Error| format!("{}: {e}", dir.display());
     std::fs::create_dir_all(dir).map_err(io)?;
     let mut raw = Vec::with_capacity(r.samples.len() * FIELDS * 8);
@@ -169,8 +179,10 @@ pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
         }
     }
     atomic_write(&dir.join(format!("{name}.samples")), &raw).map_err(io)?;
-    let joints: Vec<u8> = r.joint_trace.iter().flat_map(|x| x.to_le_bytes()).collect();
-    atomic_write(&dir.join(format!("{name}.joints")), &joints).map_err(io)?;
+    if !trimmed {
+        let joints: Vec<u8> = r.joint_trace.iter().flat_map(|x| x.to_le_bytes()).collect();
+        atomic_write(&dir.join(format!("{name}.joints")), &joints).map_err(io)?;
+    }
     let header = Header {
         version: env!("CARGO_PKG_VERSION").into(),
         layout: LAYOUT,
@@ -197,6 +209,7 @@ pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
         step_cost_us: r.step_cost_us,
         wall_seconds: r.wall_seconds,
         samples: r.samples.len(),
+        trimmed,
         oracle: r.oracle.as_ref().map(|o| OracleBits {
             knots_delta: bits(&o.knots_delta),
             shift: o.shift.to_bits(),
@@ -219,15 +232,21 @@ pub fn write(dir: &Path, name: &str, r: &CaseResult) -> Result<(), String> {
     atomic_write(&dir.join(format!("{name}.json")), &json).map_err(io)
 }
 
-/// Read the record `<dir>/<name>`; None if it does not exist (or is incomplete).
-pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseResult>, String> {
+/// Read the record `<dir>/<name>`; None if it does not exist (or is incomplete), or if it is trimmed and
+/// `with_traces` asks for the joint trace and every sample.
+pub fn read(
+    dir: &Path,
+    name: &str,
+    table: &MethodTable,
+    with_traces: bool,
+) -> Result<Option<CaseResult>, String> {
     let head = dir.join(format!("{name}.json"));
     let Ok(text) = std::fs::read(&head) else {
         return Ok(None);
     };
     let h: Header = serde_json::from_slice(&text)
         .map_err(|e| format!("{}: not a tsbench record: {e}", head.display()))?;
-    if h.layout != LAYOUT {
+    if h.layout != LAYOUT || (h.trimmed && with_traces) {
         return Ok(None);
     }
     let raw = std::fs::read(dir.join(format!("{name}.samples")))
@@ -242,9 +261,12 @@ pub fn read(dir: &Path, name: &str, table: &MethodTable) -> Result<Option<CaseRe
         .chunks_exact(8)
         .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
         .collect();
-    let joints = std::fs::read(dir.join(format!("{name}.joints")))
-        .map_err(|e| format!("{}: {e}", head.display()))?;
-    if joints.len() != h.samples * 3 * h.q_start.len() * 4 {
+    let joints = match h.trimmed {
+        true => Vec::new(),
+        false => std::fs::read(dir.join(format!("{name}.joints")))
+            .map_err(|e| format!("{}: {e}", head.display()))?,
+    };
+    if !h.trimmed && joints.len() != h.samples * 3 * h.q_start.len() * 4 {
         return Err(format!(
             "{}: joints file has the wrong length",
             head.display()
