@@ -334,8 +334,8 @@ fn a_stored_oracle_case_keeps_its_knots_and_history_bit_for_bit() {
     let r = run(&l.model, case(&l, "oracle")).unwrap();
     let dir = std::env::temp_dir().join(format!("tsbench-oracle-record-{}", std::process::id()));
     let table = tsbench::methods::table::builtin();
-    tsbench::study::records::write(&dir, "oracle", &r).unwrap();
-    let back = tsbench::study::records::read(&dir, "oracle", &table)
+    tsbench::study::records::write(&dir, "oracle", &r, false).unwrap();
+    let back = tsbench::study::records::read(&dir, "oracle", &table, true)
         .unwrap()
         .expect("the record just written");
     let (a, b) = (r.oracle.unwrap(), back.oracle.expect("the oracle record"));
