@@ -530,6 +530,23 @@ fn scenario_studies_are_pure_functions_of_seed_and_index_for_any_thread_count() 
     );
 }
 
+/// `tsbench merge` of `dir`'s shards `s1` and `s2` into `dir/merged`, which it returns (the merge must succeed).
+fn merge_shards(dir: &std::path::Path) -> std::path::PathBuf {
+    let merged = dir.join("merged");
+    let (code, _, err) = tsbench(
+        &[
+            "merge",
+            dir.join("s1").to_str().unwrap(),
+            dir.join("s2").to_str().unwrap(),
+            "--out",
+            merged.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    merged
+}
+
 #[test]
 fn merge_rebuilds_one_run_and_a_killed_cached_run_resumes() {
     let dir = tmp("merge");
@@ -561,18 +578,7 @@ fn merge_rebuilds_one_run_and_a_killed_cached_run_resumes() {
     run("full", &[]);
     run("s1", &["--shard", "1/2"]);
     run("s2", &["--shard", "2/2"]);
-    let merged = dir.join("merged");
-    let (code, _, err) = tsbench(
-        &[
-            "merge",
-            dir.join("s1").to_str().unwrap(),
-            dir.join("s2").to_str().unwrap(),
-            "--out",
-            merged.to_str().unwrap(),
-        ],
-        None,
-    );
-    assert_eq!(code, 0, "{err}");
+    let merged = merge_shards(&dir);
     for f in [
         "metrics.json",
         "comparisons.json",
@@ -711,18 +717,7 @@ fn a_cache_without_traces_serves_runs_without_traces_only() {
     // shards run without traces merge into what the whole run writes
     run("s1", &["--no-traces", "--shard", "1/2"]);
     run("s2", &["--no-traces", "--shard", "2/2"]);
-    let merged = dir.join("merged");
-    let (code, _, err) = tsbench(
-        &[
-            "merge",
-            dir.join("s1").to_str().unwrap(),
-            dir.join("s2").to_str().unwrap(),
-            "--out",
-            merged.to_str().unwrap(),
-        ],
-        None,
-    );
-    assert_eq!(code, 0, "{err}");
+    let merged = merge_shards(&dir);
     assert_eq!(
         std::fs::read(dir.join("plain/metrics.json")).unwrap(),
         std::fs::read(merged.join("metrics.json")).unwrap()
