@@ -5,13 +5,13 @@
 //! coordinate of a frame, A + 1 = the configuration-space criterion (e.g. reflected mass). H_{l,d}: descent along
 //! −q̇_{n,l} = −J̄_l^{M+} h_{n,l} keeping the task values of the levels above l fixed.
 
-use super::terms::same_bits;
 use crate::control::criteria::Criterion;
 use crate::control::hd_search::{project_to_task, Probe, TaskProjection, CONVERGED_TASK_ERROR};
 use crate::control::hierarchy::Hierarchy;
 use crate::control::{orientation_error, TaskTerms};
 use crate::error::NumericError;
 use crate::robot::algorithms::{frame_jacobian, frame_placement};
+use crate::robot::data::same_bits;
 use crate::robot::model::Model;
 use crate::robot::spatial::Se3;
 use nalgebra::{Cholesky, DMatrix, DVector, Matrix6, Vector3, Vector6, U6};

@@ -5,7 +5,7 @@
 use crate::error::NumericError;
 use crate::robot::algorithms::jdot_qdot::frame_jdot_qdot_at_placements;
 use crate::robot::algorithms::{self, frame_jacobian, frame_placement};
-use crate::robot::data::Data;
+use crate::robot::data::{same_bits, Data};
 use crate::robot::model::Model;
 use crate::robot::spatial::Se3;
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
@@ -33,8 +33,6 @@ impl TaskSpace {
         self.rows().len()
     }
 }
-
-pub(crate) use crate::robot::data::same_bits;
 
 /// Workspace and results of [`TaskTerms::update`].
 #[derive(Clone, Debug)]
