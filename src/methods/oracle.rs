@@ -20,7 +20,7 @@
 //! Optimiser (`search`): block-coordinate Nelder–Mead of the `argmin` crate, one block per segment's knots,
 //! visited in path order round after round with `block_evaluations` new evaluations a visit (default), or one
 //! Nelder–Mead over every knot (`whole`); each simplex starts as an axis simplex around the best point so far,
-//! its new vertices and the points of each shrink step evaluated in parallel over rayon. With `side_by_side` = g > 1, g consecutive blocks are
+//! its new vertices evaluated in parallel over rayon. With `side_by_side` = g > 1, g consecutive blocks are
 //! visited in parallel from the same point and the improvements of each are merged into one point (a Jacobi
 //! step over the group, one more evaluation), which uses g cores within one search. With `refinements` > 0 the knots are then refined
 //! m → 2m − 1 (nested, the same command), each level warm-started from the coarser optimum with

@@ -1,9 +1,7 @@
 //! Block-coordinate Nelder–Mead (`argmin`) with an evaluation log: the oracle's optimiser, generic over the
 //! objective ([`BlockObjective`]) so that it is tested on closed forms.
 
-use argmin::core::{
-    CostFunction, Error, Executor, IterState, Problem, Solver, TerminationStatus, KV,
-};
+use argmin::core::{CostFunction, Error, Executor};
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -122,41 +120,6 @@ impl BlockProblem<'_> {
             self.objective.cost(x, &self.block)
         } else {
             INFEASIBLE
-        }
-    }
-
-    /// Whether candidate key `c` was evaluated before the visit or by it.
-    fn seen(&self, log: &Log, c: &[f64]) -> bool {
-        let key = bits(c);
-        self.known.contains_key(&key) || log.seen.contains_key(&key)
-    }
-
-    /// Evaluate the candidates not seen yet (each once, as many as the budget leaves, in their order) in
-    /// parallel over rayon, and log them in their order: what evaluating them one after the other through
-    /// [`CostFunction::cost`] logs.
-    fn evaluate_in_parallel(&self, candidates: &[(Vec<f64>, bool)]) {
-        let fresh: Vec<&(Vec<f64>, bool)> = {
-            let l = self.log.lock().expect("log");
-            let mut fresh: Vec<&(Vec<f64>, bool)> = Vec::new();
-            for c in candidates {
-                if !self.seen(&l, &c.0) && !fresh.iter().any(|f| f.0 == c.0) {
-                    fresh.push(c);
-                }
-            }
-            fresh.truncate(self.end.saturating_sub(l.history.len()));
-            fresh
-        };
-        // the case's cancellation flag goes with the evaluations to the threads that run them
-        let flag = super::cancel::current();
-        let values: Vec<f64> = fresh
-            .par_iter()
-            .map(|(w, feasible)| {
-                super::cancel::with_flag(flag.clone(), || self.evaluate(w, *feasible))
-            })
-            .collect();
-        let mut l = self.log.lock().expect("log");
-        for ((w, _), j) in fresh.iter().zip(values) {
-            l.record(w, j);
         }
     }
 }
@@ -295,16 +258,7 @@ pub fn search_blocks(
                 .zip(&budgets)
                 .map(|(block, &end)| {
                     super::cancel::with_flag(flag.clone(), || {
-                        visit(
-                            objective,
-                            &x,
-                            block.clone(),
-                            step,
-                            upper,
-                            end,
-                            &log.seen,
-                            Shrink::Parallel,
-                        )
+                        visit(objective, &x, block.clone(), step, upper, end, &log.seen)
                     })
                 })
                 .collect();
@@ -365,9 +319,7 @@ pub fn search_blocks(
 
 /// One visit of `block` from `x` with at most `end` new evaluations (points in `known` are looked up): the
 /// axis simplex's points not seen yet evaluated in parallel (as many as the budget leaves, recorded in vertex
-/// order), then Nelder–Mead until the budget or its tolerance, its shrink steps evaluated as `shrink` says.
-/// Returns the visit's own log.
-#[allow(clippy::too_many_arguments)]
+/// order), then Nelder–Mead until the budget or its tolerance. Returns the visit's own log.
 fn visit(
     objective: &dyn BlockObjective,
     x: &[f64],
@@ -376,7 +328,6 @@ fn visit(
     upper: f64,
     end: usize,
     known: &HashMap<Vec<u64>, f64>,
-    shrink: Shrink,
 ) -> Log {
     let log = Mutex::new(Log::default());
     let problem = BlockProblem {
@@ -395,10 +346,35 @@ fn visit(
         simplex.push(p);
     }
     let candidates: Vec<(Vec<f64>, bool)> = simplex.iter().map(|p| problem.candidate(p)).collect();
-    problem.evaluate_in_parallel(&candidates);
-    let complete = {
+    let seen = |l: &Log, c: &[f64]| {
+        let key = bits(c);
+        known.contains_key(&key) || l.seen.contains_key(&key)
+    };
+    let fresh: Vec<&(Vec<f64>, bool)> = {
         let l = log.lock().expect("log");
-        candidates.iter().all(|c| problem.seen(&l, &c.0)) && l.history.len() < end
+        let mut fresh: Vec<&(Vec<f64>, bool)> = Vec::new();
+        for c in &candidates {
+            if !seen(&l, &c.0) && !fresh.iter().any(|f| f.0 == c.0) {
+                fresh.push(c);
+            }
+        }
+        fresh.truncate(end.saturating_sub(l.history.len()));
+        fresh
+    };
+    // the case's cancellation flag goes with the evaluations to the threads that run them
+    let flag = super::cancel::current();
+    let values: Vec<f64> = fresh
+        .par_iter()
+        .map(|(w, feasible)| {
+            super::cancel::with_flag(flag.clone(), || problem.evaluate(w, *feasible))
+        })
+        .collect();
+    let complete = {
+        let mut l = log.lock().expect("log");
+        for ((w, _), j) in fresh.iter().zip(values) {
+            l.record(w, j);
+        }
+        candidates.iter().all(|c| seen(&l, &c.0)) && l.history.len() < end
     };
     if complete {
         // the budget error and a collapsed simplex both end the search; the log has its outcome. Points seen
@@ -407,170 +383,10 @@ fn visit(
         let spent = log.lock().expect("log").history.len();
         let iterations = 4 * (end.saturating_sub(spent) + candidates.len());
         if let Ok(solver) = NelderMead::new(simplex).with_sd_tolerance(1e-12) {
-            let iterate = |s: argmin::core::IterState<Vec<f64>, (), (), (), (), f64>| {
-                s.max_iters(iterations as u64)
-            };
-            let _ = if shrink == Shrink::Parallel {
-                Executor::new(problem, ParallelShrink(solver))
-                    .configure(iterate)
-                    .run()
-                    .map(|_| ())
-            } else {
-                Executor::new(problem, solver)
-                    .configure(iterate)
-                    .run()
-                    .map(|_| ())
-            };
+            let _ = Executor::new(problem, solver)
+                .configure(|s| s.max_iters(iterations as u64))
+                .run();
         }
     }
     log.into_inner().expect("log")
-}
-
-/// How a visit's Nelder–Mead evaluates the points of a shrink step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Shrink {
-    /// one after the other, as `argmin` does (what the parallel one is tested against)
-    #[cfg(test)]
-    Sequential,
-    /// all at once over rayon, logged in the same order: the same search bit for bit
-    Parallel,
-}
-
-type NelderMeadState = IterState<Vec<f64>, (), (), (), (), f64>;
-
-/// `argmin`'s Nelder–Mead with the points of its shrink steps evaluated in parallel. Before each iteration a
-/// copy of the solver takes the same step with the reflection and the contraction evaluated for real (as the
-/// iteration itself would, logged in its order) and the shrink's points only recorded; those are then
-/// evaluated over rayon and logged in their order, so the iteration finds every point it asks for already
-/// evaluated and takes the step the sequential solver takes, with the same log.
-struct ParallelShrink(NelderMead<Vec<f64>, f64>);
-
-impl<'p> Solver<BlockProblem<'p>, NelderMeadState> for ParallelShrink {
-    fn name(&self) -> &str {
-        "Nelder-Mead with a parallel shrink"
-    }
-
-    fn init(
-        &mut self,
-        problem: &mut Problem<BlockProblem<'p>>,
-        state: NelderMeadState,
-    ) -> Result<(NelderMeadState, Option<KV>), Error> {
-        self.0.init(problem, state)
-    }
-
-    fn next_iter(
-        &mut self,
-        problem: &mut Problem<BlockProblem<'p>>,
-        state: NelderMeadState,
-    ) -> Result<(NelderMeadState, Option<KV>), Error> {
-        if let Some(p) = problem.problem.as_ref() {
-            let probe = ShrinkProbe {
-                problem: p,
-                calls: Mutex::new(0),
-                shrink: Mutex::new(Vec::new()),
-            };
-            let mut copy = Problem::new(probe);
-            // the copy's outcome is only the points it asked for; a budget error ends it as it ends the step
-            let _ = self.0.clone().next_iter(&mut copy, state.clone());
-            if let Some(probe) = copy.problem {
-                let points = probe.shrink.into_inner().expect("shrink points");
-                #[cfg(test)]
-                tests::SHRINKS.with(|n| n.set(n.get() + usize::from(!points.is_empty())));
-                let candidates: Vec<(Vec<f64>, bool)> =
-                    points.iter().map(|y| p.candidate(y)).collect();
-                p.evaluate_in_parallel(&candidates);
-            }
-        }
-        self.0.next_iter(problem, state)
-    }
-
-    fn terminate(&mut self, state: &NelderMeadState) -> TerminationStatus {
-        Solver::<BlockProblem<'p>, NelderMeadState>::terminate(&mut self.0, state)
-    }
-}
-
-/// The objective of [`ParallelShrink`]'s copy: a Nelder–Mead step asks for at most two points before it
-/// shrinks (the reflection, then an expansion or a contraction), evaluated here through the visit's problem;
-/// every later one is a shrink point, recorded and not evaluated (its value cannot change the points).
-struct ShrinkProbe<'a, 'p> {
-    problem: &'a BlockProblem<'p>,
-    calls: Mutex<usize>,
-    shrink: Mutex<Vec<Vec<f64>>>,
-}
-
-impl CostFunction for ShrinkProbe<'_, '_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-
-    fn cost(&self, y: &Self::Param) -> Result<f64, Error> {
-        let call = {
-            let mut calls = self.calls.lock().expect("calls");
-            *calls += 1;
-            *calls
-        };
-        if call <= 2 {
-            self.problem.cost(y)
-        } else {
-            self.shrink.lock().expect("shrink points").push(y.clone());
-            Ok(0.0)
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::cell::Cell;
-
-    thread_local! {
-        /// shrink steps whose points [`ParallelShrink`] evaluated on this thread
-        pub(super) static SHRINKS: Cell<usize> = const { Cell::new(0) };
-    }
-
-    /// A visit with the shrinks evaluated in parallel logs the same points and values, in the same order, as
-    /// one with `argmin`'s sequential shrink, on a rugged objective (where Nelder–Mead shrinks), for every
-    /// budget from 10 to 160 evaluations (so some budgets end inside a shrink).
-    #[test]
-    fn a_parallel_shrink_is_the_sequential_search_bit_for_bit() {
-        let target = [0.31, -0.17, 0.52, 0.08, -0.44];
-        let f = |x: &[f64]| -> f64 {
-            // a rugged bowl: contractions into a ripple fail, so the simplex shrinks
-            let distance: f64 = x.iter().zip(&target).map(|(a, b)| (a - b).abs()).sum();
-            let phase: f64 = x
-                .iter()
-                .enumerate()
-                .map(|(i, v)| v * (37.0 + 11.0 * i as f64))
-                .sum();
-            distance + 0.2 * phase.sin()
-        };
-        let objective = Plain(&f);
-        let start = vec![0.0; target.len()];
-        let before = SHRINKS.with(Cell::get);
-        for end in 10..=160 {
-            let known = HashMap::new();
-            let run = |shrink| {
-                visit(
-                    &objective,
-                    &start,
-                    0..start.len(),
-                    0.1,
-                    f64::INFINITY,
-                    end,
-                    &known,
-                    shrink,
-                )
-                .evaluated
-                .iter()
-                .map(|(x, j)| (bits(x), j.to_bits()))
-                .collect::<Vec<_>>()
-            };
-            let sequential = run(Shrink::Sequential);
-            let parallel = run(Shrink::Parallel);
-            assert_eq!(sequential.len(), end);
-            assert_eq!(parallel, sequential, "budget {end}");
-        }
-        // each budget past the first shrink shrinks at least once, and some end inside one
-        let shrinks = SHRINKS.with(Cell::get) - before;
-        assert!(shrinks > 100, "{shrinks} shrinks");
-    }
 }
