@@ -714,6 +714,21 @@ fn a_cache_without_traces_serves_runs_without_traces_only() {
     run("traced", &["--cache", c]);
     assert!(dir.join("traced/traces").read_dir().unwrap().count() > 0);
     assert_eq!(files(&cache, "joints"), files(&cache, "json"));
+    // whole records serve a run without traces too, with the same reports
+    run("read_whole", &["--no-traces", "--cache", c]);
+    let listing = |d: &str| {
+        let mut names: Vec<String> = std::fs::read_dir(dir.join(d).join("traces"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    };
+    assert_eq!(listing("read_whole"), listing("plain"));
+    assert_eq!(
+        std::fs::read(dir.join("plain/metrics.json")).unwrap(),
+        std::fs::read(dir.join("read_whole/metrics.json")).unwrap()
+    );
     // shards run without traces merge into what the whole run writes
     run("s1", &["--no-traces", "--shard", "1/2"]);
     run("s2", &["--no-traces", "--shard", "2/2"]);

@@ -251,7 +251,13 @@ fn run_round(
                 })
             };
             let r = match cached {
-                Some(r) => Ok(r),
+                // a whole record serving a run without traces: dropped as a fresh result is
+                Some(mut r) => {
+                    if drop_joint_traces {
+                        trim(&mut r);
+                    }
+                    Ok(r)
+                }
                 None => match run() {
                     Err(crate::run::RunError::Cancelled { .. }) => {
                         bar.inc();
@@ -286,12 +292,6 @@ fn run_round(
                 }),
             };
             bar.inc();
-            let r = r.map(|mut r| {
-                if drop_joint_traces {
-                    trim(&mut r);
-                }
-                r
-            });
             (i, r)
         })
         .collect()
