@@ -189,6 +189,100 @@ fn blocks_side_by_side_merge_their_gains_and_match_any_thread_count() {
     );
 }
 
+/// The coupled quadratic with a surrogate for each block: the block's own diagonal and inner coupling terms
+/// (what a partial run of its segments sees), shifted by 1000 so that a surrogate value that leaked into the
+/// search's best or history would show.
+struct Surrogate;
+
+impl tsbench::run::block_search::BlockObjective for Surrogate {
+    fn cost(&self, x: &[f64], _: &std::ops::Range<usize>) -> f64 {
+        coupled_quadratic(x)
+    }
+    fn partial(&self, _: &std::ops::Range<usize>) -> bool {
+        true
+    }
+    fn partial_cost(&self, x: &[f64], block: &std::ops::Range<usize>) -> f64 {
+        let centre = |i: usize| 1.3 + 0.1 * (i % 8) as f64 + 0.05 * (i / 8) as f64;
+        let d: Vec<f64> = block.clone().map(|i| x[i] - centre(i)).collect();
+        let own: f64 = block
+            .clone()
+            .zip(&d)
+            .map(|(i, e)| (1.0 + (i % 5) as f64) * e * e)
+            .sum();
+        1000.0 + own + d.windows(2).map(|w| 0.4 * w[0] * w[1]).sum::<f64>()
+    }
+}
+
+#[test]
+fn partial_visits_compare_whole_values_only_and_match_any_thread_count() {
+    use tsbench::run::block_search::{minimise_in_blocks, search_blocks, Blocks};
+    let start = [1.0; 48];
+    let blocks = |side_by_side| Blocks {
+        ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
+        evaluations_per_visit: 25,
+        plateau: None,
+        side_by_side,
+    };
+    for side_by_side in [1, 2] {
+        let run = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool")
+                .install(|| {
+                    search_blocks(
+                        &Surrogate,
+                        &start,
+                        &blocks(side_by_side),
+                        0.3,
+                        1.0 / 0.3,
+                        1000,
+                    )
+                })
+        };
+        let (two, one) = (run(2), run(1));
+        assert_eq!(two, one, "side by side {side_by_side}: 1 and 2 threads");
+        // every partial run is counted; a visit keeps one evaluation for its best candidate's whole run and
+        // leaves it unspent when no candidate beat its start
+        let n = two.history.len();
+        assert!((990..=1000).contains(&n), "{n} evaluations");
+        assert_eq!(two.start_value, coupled_quadratic(&start));
+        assert_eq!(
+            two.history[0], two.start_value,
+            "the start runs whole first"
+        );
+        assert!(two.history.windows(2).all(|w| w[1] <= w[0]));
+        assert!(
+            two.history.iter().all(|h| *h < 1000.0),
+            "no surrogate value is kept"
+        );
+        assert_eq!(
+            two.best_value.to_bits(),
+            coupled_quadratic(&two.best).to_bits()
+        );
+        // a block's surrogate misses only the coupling to its neighbours, so the search gets about as far as
+        // on whole values (measured: 0.32 in turn and 0.34 side by side from 106, against 0.25 and 0.27)
+        let whole = minimise_in_blocks(
+            &coupled_quadratic,
+            &start,
+            &blocks(side_by_side),
+            0.3,
+            1.0 / 0.3,
+            1000,
+        );
+        eprintln!(
+            "side by side {side_by_side}: partial {} whole {}",
+            two.best_value, whole.best_value
+        );
+        assert!(
+            two.best_value < 0.01 * two.start_value,
+            "{} of {}",
+            two.best_value,
+            two.start_value
+        );
+    }
+}
+
 #[test]
 fn a_round_is_whole_only_when_every_visit_had_its_budget() {
     use tsbench::run::block_search::{minimise_in_blocks, Blocks};
@@ -527,10 +621,11 @@ fn every_level_covers_a_whole_round_and_the_rule_says_whether_it_converged() {
         );
         let r = run(&l.model, case(&l, "oracle")).unwrap();
         let o = r.oracle.as_ref().unwrap();
-        // six segments and the offsets' block, two evaluations a visit: a round needs 14, not the 4 asked for
+        // six segments and the offsets' block, two evaluations a visit: a round needs 14, not the 4 asked for,
+        // and the whole run of the search's start before its partial visits
         for level in &o.levels {
-            assert_eq!(level.budget, 14, "{level:?}");
-            assert!(level.rounds >= 1 && level.evaluations <= 14, "{level:?}");
+            assert_eq!(level.budget, 15, "{level:?}");
+            assert!(level.rounds >= 1 && level.evaluations <= 15, "{level:?}");
         }
         let gain = r.metrics["oracle_last_level_gain"];
         assert!(gain.is_finite() && gain >= 0.0, "{gain}");

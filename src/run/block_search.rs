@@ -27,8 +27,8 @@ pub struct SearchOutcome {
 #[derive(Default)]
 struct Log {
     seen: HashMap<Vec<u64>, f64>,
-    /// every evaluated point and its objective, in evaluation order
-    evaluated: Vec<(Vec<f64>, f64)>,
+    /// every evaluated point and its objective (None: a partial run's, not comparable), in evaluation order
+    evaluated: Vec<(Vec<f64>, Option<f64>)>,
     history: Vec<f64>,
     best: Option<(f64, Vec<f64>)>,
 }
@@ -36,7 +36,7 @@ struct Log {
 impl Log {
     fn record(&mut self, x: &[f64], j: f64) {
         self.seen.insert(bits(x), j);
-        self.evaluated.push((x.to_vec(), j));
+        self.evaluated.push((x.to_vec(), Some(j)));
         if self.best.as_ref().is_none_or(|(b, _)| j < *b) {
             self.best = Some((j, x.to_vec()));
         }
@@ -44,10 +44,20 @@ impl Log {
         self.history.push(best);
     }
 
+    /// Count a partial run of `x`: an evaluation that leaves the best and the points seen as they are.
+    fn record_partial(&mut self, x: &[f64]) {
+        self.evaluated.push((x.to_vec(), None));
+        let best = self.best.as_ref().map_or(f64::NAN, |b| b.0);
+        self.history.push(best);
+    }
+
     /// Append the evaluations of `other` (a visit's own log), in its order.
     fn absorb(&mut self, other: Log) {
         for (x, j) in other.evaluated {
-            self.record(&x, j);
+            match j {
+                Some(j) => self.record(&x, j),
+                None => self.record_partial(&x),
+            }
         }
     }
 }
@@ -80,6 +90,17 @@ pub trait BlockObjective: Sync {
     }
     /// J(x) of a completed point of a visit of `block`.
     fn cost(&self, x: &[f64], block: &Range<usize>) -> f64;
+    /// Whether a visit of `block` judges its candidates by [`BlockObjective::partial_cost`] instead (and runs
+    /// only its best one by `cost`). The default: no.
+    fn partial(&self, block: &Range<usize>) -> bool {
+        let _ = block;
+        false
+    }
+    /// A surrogate of J for the candidates of one visit of `block` (comparable among them only, since it
+    /// leaves out what they share). The default is `cost`.
+    fn partial_cost(&self, x: &[f64], block: &Range<usize>) -> f64 {
+        self.cost(x, block)
+    }
 }
 
 /// A plain function of the whole point as a [`BlockObjective`].
@@ -101,6 +122,8 @@ struct BlockProblem<'a> {
     end: usize,
     known: &'a HashMap<Vec<u64>, f64>,
     log: &'a Mutex<Log>,
+    /// candidates are judged by `partial_cost` (then `known` is empty: the search's values are whole runs')
+    partial: bool,
 }
 
 impl BlockProblem<'_> {
@@ -116,10 +139,10 @@ impl BlockProblem<'_> {
     }
 
     fn evaluate(&self, x: &[f64], feasible: bool) -> f64 {
-        if feasible {
-            self.objective.cost(x, &self.block)
-        } else {
-            INFEASIBLE
+        match (feasible, self.partial) {
+            (false, _) => INFEASIBLE,
+            (true, false) => self.objective.cost(x, &self.block),
+            (true, true) => self.objective.partial_cost(x, &self.block),
         }
     }
 }
@@ -219,7 +242,10 @@ pub fn minimise_in_blocks(
 /// logged (`start` must be feasible as it is). With `side_by_side` > 1 the blocks go in groups of that many
 /// consecutive ones: the group's visits start from the same point and run in parallel, each with its own log
 /// (appended in block order), and the block coordinates of every visit that improved are merged (set in block
-/// order, each completed by its block) into one point, evaluated once.
+/// order, each completed by its block) into one point, evaluated once. A visit of a block for which
+/// [`BlockObjective::partial`] holds runs its Nelder–Mead on `partial_cost` (its own evaluations, none looked up)
+/// with up to three evaluations of its budget kept for the whole `cost` of its best candidates, the only values
+/// of the visit the search compares and keeps (the start's whole value is then evaluated first).
 pub fn search_blocks(
     objective: &dyn BlockObjective,
     start: &[f64],
@@ -231,6 +257,10 @@ pub fn search_blocks(
     let mut log = Log::default();
     let mut x = start.to_vec();
     let mut rounds = 0;
+    if max_evaluations > 0 && blocks.ranges.iter().any(|b| objective.partial(b)) {
+        // a partial visit's best is judged against the whole run of the point it started from
+        log.record(start, objective.cost(start, &blocks.ranges[0]));
+    }
     'rounds: loop {
         let round_start = log.history.len();
         let mut whole = true;
@@ -330,6 +360,16 @@ fn visit(
     known: &HashMap<Vec<u64>, f64>,
 ) -> Log {
     let log = Mutex::new(Log::default());
+    let partial = objective.partial(&block);
+    // a partial visit keeps up to `WHOLE_TRIES` evaluations (half its budget at most) for whole runs of its
+    // best candidates
+    let (known_whole, none) = (known, HashMap::new());
+    let tries = if partial { WHOLE_TRIES.min(end / 2) } else { 0 };
+    let (known, end) = if partial {
+        (&none, end - tries)
+    } else {
+        (known_whole, end)
+    };
     let problem = BlockProblem {
         objective,
         base: x,
@@ -337,8 +377,9 @@ fn visit(
         end,
         known,
         log: &log,
+        partial,
     };
-    let y0 = x[block].to_vec();
+    let y0 = x[block.clone()].to_vec();
     let mut simplex = vec![y0.clone()];
     for i in 0..y0.len() {
         let mut p = y0.clone();
@@ -388,5 +429,65 @@ fn visit(
                 .run();
         }
     }
-    log.into_inner().expect("log")
+    let log = log.into_inner().expect("log");
+    if partial {
+        whole_of_best(objective, &block, log, &candidates[0].0, known_whole, tries)
+    } else {
+        log
+    }
+}
+
+/// Most whole runs a partial visit spends on its best candidates.
+const WHOLE_TRIES: usize = 3;
+
+/// The log a partial visit returns: each of its evaluations counted as a partial run, then whole runs of its
+/// best candidates (partial value below the visit's start `base`, in the order of that value, points the
+/// search has seen skipped), at most `tries` of them, until one beats the start's whole value. A candidate can
+/// be better over the horizon and still infeasible in whole, when the run's largest torque or velocity ratio
+/// lies after the horizon and its cap is the start's own ratio: the next candidate is then tried.
+fn whole_of_best(
+    objective: &dyn BlockObjective,
+    block: &Range<usize>,
+    partial: Log,
+    base: &[f64],
+    known: &HashMap<Vec<u64>, f64>,
+    tries: usize,
+) -> Log {
+    let mut out = Log::default();
+    for (x, _) in &partial.evaluated {
+        out.record_partial(x);
+    }
+    let base_key = bits(base);
+    let at = |key: &Vec<u64>| partial.seen.get(key).copied();
+    let (Some(base_partial), base_whole) = (
+        at(&base_key),
+        known.get(&base_key).copied().unwrap_or(f64::INFINITY),
+    ) else {
+        return out;
+    };
+    let mut better: Vec<(f64, &Vec<f64>)> = Vec::new();
+    for (x, _) in &partial.evaluated {
+        let key = bits(x);
+        match at(&key) {
+            Some(j)
+                if feasible(j)
+                    && j < base_partial
+                    && !known.contains_key(&key)
+                    && !better.iter().any(|(_, y)| bits(y) == key) =>
+            {
+                better.push((j, x))
+            }
+            _ => {}
+        }
+    }
+    // stable: equal partial values keep their evaluation order
+    better.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (_, x) in better.into_iter().take(tries) {
+        let whole = objective.cost(x, block);
+        out.record(x, whole);
+        if whole < base_whole {
+            break;
+        }
+    }
+    out
 }

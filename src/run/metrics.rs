@@ -272,6 +272,25 @@ pub fn compute_metrics(
     out
 }
 
+/// Metric `key` of segment k alone (`h_mean_sigma`, `hd_gap_mean_sigma`, …): bit for bit what
+/// [`compute_metrics`] writes as `key@seg{k+1}`, from the samples of a run that has passed the end of that
+/// segment's motion (NaN for a key a window does not have).
+pub fn segment_metric(samples: &[Sample], k: usize, alpha_min: f64, key: &str) -> f64 {
+    let dt = if samples.len() > 1 {
+        samples[1].t - samples[0].t
+    } else {
+        0.0
+    };
+    let s: Vec<&Sample> = samples
+        .iter()
+        .filter(|x| x.segment == k && x.moving)
+        .collect();
+    window_metrics(&s, dt, alpha_min)
+        .get(key)
+        .copied()
+        .unwrap_or(f64::NAN)
+}
+
 fn window_metrics(s: &[&Sample], dt: f64, alpha_min: f64) -> BTreeMap<String, f64> {
     let mut m = BTreeMap::new();
     let mut integral = (0.0, 0.0, 0.0);

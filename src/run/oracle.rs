@@ -5,7 +5,8 @@ use super::block_search::{
     feasible, search_blocks, BlockObjective, Blocks, SearchOutcome, INFEASIBLE,
 };
 use super::case::Case;
-use super::result::{CaseResult, OracleLevel, OracleRecord};
+use super::metrics::segment_metric;
+use super::result::{CaseResult, OracleLevel, OracleRecord, Sample};
 use super::{run_driver, RunError, Runner, StepStatus};
 use crate::methods::oracle::{
     OracleEqualTime, OracleObjective, OracleParams, OracleSearch, RefineRelativeTo,
@@ -22,9 +23,11 @@ use std::sync::{Arc, Mutex};
 type Checkpoint<'a> = Mutex<Option<(Vec<u64>, Runner<'a>)>>;
 
 /// The oracle's search problem at one level and start. A point is x = (δ at every knot, one offset per
-/// segment); the shift c of `base` is fixed. A visit of segment b's knots meets the budget by moving the
-/// offsets of segments ≥ b together (`Schedule::equal_time_from`), so its candidates command what the
-/// visit's base commands before segment b starts, and each is simulated from a checkpoint of that prefix.
+/// segment); the shift c of `base` is fixed. A visit of segment b's knots meets the budget by moving segment
+/// b's offset (`own_segment`) or the offsets of segments ≥ b together (`later_segments`;
+/// `Schedule::equal_time_within`), so its candidates command what the visit's base commands before segment b
+/// starts, and each is simulated from a checkpoint of that prefix (with `own_segment`, only over the
+/// segments of `segment_horizon`).
 struct OracleProblem<'a> {
     model: &'a Model,
     case: &'a Case,
@@ -37,6 +40,12 @@ struct OracleProblem<'a> {
     equal_time: OracleEqualTime,
     /// largest torque and velocity ratios a feasible run may reach
     caps: (f64, f64),
+    /// `segment_horizon`: the segments a partial run covers (0: candidates run whole)
+    horizon: usize,
+    /// the last segment in which the start's run reaches a cap above 1 (its own ratio), if any
+    limit_segment: Option<usize>,
+    /// per segment, its length (the weight of its mean in the objective) \[m\]
+    lengths: Vec<f64>,
     /// per segment b, the last prefix run: (its key, the run before its first step at segment b's start); one
     /// slot per segment, so that visits of different segments side by side keep theirs
     checkpoints: Vec<Checkpoint<'a>>,
@@ -48,13 +57,41 @@ impl<'a> OracleProblem<'a> {
     }
 
     /// The first segment whose offsets a candidate of `block` moves: the block's own under
-    /// `equal_time = "later_segments"`, else (and for the block of the offsets) 0: every segment.
+    /// `equal_time = "later_segments"` or `"own_segment"`, else (and for the block of the offsets) 0.
     fn segment_of(&self, block: &Range<usize>) -> usize {
         match self.equal_time {
-            OracleEqualTime::LaterSegments if block.start < self.knots() => {
+            OracleEqualTime::LaterSegments | OracleEqualTime::OwnSegment
+                if block.start < self.knots() =>
+            {
                 block.start / self.base.knots_per_segment()
             }
             _ => 0,
+        }
+    }
+
+    /// The last segment whose motion a partial run from segment b covers: the horizon's last, or the segment
+    /// where the start's run peaks at a cap it set itself (a cap above 1 is the start's own ratio, so a
+    /// candidate that moves that peak at all may break it; the run must see it).
+    fn run_to(&self, b: usize) -> usize {
+        run_to(b, self.horizon, self.limit_segment, self.lengths.len())
+    }
+
+    /// Whether `block` is knots of one segment under `equal_time = "own_segment"`: its candidates then change
+    /// the command only within that segment.
+    fn within_own_segment(&self, block: &Range<usize>) -> bool {
+        let k = self.base.knots_per_segment();
+        self.equal_time == OracleEqualTime::OwnSegment
+            && block.end <= self.knots()
+            && block.end <= (block.start / k + 1) * k
+    }
+
+    /// The segments whose offsets a candidate of `block` moves by one amount to meet the budget.
+    fn moved_segments(&self, block: &Range<usize>) -> Range<usize> {
+        let b = self.segment_of(block);
+        if self.within_own_segment(block) {
+            b..b + 1
+        } else {
+            b..self.base.segments()
         }
     }
 
@@ -134,11 +171,12 @@ impl<'a> OracleProblem<'a> {
 impl BlockObjective for OracleProblem<'_> {
     fn complete(&self, x: &[f64], block: &Range<usize>) -> Option<Vec<f64>> {
         let n = self.knots();
-        let b = self.segment_of(block);
-        let offsets =
-            self.base
-                .with_offsets(&x[n..])
-                .equal_time_from(self.clock, &x[..n], b, self.target)?;
+        let offsets = self.base.with_offsets(&x[n..]).equal_time_within(
+            self.clock,
+            &x[..n],
+            self.moved_segments(block),
+            self.target,
+        )?;
         let mut whole = x[..n].to_vec();
         whole.extend(offsets);
         Some(whole)
@@ -155,11 +193,90 @@ impl BlockObjective for OracleProblem<'_> {
             None => INFEASIBLE,
         }
     }
+
+    /// Under `equal_time = "own_segment"` a visit of a segment's knots changes the command only within that
+    /// segment, so its candidates are judged by the segments of the horizon alone, where their runs end before
+    /// the path's last segment (else a partial run would only leave out the settle tail).
+    fn partial(&self, block: &Range<usize>) -> bool {
+        self.within_own_segment(block)
+            && partial_from(
+                self.segment_of(block),
+                self.horizon,
+                self.limit_segment,
+                self.lengths.len(),
+            )
+    }
+
+    /// The objective over segments b … b + `segment_horizon` − 1 alone (b the block's segment; their means
+    /// weighted by length, as `h_mean_sigma` weighs them): the run from the checkpoint at b's start to the end
+    /// of [`OracleProblem::run_to`]'s motion, infeasible as in `cost` when it fails or has broken a cap by then.
+    fn partial_cost(&self, x: &[f64], block: &Range<usize>) -> f64 {
+        let b = self.segment_of(block);
+        let last = b.saturating_add(self.horizon).min(self.lengths.len()) - 1;
+        let schedule = Arc::new(self.schedule(x));
+        let Some(mut runner) = self.resumed(x, b, schedule) else {
+            return INFEASIBLE;
+        };
+        let end = self.base.motion_end(self.run_to(b));
+        while runner.clock() < end {
+            match runner.step() {
+                Ok(StepStatus::Running) => {}
+                Ok(StepStatus::Finished) => break,
+                Err(_) => return INFEASIBLE,
+            }
+        }
+        let samples = runner.samples();
+        let within = |f: fn(&super::result::Sample) -> f64, cap: f64| {
+            samples.iter().map(f).fold(0.0, f64::max) <= cap
+        };
+        let alpha_min = self.case.settings.scaling.alpha_min;
+        let j = (b..=last)
+            .map(|k| {
+                self.lengths[k] * segment_metric(samples, k, alpha_min, self.objective.metric())
+            })
+            .sum::<f64>();
+        if j.is_finite()
+            && within(|s| s.tau_frac, self.caps.0)
+            && within(|s| s.qd_frac, self.caps.1)
+        {
+            j
+        } else {
+            INFEASIBLE
+        }
+    }
+}
+
+/// [`OracleProblem::run_to`] of segment b with horizon `horizon` of `segments` segments.
+fn run_to(b: usize, horizon: usize, limit_segment: Option<usize>, segments: usize) -> usize {
+    let last = b.saturating_add(horizon).min(segments) - 1;
+    match limit_segment {
+        Some(p) if p >= b => last.max(p),
+        _ => last,
+    }
+}
+
+/// The last segment in which a run's samples reach a cap above 1 (torque ratio against `caps.0`, speed ratio
+/// against `caps.1`), if any: where the start that set such a cap peaks.
+fn limit_segment(samples: &[Sample], caps: (f64, f64)) -> Option<usize> {
+    let at = |cap: f64, ratio: fn(&Sample) -> f64| {
+        samples
+            .iter()
+            .filter(|x| cap > 1.0 && ratio(x) >= cap)
+            .map(|x| x.segment)
+            .max()
+    };
+    at(caps.0, |x| x.tau_frac).max(at(caps.1, |x| x.qd_frac))
+}
+
+/// Whether candidates of segment b's knots run partially: a horizon is set and their runs end before the last
+/// segment (from b = 0 on, if for any b, since the run's end never moves back as b grows).
+fn partial_from(b: usize, horizon: usize, limit_segment: Option<usize>, segments: usize) -> bool {
+    horizon > 0 && run_to(b, horizon, limit_segment, segments) + 1 < segments
 }
 
 /// The blocks of `search = "segments"` over n knots, k a segment: each segment's knots, split into
-/// ⌈k / block_knots⌉ consecutive pieces of sizes as equal as possible when `block_knots` > 0, and under
-/// `equal_time = "later_segments"` the block of the offsets (the time each segment gets): a visit of a
+/// ⌈k / block_knots⌉ consecutive pieces of sizes as equal as possible when `block_knots` > 0, and unless
+/// `equal_time = "all_segments"` the block of the offsets (the time each segment gets): a visit of a
 /// segment's knots cannot move time to earlier segments, so each round has a visit of the offsets themselves,
 /// met by all of them together (the first segment's is left out, since moving all alike is what the budget
 /// undoes). It ends each round, or starts it when blocks go side by side: its visit runs whole runs, so it is
@@ -174,7 +291,7 @@ fn segment_blocks(n: usize, k: usize, params: &OracleParams) -> Vec<Range<usize>
             (0..pieces).map(move |p| s * k + p * k / pieces..s * k + (p + 1) * k / pieces)
         })
         .collect();
-    if params.equal_time == OracleEqualTime::LaterSegments {
+    if params.equal_time != OracleEqualTime::AllSegments {
         let offsets = n + 1..n + n / k;
         if params.side_by_side > 1 {
             ranges.insert(0, offsets);
@@ -300,6 +417,7 @@ pub fn run_oracle(
         start_run.metric("tau_limit_ratio_max").max(1.0),
         start_run.metric("qd_limit_ratio_max").max(1.0),
     );
+    let limit_segment = limit_segment(&start_run.samples, caps);
     // the constant slowdown at the budget (the constant start's schedule), when refinements are measured
     // against the headroom
     let constant_value = match params.refine_relative_to {
@@ -358,9 +476,13 @@ pub fn run_oracle(
                 side_by_side: 1,
             },
         };
+        // partial visits add the whole run of the search's start to its rounds
+        let partial = params.equal_time == OracleEqualTime::OwnSegment
+            && blocks.ranges.len() > 1
+            && partial_from(0, params.segment_horizon, limit_segment, base.segments());
         let level_budget = params
             .max_evaluations
-            .max(params.level_rounds * blocks.round_evaluations());
+            .max(params.level_rounds * blocks.round_evaluations() + usize::from(partial));
         // (δ, offsets, shift) of each start: the best so far (the reference's own schedule at level 0, its
         // shift set by the equal-time map), then at the coarse level seeded random corrections, a check that
         // the search from the reference is not stuck in a local minimum (their spread is reported)
@@ -396,6 +518,9 @@ pub fn run_oracle(
                     base: at.with(&delta, shift),
                     objective: params.objective,
                     equal_time: params.equal_time,
+                    horizon: params.segment_horizon,
+                    limit_segment,
+                    lengths: path.segments.iter().map(|s| s.length()).collect(),
                     caps,
                     checkpoints: (0..=at.segments()).map(|_| Mutex::new(None)).collect(),
                 };

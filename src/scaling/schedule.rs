@@ -279,15 +279,31 @@ impl Schedule {
         from: usize,
         budget: f64,
     ) -> Option<Vec<f64>> {
+        self.equal_time_within(clock, delta, from..self.offsets.len(), budget)
+    }
+
+    /// [`Schedule::equal_time_from`] with o added to the offsets of `segments` only: with one segment k the
+    /// command changes only from [`Schedule::segment_start`]`(k)` to the next segment's start, so segment k's
+    /// rest and motion take the time the budget leaves them and every later command, a function of the clock,
+    /// is the same.
+    pub fn equal_time_within(
+        &self,
+        clock: &ClockModel,
+        delta: &[f64],
+        segments: std::ops::Range<usize>,
+        budget: f64,
+    ) -> Option<Vec<f64>> {
+        let from = segments.start;
         if delta.len() != self.delta.len()
-            || from >= self.offsets.len()
+            || from >= segments.end
+            || segments.end > self.offsets.len()
             || !delta.iter().all(|d| d.is_finite())
         {
             return None;
         }
         let moved = |o: f64| -> Vec<f64> {
             let mut offsets = self.offsets.clone();
-            offsets[from..].iter_mut().for_each(|v| *v += o);
+            offsets[segments.clone()].iter_mut().for_each(|v| *v += o);
             offsets
         };
         // the clock before segment `from` starts is the same for every o
@@ -299,11 +315,17 @@ impl Schedule {
         );
         let time = |o: f64| self.cycle_time_after(clock, prefix, delta, self.shift, &moved(o));
         let (low, high) = self.bracket(delta);
-        // at o = low every command from `from` on clips to α_min, at o = high to 1
+        // at o = low every command of `segments` clips to α_min, at o = high to 1
         if !(budget >= time(high) && budget <= time(low)) {
             return None;
         }
         bisect_budget(time, (low, high), budget).map(moved)
+    }
+
+    /// Clock at the end of segment k's motion \[s\] (where its samples stop being its moving ones).
+    pub fn motion_end(&self, k: usize) -> f64 {
+        let (start, duration) = self.motions[k];
+        start + duration
     }
 
     /// A shift range wide enough that every command clips to α_min at its low end and to 1 at its high end.
