@@ -17,6 +17,7 @@ pub mod matched;
 pub mod metrics;
 pub mod min_time;
 pub mod oracle;
+mod oracle_problem;
 pub mod result;
 pub mod setup;
 pub mod stack;
