@@ -73,11 +73,12 @@ fn the_equal_time_map_meets_the_budget_in_closed_loop_within_one_step() {
 fn oracle_against_ts_hd(
     file: &str,
     evaluations: usize,
+    equal_time: &str,
 ) -> (tsbench::run::CaseResult, tsbench::run::CaseResult) {
     let l = load(
         file,
         &[&format!(
-            "baselines.oracle={{max_evaluations={evaluations}}}"
+            "baselines.oracle={{max_evaluations={evaluations},equal_time=\"{equal_time}\"}}"
         )],
     );
     (
@@ -88,8 +89,8 @@ fn oracle_against_ts_hd(
 
 /// The oracle's family contains TS_Hd's own schedule (its command through the same α filter): the search's
 /// start reproduces TS_Hd's objective, so the oracle is never worse than TS_Hd.
-fn check_oracle(file: &str, evaluations: usize) {
-    let (o, hd) = oracle_against_ts_hd(file, evaluations);
+fn check_oracle(file: &str, evaluations: usize, equal_time: &str) {
+    let (o, hd) = oracle_against_ts_hd(file, evaluations, equal_time);
     let m = &o.metrics;
     let (start, best) = (m["oracle_objective_start"], m["oracle_objective_best"]);
     let reference = hd.metrics["h_mean_sigma"];
@@ -132,14 +133,16 @@ fn check_oracle(file: &str, evaluations: usize) {
 
 #[test]
 fn the_oracle_is_never_worse_than_its_start_on_the_4r() {
-    check_oracle("planar4r_hierarchy.toml", 40);
+    check_oracle("planar4r_hierarchy.toml", 40, "later_segments");
 }
 
 #[test]
 fn the_oracle_is_never_worse_than_its_start_on_both_lwr_geometries() {
     // two visits of a segment's block (25 evaluations each) and a start: what a CI run affords
-    check_oracle("lwr_pick_place.toml", 52);
-    check_oracle("lwr_pick_place_asym.toml", 52);
+    check_oracle("lwr_pick_place.toml", 52, "later_segments");
+    check_oracle("lwr_pick_place_asym.toml", 52, "later_segments");
+    // partial runs over two segments, the best of each visit run whole: the same guarantees
+    check_oracle("lwr_pick_place.toml", 52, "horizon");
 }
 
 #[test]
@@ -298,6 +301,19 @@ fn a_constant_start_is_searched_beside_the_reference() {
 }
 
 #[test]
+fn partial_visits_add_the_starts_whole_run_to_a_levels_round() {
+    let l = load(
+        "lwr_pick_place.toml",
+        &["baselines.oracle={knots_per_segment=2,max_evaluations=4,block_evaluations=2,level_rounds=1,equal_time=\"horizon\"}"],
+    );
+    let r = run(&l.model, case(&l, "oracle")).unwrap();
+    let level = &r.oracle.as_ref().unwrap().levels[0];
+    // 14 for the round, one for the start's whole run that partial visits are judged against
+    assert_eq!(level.budget, 15, "{level:?}");
+    assert!(level.rounds >= 1 && level.evaluations <= 15, "{level:?}");
+}
+
+#[test]
 fn every_level_covers_a_whole_round_and_the_rule_says_whether_it_converged() {
     for tol in [0.0, 0.99] {
         let l = load(
@@ -309,11 +325,10 @@ fn every_level_covers_a_whole_round_and_the_rule_says_whether_it_converged() {
         );
         let r = run(&l.model, case(&l, "oracle")).unwrap();
         let o = r.oracle.as_ref().unwrap();
-        // six segments and the offsets' block, two evaluations a visit: a round needs 14, not the 4 asked for,
-        // and the whole run of the search's start before its partial visits
+        // six segments and the offsets' block, two evaluations a visit: a round needs 14, not the 4 asked for
         for level in &o.levels {
-            assert_eq!(level.budget, 15, "{level:?}");
-            assert!(level.rounds >= 1 && level.evaluations <= 15, "{level:?}");
+            assert_eq!(level.budget, 14, "{level:?}");
+            assert!(level.rounds >= 1 && level.evaluations <= 14, "{level:?}");
         }
         let gain = r.metrics["oracle_last_level_gain"];
         assert!(gain.is_finite() && gain >= 0.0, "{gain}");

@@ -1,8 +1,8 @@
 //! The oracle's checkpoints: a run of schedule A stopped before segment b's start and resumed with schedule B,
 //! which commands what A commands before that start, gives B's whole run bit for bit (every sample and
 //! metric), on the 4R and the LWR; a block's equal-time map leaves the command before its segment alone (and,
-//! meeting the budget in its own segment, the command after it too); and a run stopped after a segment has
-//! that segment's metrics.
+//! meeting the budget within a horizon of segments, the command after them too); and a run stopped after a
+//! segment has that segment's metrics.
 
 use std::sync::Arc;
 use tsbench::methods::table::Driver;
@@ -88,7 +88,7 @@ fn check(file: &str) {
             );
             tau += 1e-4;
         }
-        check_own_segment(&l, &a, &delta_b, b, budget, file);
+        check_horizon(&l, &a, &delta_b, b..(b + 2).min(a.segments()), budget, file);
         let sb = Arc::new(sb);
         let whole = run_driver(&l.model, c, &Driver::Schedule(sb.clone()), None).unwrap();
         let mut runner = Runner::new(&l.model, c, &Driver::Schedule(Arc::new(a.clone()))).unwrap();
@@ -105,14 +105,15 @@ fn check(file: &str) {
     }
 }
 
-/// The own-segment map (`equal_time = "own_segment"`): only segment b's offset moves, the command outside
-/// segment b's rest and motion is the same function of the clock bit for bit, the budget is met; and a run
-/// resumed at b's start and stopped at the end of b's motion has b's mean of H as the whole run reports it.
-fn check_own_segment(
+/// The map of `equal_time = "horizon"`: only the offsets of the covered segments move (one amount), the
+/// command outside their rests and motions is the same function of the clock bit for bit, the budget is met;
+/// and a run resumed at the first one's start and stopped at the end of the last one's motion has each covered
+/// segment's means as the whole run reports them.
+fn check_horizon(
     l: &LoadedExperiment,
     a: &Schedule,
     delta_b: &[f64],
-    b: usize,
+    covered: std::ops::Range<usize>,
     budget: f64,
     file: &str,
 ) {
@@ -121,10 +122,13 @@ fn check_own_segment(
     let clock = c.settings.clock_model(&path);
     let shift = a.shift;
     let offsets = a
-        .equal_time_within(&clock, delta_b, b..b + 1, budget)
+        .equal_time_within(&clock, delta_b, covered.clone(), budget)
         .unwrap();
+    let moved = offsets[covered.start] - a.offsets[covered.start];
     for (k, o) in offsets.iter().enumerate() {
-        if k != b {
+        if covered.contains(&k) {
+            assert_eq!(o - a.offsets[k], moved, "one amount for offset {k}");
+        } else {
             assert_eq!(o.to_bits(), a.offsets[k].to_bits(), "offset {k} stays");
         }
     }
@@ -132,25 +136,23 @@ fn check_own_segment(
     let t = own.cycle_time_of(&clock, delta_b, shift);
     assert!(
         (t - budget).abs() < clock.dt,
-        "segment {b}: {t} vs {budget}"
+        "{covered:?}: {t} vs {budget}"
     );
-    // the base with the same knots: it differs from `own` in segment b's offset only
+    // the base with the same knots: it differs from `own` in the covered offsets only
     let same_knots = a.with(delta_b, shift);
-    let (from, to) = (
-        a.segment_start(b),
-        if b + 1 < a.segments() {
-            a.segment_start(b + 1)
-        } else {
-            f64::INFINITY
-        },
-    );
+    let from = a.segment_start(covered.start);
+    let to = if covered.end < a.segments() {
+        a.segment_start(covered.end)
+    } else {
+        f64::INFINITY
+    };
     let mut tau = 0.0;
     while tau < clock.nominal() + 0.5 {
         if tau < from || tau >= to {
             assert_eq!(
                 same_knots.command(tau).to_bits(),
                 own.command(tau).to_bits(),
-                "τ = {tau} outside segment {b}"
+                "τ = {tau} outside {covered:?}"
             );
         }
         tau += 1e-4;
@@ -162,16 +164,18 @@ fn check_own_segment(
         assert_eq!(runner.step().unwrap(), StepStatus::Running);
     }
     let mut part = runner.resumed_with(own).unwrap();
-    while part.clock() < a.motion_end(b) {
+    while part.clock() < a.motion_end(covered.end - 1) {
         assert_eq!(part.step().unwrap(), StepStatus::Running);
     }
     let alpha_min = c.settings.scaling.alpha_min;
-    for key in ["h_mean_sigma", "hd_gap_mean_sigma"] {
-        assert_eq!(
-            segment_metric(part.samples(), b, alpha_min, key).to_bits(),
-            whole.metrics[&format!("{key}@seg{}", b + 1)].to_bits(),
-            "{file}: {key} of segment {b} from the partial run"
-        );
+    for k in covered.clone() {
+        for key in ["h_mean_sigma", "hd_gap_mean_sigma"] {
+            assert_eq!(
+                segment_metric(part.samples(), k, alpha_min, key).to_bits(),
+                whole.metrics[&format!("{key}@seg{}", k + 1)].to_bits(),
+                "{file}: {key} of segment {k} from the partial run"
+            );
+        }
     }
 }
 

@@ -9,16 +9,17 @@
 //! one a law could produce, and the reference's own (δ = 0, c = 0) is a member: the search starts there, keeps
 //! the best point seen, and never returns worse than the reference. The constraint T(a) = T_budget is met by
 //! the equal-time map, by bisection on the cycle time of the clock alone (which does not depend on the robot):
-//! a search's start by c; a candidate of segment b's block by one amount added to segment b's own offset
-//! (`equal_time = "own_segment"`, the default; `"later_segments"`: to the offsets of segments ≥ b), so the
-//! optimiser sees an unconstrained problem in δ and every candidate of a visit commands what the visit's base
-//! commands before segment b starts (and, with its own offset, after segment b's motion as a function of the
-//! clock). Each is therefore simulated from a checkpoint of that prefix (`Runner::resumed_with`, bit for bit
-//! the whole run) instead of from t = 0, and with `own_segment` only to the end of segment
-//! b + `segment_horizon` − 1's motion: the visit's Nelder–Mead minimises those segments' part of J (their
-//! means weighted by length), and its best candidate is then run whole; only whole runs are compared across
-//! visits, kept as the best, or reported. Each round also visits the segments' offsets (the time each gets),
-//! with whole runs.
+//! a search's start by c; a candidate of segment b's block by one amount added to the offsets of the segments
+//! its run covers (`equal_time = "horizon"`: b … b + `segment_horizon` − 1, or on to the segment where the
+//! start peaks at a cap of its own; `"later_segments"`, the default: segments ≥ b), so the optimiser sees an
+//! unconstrained problem in δ and every candidate of a visit commands what the visit's base commands before
+//! segment b starts (and, under `horizon`, after the covered segments as a function of the clock). Each is
+//! therefore simulated from a checkpoint of that prefix (`Runner::resumed_with`, bit for bit the whole run)
+//! instead of from t = 0, and under `horizon` only to the end of the last covered segment's motion: the
+//! visit's Nelder–Mead minimises those segments' part of J (their means weighted by length), and its best
+//! candidates are then run whole; only whole runs are compared across visits, kept as the best, or reported. A
+//! visit whose runs would cover the last segment runs whole, as under `later_segments`. Each round also visits
+//! the segments' offsets (the time each gets), with whole runs.
 //! The URDF's effort and velocity limits are constraints: a schedule whose run's largest max_i |τ_i| / τ_max,i or max_i |q̇_i| / q̇_max,i exceeds max(1, its
 //! start's own: the reference's schedule moved to the budget) is infeasible (`oracle_tau_cap`, `oracle_qd_cap`). Each evaluation of J is one closed-loop run
 //! (from its checkpoint) through the shared `Runner` with the schedule as the method's one input (the clock); with `h_mean_sigma`

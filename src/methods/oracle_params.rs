@@ -37,20 +37,22 @@ pub enum OracleSearch {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum OracleEqualTime {
-    /// one amount added to the offsets of the block's segment and the ones after it (`later_segments`): every
-    /// candidate runs from a checkpoint at its segment's start, and each round ends with a visit of the offsets
-    /// (the time each segment gets), whose candidates run from t = 0
+    /// one amount added to the offsets of the block's segment and the ones after it (`later_segments`, the
+    /// default): every candidate runs from a checkpoint at its segment's start, and each round ends with a visit
+    /// of the offsets (the time each segment gets), whose candidates run from t = 0
     LaterSegments,
     /// one amount added to every segment's offset (`all_segments`): time moves between the block and the whole
     /// path; every candidate runs from t = 0
     AllSegments,
-    /// one amount added to the offset of the block's own segment only (`own_segment`, the default): a
-    /// candidate changes the command only within that segment's rest and motion, so it runs from a checkpoint
-    /// at the segment's start to the end of the motion `segment_horizon` segments on and is judged by those
-    /// segments' part of the objective (a surrogate: the segments after them see the candidate only through
-    /// the state it leaves); the best candidate of a visit is then run whole, and only whole runs are compared
-    /// across visits. Each round has a visit of the offsets, as with `later_segments`
-    OwnSegment,
+    /// one amount added to the offsets of the block's segment and of the next ones its run covers
+    /// (`horizon`): a candidate changes the command only within those segments' rests and
+    /// motions, so it runs from a checkpoint at its segment's start to the end of the motion `segment_horizon`
+    /// segments on (further, to the segment where the start peaks at a torque or speed cap of its own) and is
+    /// judged by those segments' part of the objective (a surrogate: the segments after them see the candidate
+    /// only through the state it leaves); up to three of a visit's best candidates are then run whole, and only
+    /// whole runs are compared across visits. A run that would reach the last segment anyway runs whole, as
+    /// under `later_segments`. Each round has a visit of the offsets, as with `later_segments`
+    Horizon,
 }
 
 /// What a refinement's gain is measured against when `refine_tol` decides whether to refine again.
@@ -86,12 +88,12 @@ pub struct OracleParams {
     /// "segments" (default: block-coordinate over each segment's knots; one search, as "whole", on a path of one
     /// segment) or "whole"
     pub search: OracleSearch,
-    /// "own_segment" (default), "later_segments" or "all_segments": what a block's candidates move to meet the
+    /// "later_segments" (default), "horizon" or "all_segments": what a block's candidates move to meet the
     /// budget
     pub equal_time: OracleEqualTime,
-    /// with `equal_time = "own_segment"`: the segments a candidate of a segment's block is run over and judged
-    /// by, its own and the next ones (default 2; 0: every candidate runs to the end of the path and is judged
-    /// whole)
+    /// with `equal_time = "horizon"`: the segments a candidate of a segment's block moves time between, is run
+    /// over and is judged by, its own and the next ones (default 2; 0: every candidate runs to the end of the
+    /// path and is judged whole, and its budget is met as under `later_segments`)
     pub segment_horizon: usize,
     /// new evaluations one visit of a segment's block may spend with `search = "segments"` (default 25)
     pub block_evaluations: usize,
@@ -140,7 +142,7 @@ impl Default for OracleParams {
             max_evaluations: 200,
             initial_step: 0.1,
             search: OracleSearch::Segments,
-            equal_time: OracleEqualTime::OwnSegment,
+            equal_time: OracleEqualTime::LaterSegments,
             segment_horizon: 2,
             block_evaluations: 25,
             block_knots: 0,

@@ -220,7 +220,7 @@ pub fn run_oracle(
             },
         };
         // partial visits add the whole run of the search's start to its rounds
-        let partial = params.equal_time == OracleEqualTime::OwnSegment
+        let partial = params.equal_time == OracleEqualTime::Horizon
             && blocks.ranges.len() > 1
             && partial_from(0, params.segment_horizon, limit_segment, base.segments());
         let level_budget = params

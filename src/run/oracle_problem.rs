@@ -19,10 +19,10 @@ pub(super) type Checkpoint<'a> = Mutex<Option<(Vec<u64>, Runner<'a>)>>;
 
 /// The oracle's search problem at one level and start. A point is x = (δ at every knot, one offset per
 /// segment); the shift c of `base` is fixed. A visit of segment b's knots meets the budget by moving segment
-/// b's offset (`own_segment`) or the offsets of segments ≥ b together (`later_segments`;
-/// `Schedule::equal_time_within`), so its candidates command what the visit's base commands before segment b
-/// starts, and each is simulated from a checkpoint of that prefix (with `own_segment`, only over the
-/// segments of `segment_horizon`).
+/// b's offset and those of the segments its run covers (`horizon`) or the offsets of segments ≥ b together
+/// (`later_segments`; `Schedule::equal_time_within`), so its candidates command what the visit's base commands
+/// before segment b starts, and each is simulated from a checkpoint of that prefix (with `horizon`, only over
+/// the segments it covers, [`OracleProblem::run_to`]).
 pub(super) struct OracleProblem<'a> {
     pub(super) model: &'a Model,
     pub(super) case: &'a Case,
@@ -52,10 +52,10 @@ impl<'a> OracleProblem<'a> {
     }
 
     /// The first segment whose offsets a candidate of `block` moves: the block's own under
-    /// `equal_time = "later_segments"` or `"own_segment"`, else (and for the block of the offsets) 0.
+    /// `equal_time = "later_segments"` or `"horizon"`, else (and for the block of the offsets) 0.
     fn segment_of(&self, block: &Range<usize>) -> usize {
         match self.equal_time {
-            OracleEqualTime::LaterSegments | OracleEqualTime::OwnSegment
+            OracleEqualTime::LaterSegments | OracleEqualTime::Horizon
                 if block.start < self.knots() =>
             {
                 block.start / self.base.knots_per_segment()
@@ -64,27 +64,29 @@ impl<'a> OracleProblem<'a> {
         }
     }
 
-    /// The last segment whose motion a partial run from segment b covers: the horizon's last, or the segment
-    /// where the start's run peaks at a cap it set itself (a cap above 1 is the start's own ratio, so a
+    /// The last segment whose motion a partial run from segment b covers: the horizon's last (b +
+    /// `segment_horizon` − 1), or the segment where the start's run peaks at a cap it set itself (a cap above 1 is the start's own ratio, so a
     /// candidate that moves that peak at all may break it; the run must see it).
     fn run_to(&self, b: usize) -> usize {
         run_to(b, self.horizon, self.limit_segment, self.lengths.len())
     }
 
-    /// Whether `block` is knots of one segment under `equal_time = "own_segment"`: its candidates then change
-    /// the command only within that segment.
-    fn within_own_segment(&self, block: &Range<usize>) -> bool {
+    /// Whether `block` is knots of one segment under `equal_time = "horizon"`: its candidates then change the
+    /// command only within the segments its run covers.
+    fn within_horizon(&self, block: &Range<usize>) -> bool {
         let k = self.base.knots_per_segment();
-        self.equal_time == OracleEqualTime::OwnSegment
+        self.equal_time == OracleEqualTime::Horizon
             && block.end <= self.knots()
             && block.end <= (block.start / k + 1) * k
     }
 
-    /// The segments whose offsets a candidate of `block` moves by one amount to meet the budget.
+    /// The segments whose offsets a candidate of `block` moves by one amount to meet the budget: under
+    /// `horizon` those its run covers, b … [`OracleProblem::run_to`]`(b)` (so time moves between them and
+    /// every later command, a function of the clock, is the same), else b and every later one.
     fn moved_segments(&self, block: &Range<usize>) -> Range<usize> {
         let b = self.segment_of(block);
-        if self.within_own_segment(block) {
-            b..b + 1
+        if self.within_horizon(block) {
+            b..self.run_to(b) + 1
         } else {
             b..self.base.segments()
         }
@@ -189,11 +191,11 @@ impl BlockObjective for OracleProblem<'_> {
         }
     }
 
-    /// Under `equal_time = "own_segment"` a visit of a segment's knots changes the command only within that
-    /// segment, so its candidates are judged by the segments of the horizon alone, where their runs end before
-    /// the path's last segment (else a partial run would only leave out the settle tail).
+    /// Under `equal_time = "horizon"` a visit of a segment's knots changes the command only within the
+    /// segments its run covers, so its candidates are judged by those alone, where their runs end before the
+    /// path's last segment (else a partial run would only leave out the settle tail).
     fn partial(&self, block: &Range<usize>) -> bool {
-        self.within_own_segment(block)
+        self.within_horizon(block)
             && partial_from(
                 self.segment_of(block),
                 self.horizon,
@@ -202,17 +204,17 @@ impl BlockObjective for OracleProblem<'_> {
             )
     }
 
-    /// The objective over segments b … b + `segment_horizon` − 1 alone (b the block's segment; their means
-    /// weighted by length, as `h_mean_sigma` weighs them): the run from the checkpoint at b's start to the end
-    /// of [`OracleProblem::run_to`]'s motion, infeasible as in `cost` when it fails or has broken a cap by then.
+    /// The objective over segments b … [`OracleProblem::run_to`]`(b)` alone (b the block's segment; their
+    /// means weighted by length, as `h_mean_sigma` weighs them): the run from the checkpoint at b's start to
+    /// the end of the last one's motion, infeasible as in `cost` when it fails or has broken a cap by then.
     fn partial_cost(&self, x: &[f64], block: &Range<usize>) -> f64 {
         let b = self.segment_of(block);
-        let last = b.saturating_add(self.horizon).min(self.lengths.len()) - 1;
+        let last = self.run_to(b);
         let schedule = Arc::new(self.schedule(x));
         let Some(mut runner) = self.resumed(x, b, schedule) else {
             return INFEASIBLE;
         };
-        let end = self.base.motion_end(self.run_to(b));
+        let end = self.base.motion_end(last);
         while runner.clock() < end {
             match runner.step() {
                 Ok(StepStatus::Running) => {}
@@ -241,13 +243,17 @@ impl BlockObjective for OracleProblem<'_> {
     }
 }
 
-/// [`OracleProblem::run_to`] of segment b with horizon `horizon` of `segments` segments.
+/// [`OracleProblem::run_to`] of segment b with horizon `horizon` of `segments` segments (the last with
+/// horizon 0: candidates run whole).
 pub(super) fn run_to(
     b: usize,
     horizon: usize,
     limit_segment: Option<usize>,
     segments: usize,
 ) -> usize {
+    if horizon == 0 {
+        return segments - 1;
+    }
     let last = b.saturating_add(horizon).min(segments) - 1;
     match limit_segment {
         Some(p) if p >= b => last.max(p),
