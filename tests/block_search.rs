@@ -3,6 +3,26 @@
 //! cancel flag on every worker thread.
 
 use std::sync::Arc;
+use tsbench::run::block_search::Blocks;
+
+/// The LWR's blocks: 6 segments of 8 knots, 25 evaluations a visit, `side_by_side` at a time, no plateau.
+fn segment_blocks(side_by_side: usize) -> Blocks {
+    Blocks {
+        ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
+        evaluations_per_visit: 25,
+        plateau: None,
+        side_by_side,
+    }
+}
+
+/// `f` in a pool of `threads` worker threads.
+fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool")
+        .install(f)
+}
 
 #[test]
 fn the_search_finds_the_minimum_of_a_quadratic_in_the_oracles_dimension() {
@@ -44,14 +64,9 @@ fn coupled_quadratic(x: &[f64]) -> f64 {
 
 #[test]
 fn the_segment_blocks_beat_one_whole_search_at_equal_evaluations() {
-    use tsbench::run::block_search::{minimise, minimise_in_blocks, Blocks};
+    use tsbench::run::block_search::{minimise, minimise_in_blocks};
     let start = [1.0; 48];
-    let blocks = Blocks {
-        ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
-        evaluations_per_visit: 25,
-        plateau: None,
-        side_by_side: 1,
-    };
+    let blocks = segment_blocks(1);
     let by_blocks = minimise_in_blocks(&coupled_quadratic, &start, &blocks, 0.3, 1.0 / 0.3, 1000);
     let whole = minimise(&coupled_quadratic, &start, 0.3, 1.0 / 0.3, 1000);
     assert_eq!(by_blocks.history.len(), 1000);
@@ -76,23 +91,14 @@ fn the_segment_blocks_beat_one_whole_search_at_equal_evaluations() {
 
 #[test]
 fn blocks_side_by_side_merge_their_gains_and_match_any_thread_count() {
-    use tsbench::run::block_search::{minimise_in_blocks, Blocks};
+    use tsbench::run::block_search::minimise_in_blocks;
     let start = [1.0; 48];
-    let blocks = |side_by_side| Blocks {
-        ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
-        evaluations_per_visit: 25,
-        plateau: None,
-        side_by_side,
-    };
+    let blocks = segment_blocks;
     let in_turn = minimise_in_blocks(&coupled_quadratic, &start, &blocks(1), 0.3, 1.0 / 0.3, 1000);
     let run = |threads| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("pool")
-            .install(|| {
-                minimise_in_blocks(&coupled_quadratic, &start, &blocks(2), 0.3, 1.0 / 0.3, 1000)
-            })
+        in_pool(threads, || {
+            minimise_in_blocks(&coupled_quadratic, &start, &blocks(2), 0.3, 1.0 / 0.3, 1000)
+        })
     };
     let (pairs, pairs_1) = (run(2), run(1));
     assert_eq!(pairs, pairs_1, "the same search on 1 and 2 threads");
@@ -151,37 +157,28 @@ impl tsbench::run::block_search::BlockObjective for Surrogate {
 
 #[test]
 fn partial_visits_compare_whole_values_only_and_match_any_thread_count() {
-    use tsbench::run::block_search::{minimise_in_blocks, search_blocks, Blocks};
+    use tsbench::run::block_search::{minimise_in_blocks, search_blocks};
     let start = [1.0; 48];
-    let blocks = |side_by_side| Blocks {
-        ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
-        evaluations_per_visit: 25,
-        plateau: None,
-        side_by_side,
-    };
+    let blocks = segment_blocks;
     for side_by_side in [1, 2] {
         let run = |threads| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .expect("pool")
-                .install(|| {
-                    search_blocks(
-                        &Surrogate,
-                        &start,
-                        &blocks(side_by_side),
-                        0.3,
-                        1.0 / 0.3,
-                        1000,
-                    )
-                })
+            in_pool(threads, || {
+                search_blocks(
+                    &Surrogate,
+                    &start,
+                    &blocks(side_by_side),
+                    0.3,
+                    1.0 / 0.3,
+                    1000,
+                )
+            })
         };
         let (two, one) = (run(2), run(1));
         assert_eq!(two, one, "side by side {side_by_side}: 1 and 2 threads");
-        // every partial run is counted; a visit keeps one evaluation for its best candidate's whole run and
-        // leaves it unspent when no candidate beat its start
+        // every partial run is counted; only the last visit may leave some of its budget unspent (the whole
+        // runs it keeps for its best candidates, three at most)
         let n = two.history.len();
-        assert!((990..=1000).contains(&n), "{n} evaluations");
+        assert!((997..=1000).contains(&n), "{n} evaluations");
         assert_eq!(two.start_value, coupled_quadratic(&start));
         assert_eq!(
             two.history[0], two.start_value,
@@ -221,15 +218,10 @@ fn partial_visits_compare_whole_values_only_and_match_any_thread_count() {
 
 #[test]
 fn a_round_is_whole_only_when_every_visit_had_its_budget() {
-    use tsbench::run::block_search::{minimise_in_blocks, Blocks};
+    use tsbench::run::block_search::minimise_in_blocks;
     let start = [1.0; 48];
     for side_by_side in [1, 2, 4] {
-        let blocks = Blocks {
-            ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
-            evaluations_per_visit: 25,
-            plateau: None,
-            side_by_side,
-        };
+        let blocks = segment_blocks(side_by_side);
         // 6 visits of 25, and one merge per group of more than one block
         let merges = [0, 3, 2][side_by_side / 2];
         assert_eq!(blocks.round_evaluations(), 150 + merges);
@@ -246,14 +238,9 @@ fn a_round_is_whole_only_when_every_visit_had_its_budget() {
 #[test]
 fn every_evaluation_of_visits_side_by_side_runs_under_the_cases_cancel_flag() {
     use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-    use tsbench::run::block_search::{minimise_in_blocks, Blocks};
+    use tsbench::run::block_search::minimise_in_blocks;
     use tsbench::run::cancel;
-    let blocks = Blocks {
-        ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
-        evaluations_per_visit: 25,
-        plateau: None,
-        side_by_side: 2,
-    };
+    let blocks = segment_blocks(2);
     let (evaluated, flagged) = (AtomicUsize::new(0), AtomicUsize::new(0));
     let objective = |x: &[f64]| {
         evaluated.fetch_add(1, Ordering::Relaxed);
@@ -265,15 +252,11 @@ fn every_evaluation_of_visits_side_by_side_runs_under_the_cases_cancel_flag() {
         coupled_quadratic(x)
     };
     let flag = Arc::new(AtomicBool::new(true));
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap()
-        .install(|| {
-            cancel::with_flag(Some(flag), || {
-                minimise_in_blocks(&objective, &[1.0; 48], &blocks, 0.3, 1.0 / 0.3, 200)
-            })
-        });
+    in_pool(2, || {
+        cancel::with_flag(Some(flag), || {
+            minimise_in_blocks(&objective, &[1.0; 48], &blocks, 0.3, 1.0 / 0.3, 200)
+        })
+    });
     // the closed-loop runs behind an oracle's objective stop at their next step when they see the flag; a
     // visit run on another worker thread must see it too
     let n = evaluated.load(Ordering::Relaxed);
@@ -283,13 +266,11 @@ fn every_evaluation_of_visits_side_by_side_runs_under_the_cases_cancel_flag() {
 
 #[test]
 fn a_plateau_ends_the_search_before_its_budget() {
-    use tsbench::run::block_search::{minimise_in_blocks, Blocks};
+    use tsbench::run::block_search::minimise_in_blocks;
     let start = [1.0; 48];
     let blocks = |plateau| Blocks {
-        ranges: (0..6).map(|b| b * 8..(b + 1) * 8).collect(),
-        evaluations_per_visit: 25,
         plateau,
-        side_by_side: 1,
+        ..segment_blocks(1)
     };
     let full = minimise_in_blocks(
         &coupled_quadratic,
