@@ -5,15 +5,29 @@ use std::process::Command;
 
 /// Run the binary: (exit code, stdout, stderr).
 pub fn tsbench(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tsbench"))
-        .args(args)
-        .output()
-        .expect("run tsbench");
+    tsbench_on(args, None)
+}
+
+/// [`tsbench`] with `RAYON_NUM_THREADS` set to `threads` when given.
+pub fn tsbench_on(args: &[&str], threads: Option<&str>) -> (i32, String, String) {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_tsbench"));
+    cmd.args(args);
+    if let Some(t) = threads {
+        cmd.env("RAYON_NUM_THREADS", t);
+    }
+    let out = cmd.output().expect("run tsbench");
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into(),
         String::from_utf8_lossy(&out.stderr).into(),
     )
+}
+
+/// The shipped experiment file `name`.
+pub fn experiment(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("experiments")
+        .join(name)
 }
 
 /// A fresh, empty temporary directory, unique per call (the tests run in parallel).
