@@ -304,7 +304,8 @@ fn a_constant_start_is_searched_beside_the_reference() {
 fn partial_visits_add_the_starts_whole_run_to_a_levels_round() {
     let l = load(
         "lwr_pick_place.toml",
-        &["baselines.oracle={knots_per_segment=2,max_evaluations=4,block_evaluations=2,level_rounds=1,equal_time=\"horizon\"}"],
+        &["baselines.oracle={knots_per_segment=2,max_evaluations=4,block_evaluations=2,level_rounds=1,\
+           equal_time=\"horizon\"}"],
     );
     let r = run(&l.model, case(&l, "oracle")).unwrap();
     let level = &r.oracle.as_ref().unwrap().levels[0];

@@ -458,28 +458,17 @@ fn whole_of_best(
         out.record_partial(x);
     }
     let base_key = bits(base);
-    let at = |key: &Vec<u64>| partial.seen.get(key).copied();
-    let (Some(base_partial), base_whole) = (
-        at(&base_key),
-        known.get(&base_key).copied().unwrap_or(f64::INFINITY),
-    ) else {
+    let Some(&base_partial) = partial.seen.get(&base_key) else {
         return out;
     };
-    let mut better: Vec<(f64, &Vec<f64>)> = Vec::new();
-    for (x, _) in &partial.evaluated {
-        let key = bits(x);
-        match at(&key) {
-            Some(j)
-                if feasible(j)
-                    && j < base_partial
-                    && !known.contains_key(&key)
-                    && !better.iter().any(|(_, y)| bits(y) == key) =>
-            {
-                better.push((j, x))
-            }
-            _ => {}
-        }
-    }
+    let base_whole = known.get(&base_key).copied().unwrap_or(f64::INFINITY);
+    // a visit evaluates each point once, so its log has no repeats
+    let mut better: Vec<(f64, &Vec<f64>)> = partial
+        .evaluated
+        .iter()
+        .filter_map(|(x, j)| j.map(|j| (j, x)))
+        .filter(|(j, x)| feasible(*j) && *j < base_partial && !known.contains_key(&bits(x)))
+        .collect();
     // stable: equal partial values keep their evaluation order
     better.sort_by(|a, b| a.0.total_cmp(&b.0));
     for (_, x) in better.into_iter().take(tries) {

@@ -65,8 +65,9 @@ impl<'a> OracleProblem<'a> {
     }
 
     /// The last segment whose motion a partial run from segment b covers: the horizon's last (b +
-    /// `segment_horizon` − 1), or the segment where the start's run peaks at a cap it set itself (a cap above 1 is the start's own ratio, so a
-    /// candidate that moves that peak at all may break it; the run must see it).
+    /// `segment_horizon` − 1), or the segment where the start's run peaks at a cap it set itself (a cap above
+    /// 1 is the start's own ratio, so a candidate that moves that peak at all may break it; the run must see
+    /// it).
     fn run_to(&self, b: usize) -> usize {
         run_to(b, self.horizon, self.limit_segment, self.lengths.len())
     }
@@ -151,16 +152,22 @@ impl<'a> OracleProblem<'a> {
         match runner.finish(None) {
             Ok(r) => {
                 let j = r.metric(self.objective.metric());
-                if j.is_finite()
-                    && r.metric("tau_limit_ratio_max") <= self.caps.0
-                    && r.metric("qd_limit_ratio_max") <= self.caps.1
-                {
-                    j
-                } else {
-                    INFEASIBLE
-                }
+                self.within_caps(
+                    j,
+                    r.metric("tau_limit_ratio_max"),
+                    r.metric("qd_limit_ratio_max"),
+                )
             }
             Err(_) => INFEASIBLE,
+        }
+    }
+
+    /// `j`, or [`INFEASIBLE`] when it is not finite or the run's largest torque or velocity ratio broke its cap.
+    fn within_caps(&self, j: f64, tau_ratio: f64, qd_ratio: f64) -> f64 {
+        if j.is_finite() && tau_ratio <= self.caps.0 && qd_ratio <= self.caps.1 {
+            j
+        } else {
+            INFEASIBLE
         }
     }
 }
@@ -223,23 +230,14 @@ impl BlockObjective for OracleProblem<'_> {
             }
         }
         let samples = runner.samples();
-        let within = |f: fn(&super::result::Sample) -> f64, cap: f64| {
-            samples.iter().map(f).fold(0.0, f64::max) <= cap
-        };
+        let largest = |f: fn(&Sample) -> f64| samples.iter().map(f).fold(0.0, f64::max);
         let alpha_min = self.case.settings.scaling.alpha_min;
         let j = (b..=last)
             .map(|k| {
                 self.lengths[k] * segment_metric(samples, k, alpha_min, self.objective.metric())
             })
             .sum::<f64>();
-        if j.is_finite()
-            && within(|s| s.tau_frac, self.caps.0)
-            && within(|s| s.qd_frac, self.caps.1)
-        {
-            j
-        } else {
-            INFEASIBLE
-        }
+        self.within_caps(j, largest(|s| s.tau_frac), largest(|s| s.qd_frac))
     }
 }
 
